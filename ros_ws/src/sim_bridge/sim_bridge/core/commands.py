@@ -1,0 +1,93 @@
+"""Validation and interpolation of actuator commands (pure; messages are converted outside).
+
+Bad input never reaches the physics: each parser raises :class:`CommandError` with a
+one-line reason, and the caller logs it and keeps the previous command.
+"""
+from __future__ import annotations
+
+import bisect
+import math
+from dataclasses import dataclass
+from typing import Dict, Mapping, Sequence, Tuple
+
+from .robot_model import JointLimit
+
+
+class CommandError(ValueError):
+    """A command that was rejected; the message says why."""
+
+
+def check_twist(v: float, omega: float) -> Tuple[float, float]:
+    if not (math.isfinite(v) and math.isfinite(omega)):
+        raise CommandError(f"cmd_vel has non-finite values (linear.x={v}, angular.z={omega})")
+    return v, omega
+
+
+def check_opening(opening: float, opening_range: Tuple[float, float]) -> float:
+    lo, hi = opening_range
+    if not math.isfinite(opening):
+        raise CommandError(f"gripper opening is not finite ({opening})")
+    if not lo - 1e-9 <= opening <= hi + 1e-9:
+        raise CommandError(f"gripper opening {opening:.4f} m outside [{lo:.3f}, {hi:.3f}] m")
+    return opening
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """Joint-space trajectory, linearly interpolated between waypoints."""
+
+    joint_names: Tuple[str, ...]
+    times: Tuple[float, ...]  # s from the trajectory's start, strictly increasing, times[0] > 0 ok
+    positions: Tuple[Tuple[float, ...], ...]  # one row per time
+
+    def sample(self, t: float, start: Mapping[str, float]) -> Dict[str, float]:
+        """Joint targets at ``t`` s after the start; ``start`` holds positions at t = 0."""
+        first = tuple(start[n] for n in self.joint_names)
+        times = (0.0,) + self.times
+        rows = (first,) + self.positions
+        if t >= times[-1]:
+            return dict(zip(self.joint_names, rows[-1]))
+        k = max(bisect.bisect_right(times, t), 1)
+        t0, t1 = times[k - 1], times[k]
+        a = 0.0 if t1 <= t0 else (t - t0) / (t1 - t0)
+        return {n: p0 + a * (p1 - p0) for n, p0, p1 in zip(self.joint_names, rows[k - 1], rows[k])}
+
+    @property
+    def duration(self) -> float:
+        return self.times[-1]
+
+
+def parse_trajectory(joint_names: Sequence[str], points: Sequence[Tuple[Sequence[float], float]],
+                     limits: Mapping[str, JointLimit]) -> Trajectory:
+    """Check names, lengths, finiteness, limits and timing; return the trajectory.
+
+    ``points`` is a sequence of (positions, time_from_start_s).
+    """
+    names = tuple(joint_names)
+    if not names:
+        raise CommandError("trajectory has no joint names")
+    unknown = [n for n in names if n not in limits]
+    if unknown:
+        raise CommandError(f"trajectory names unknown joints {unknown}; allowed: {sorted(limits)}")
+    if len(set(names)) != len(names):
+        raise CommandError(f"trajectory repeats joint names {list(names)}")
+    if not points:
+        raise CommandError("trajectory has no points")
+    times, rows = [], []
+    for i, (positions, t) in enumerate(points):
+        if len(positions) != len(names):
+            raise CommandError(f"point {i} has {len(positions)} positions for {len(names)} joints")
+        if not math.isfinite(t) or t < 0:
+            raise CommandError(f"point {i} has invalid time_from_start {t}")
+        if times and t <= times[-1]:
+            raise CommandError(f"point {i} time_from_start {t} s is not after {times[-1]} s")
+        for name, q in zip(names, positions):
+            lim = limits[name]
+            if not math.isfinite(q):
+                raise CommandError(f"point {i} joint {name} is not finite ({q})")
+            if not lim.lower - 1e-9 <= q <= lim.upper + 1e-9:
+                raise CommandError(f"point {i} joint {name} = {q:.4f} outside "
+                                   f"[{lim.lower:.3f}, {lim.upper:.3f}]")
+        times.append(float(t))
+        rows.append(tuple(float(q) for q in positions))
+    return Trajectory(names, tuple(times), tuple(rows))

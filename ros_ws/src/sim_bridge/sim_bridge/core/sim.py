@@ -1,0 +1,444 @@
+"""The PyBullet world: build it from a WorldSpec, drive the robot, read its sensors.
+
+No ROS here. Every pybullet call goes through this instance's own ``BulletClient``, so a
+kinematics-only client (IK tests) can live beside the physics one. Units are SI; angles
+in radians; poses in the ``map`` frame unless a name says otherwise.
+"""
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from dataclasses import dataclass, field
+from typing import Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+import pybullet
+from pybullet_utils.bullet_client import BulletClient
+
+from . import robot_model as rm
+from .drive import DiffDrive
+from .world_gen import (CUBE_SIZE, ROOM_HALF, ROOM_HEIGHT, TABLE_HEIGHT, TABLE_LEG_INSET, TABLE_LEG_SIZE,
+                        TABLE_SIZE, TABLE_TOP_THICKNESS, TARGET_HEIGHT, TARGET_MASS,
+                        TARGET_RADIUS, WALL_THICKNESS, Pose2D, WorldSpec)
+
+GRAVITY = 9.81  # m/s^2
+
+
+@dataclass
+class PhysicsConfig:
+    rate_hz: float = 240.0
+    solver_iterations: int = 150
+    erp: float = 0.8
+    floor_friction: float = 0.5
+    cube_friction: float = 0.5
+    table_friction: float = 0.5
+    target_friction: float = 1.0
+
+
+@dataclass
+class CameraConfig:
+    width: int = 320
+    height: int = 240
+    fov_deg: float = 60.0  # vertical
+    near: float = 0.25  # m, depth buffer near plane
+    far: float = 6.0  # m, depth buffer far plane
+    depth_buffer_noise: float = 0.005  # std dev on the normalised buffer, as the seed report
+
+
+@dataclass
+class LidarConfig:
+    beams: int = 36
+    range_max: float = 5.0
+    noise: float = 0.02  # m
+
+
+@dataclass
+class NoiseConfig:
+    gyro: float = 0.01  # rad/s
+    accel: float = 0.05  # m/s^2
+    joint_position: float = 0.002  # rad or m
+    joint_velocity: float = 0.005  # rad/s or m/s
+
+
+@dataclass
+class SimConfig:
+    physics: PhysicsConfig = field(default_factory=PhysicsConfig)
+    camera: CameraConfig = field(default_factory=CameraConfig)
+    lidar: LidarConfig = field(default_factory=LidarConfig)
+    noise: NoiseConfig = field(default_factory=NoiseConfig)
+    grip_force: float = 20.0  # N per finger, at most the finger effort limit
+    wheel_separation_multiplier: float = 1.0  # skid-steer calibration, see README
+    wheel_lateral_friction_scale: float = 0.1  # tyre scrub: friction along the axle / rolling
+    geometry: rm.RobotGeometry = rm.DEFAULT_GEOMETRY
+
+
+@dataclass
+class CameraFrame:
+    rgb: np.ndarray  # (h, w, 3) uint8
+    depth: np.ndarray  # (h, w) float32 metres, +inf beyond the far plane (REP 118)
+
+
+@dataclass
+class ImuReading:
+    angular_velocity: np.ndarray  # rad/s in imu_link
+    linear_acceleration: np.ndarray  # m/s^2 in imu_link, gravity included (specific force)
+
+
+@dataclass
+class JointReading:
+    names: List[str]
+    position: np.ndarray
+    velocity: np.ndarray
+    effort: np.ndarray
+
+
+def yaw_quaternion(yaw: float) -> Tuple[float, float, float, float]:
+    return (0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0))
+
+
+def camera_intrinsics(cfg: CameraConfig) -> Tuple[float, float, float, float]:
+    """(fx, fy, cx, cy) in pixels of the pinhole the renderer uses (ROS pixel-centre convention)."""
+    fy = (cfg.height / 2.0) / math.tan(math.radians(cfg.fov_deg) / 2.0)
+    return fy, fy, (cfg.width - 1) / 2.0, (cfg.height - 1) / 2.0
+
+
+def linearize_depth(buffer: np.ndarray, near: float, far: float) -> np.ndarray:
+    """OpenGL depth buffer in [0, 1] -> metres along the optical axis; +inf at the far plane."""
+    buf = np.asarray(buffer, dtype=np.float64)
+    with np.errstate(divide="ignore"):
+        depth = far * near / (far - (far - near) * buf)
+    depth[buf >= 1.0] = np.inf
+    return depth.astype(np.float32)
+
+
+class Simulation:
+    """One PyBullet world with the robot in it."""
+
+    def __init__(self, config: Optional[SimConfig] = None, urdf_dir: Optional[str] = None):
+        self.cfg = config or SimConfig()
+        self.geometry = self.cfg.geometry
+        self.client = BulletClient(connection_mode=pybullet.DIRECT)
+        self.urdf_text = rm.build_urdf(self.geometry)
+        self._urdf_dir = urdf_dir or tempfile.mkdtemp(prefix="navgrasp_urdf_")
+        self.urdf_path = os.path.join(self._urdf_dir, "navgrasp_robot.urdf")
+        with open(self.urdf_path, "w", encoding="utf-8") as fh:
+            fh.write(self.urdf_text)
+        self.drive = DiffDrive(self.geometry.wheel_radius,
+                               self.geometry.wheel_track * self.cfg.wheel_separation_multiplier,
+                               self.geometry.wheel_limit.velocity)
+        self.limits = self.geometry.joint_limits()
+        self.dt = 1.0 / self.cfg.physics.rate_hz
+        self.spec: Optional[WorldSpec] = None
+        self.rng = np.random.default_rng(0)
+
+    # ------------------------------------------------------------------ building
+    def build(self, spec: WorldSpec, spawn: Pose2D = Pose2D(0.0, 0.0, 0.0),
+              arm_pose: Optional[Dict[str, float]] = None) -> None:
+        """(Re)build the whole world for ``spec`` and put the robot at ``spawn``."""
+        c = self.client
+        c.resetSimulation()
+        phys = self.cfg.physics
+        c.setGravity(0, 0, -GRAVITY)
+        c.setPhysicsEngineParameter(fixedTimeStep=self.dt, numSolverIterations=phys.solver_iterations,
+                                    erp=phys.erp, contactERP=phys.erp, frictionERP=phys.erp,
+                                    enableConeFriction=1, deterministicOverlappingPairs=1)
+        self.spec = spec
+        self.rng = np.random.default_rng(np.random.SeedSequence([int(spec.seed), 0x6E6F]))  # noise
+        self.step_count = 0
+        self.room_id = self._build_room()
+        self.table_id = self._build_table(spec.table)
+        self.target_id = self._build_target(spec)
+        self.cube_ids = [self._build_cube(cube) for cube in spec.cubes]
+        self._load_robot(spawn, arm_pose or {})
+
+    def _build_room(self) -> int:
+        c = self.client
+        t = WALL_THICKNESS
+        floor_half = (ROOM_HALF + t, ROOM_HALF + t, t / 2)
+        floor_col = c.createCollisionShape(pybullet.GEOM_BOX, halfExtents=floor_half)
+        floor_vis = c.createVisualShape(pybullet.GEOM_BOX, halfExtents=floor_half,
+                                        rgbaColor=(0.75, 0.75, 0.7, 1))
+        wall_halves, wall_pos = [], []
+        h = ROOM_HEIGHT / 2
+        for sx, sy in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+            half = (t / 2, ROOM_HALF + t, h) if sx else (ROOM_HALF + t, t / 2, h)
+            wall_halves.append(half)
+            wall_pos.append((sx * (ROOM_HALF + t / 2), sy * (ROOM_HALF + t / 2), h))
+        n = len(wall_halves)
+        walls_col = c.createCollisionShapeArray([pybullet.GEOM_BOX] * n, halfExtents=wall_halves,
+                                                collisionFramePositions=wall_pos)
+        walls_vis = c.createVisualShapeArray([pybullet.GEOM_BOX] * n, halfExtents=wall_halves,
+                                             visualFramePositions=wall_pos,
+                                             rgbaColors=[(0.9, 0.9, 0.88, 1)] * n)
+        room = c.createMultiBody(0, floor_col, floor_vis, basePosition=(0, 0, -t / 2),
+                                 linkMasses=[0], linkCollisionShapeIndices=[walls_col],
+                                 linkVisualShapeIndices=[walls_vis],
+                                 linkPositions=[(0, 0, t / 2)], linkOrientations=[(0, 0, 0, 1)],
+                                 linkInertialFramePositions=[(0, 0, 0)],
+                                 linkInertialFrameOrientations=[(0, 0, 0, 1)],
+                                 linkParentIndices=[0], linkJointTypes=[pybullet.JOINT_FIXED],
+                                 linkJointAxis=[(0, 0, 1)])
+        for link in (-1, 0):  # floor and walls
+            c.changeDynamics(room, link, lateralFriction=self.cfg.physics.floor_friction)
+        return room
+
+    def _build_table(self, pose: Pose2D) -> int:
+        c = self.client
+        top_half = (TABLE_SIZE[0] / 2, TABLE_SIZE[1] / 2, TABLE_TOP_THICKNESS / 2)
+        leg_h = TABLE_HEIGHT - TABLE_TOP_THICKNESS
+        leg_half = (TABLE_LEG_SIZE / 2, TABLE_LEG_SIZE / 2, leg_h / 2)
+        halves = [top_half]
+        frames = [(0, 0, TABLE_HEIGHT - TABLE_TOP_THICKNESS / 2)]
+        lx = TABLE_SIZE[0] / 2 - TABLE_LEG_INSET
+        ly = TABLE_SIZE[1] / 2 - TABLE_LEG_INSET
+        for sx in (-1, 1):
+            for sy in (-1, 1):
+                halves.append(leg_half)
+                frames.append((sx * lx, sy * ly, leg_h / 2))
+        n = len(halves)
+        col = c.createCollisionShapeArray([pybullet.GEOM_BOX] * n, halfExtents=halves,
+                                          collisionFramePositions=frames)
+        vis = c.createVisualShapeArray([pybullet.GEOM_BOX] * n, halfExtents=halves,
+                                       visualFramePositions=frames,
+                                       rgbaColors=[(0.55, 0.35, 0.2, 1)] * n)
+        table = c.createMultiBody(0, col, vis, basePosition=(pose.x, pose.y, 0),
+                                  baseOrientation=yaw_quaternion(pose.yaw))
+        c.changeDynamics(table, -1, lateralFriction=self.cfg.physics.table_friction)
+        return table
+
+    def _build_target(self, spec: WorldSpec) -> int:
+        c = self.client
+        col = c.createCollisionShape(pybullet.GEOM_CYLINDER, radius=TARGET_RADIUS, height=TARGET_HEIGHT)
+        vis = c.createVisualShape(pybullet.GEOM_CYLINDER, radius=TARGET_RADIUS, length=TARGET_HEIGHT,
+                                  rgbaColor=(0.9, 0.05, 0.05, 1))
+        x, y = spec.target_xy
+        body = c.createMultiBody(TARGET_MASS, col, vis, basePosition=(x, y, spec.target_z + 0.001))
+        c.changeDynamics(body, -1, lateralFriction=self.cfg.physics.target_friction,
+                         spinningFriction=0.001, rollingFriction=0.0001)
+        return body
+
+    def _build_cube(self, cube) -> int:
+        c = self.client
+        half = (CUBE_SIZE / 2,) * 3
+        col = c.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half)
+        vis = c.createVisualShape(pybullet.GEOM_BOX, halfExtents=half, rgbaColor=cube.rgba)
+        body = c.createMultiBody(cube.mass, col, vis, basePosition=(cube.pose.x, cube.pose.y, CUBE_SIZE / 2),
+                                 baseOrientation=yaw_quaternion(cube.pose.yaw))
+        c.changeDynamics(body, -1, lateralFriction=self.cfg.physics.cube_friction)
+        return body
+
+    def _load_robot(self, spawn: Pose2D, arm_pose: Dict[str, float]) -> None:
+        c = self.client
+        flags = pybullet.URDF_USE_SELF_COLLISION | pybullet.URDF_USE_INERTIA_FROM_FILE
+        self.robot_id = c.loadURDF(self.urdf_path, basePosition=(spawn.x, spawn.y, 0.0),
+                                   baseOrientation=yaw_quaternion(spawn.yaw), flags=flags)
+        rid = self.robot_id
+        self.joint_index: Dict[str, int] = {}
+        self.link_index: Dict[str, int] = {"base_link": -1}
+        for j in range(c.getNumJoints(rid)):
+            info = c.getJointInfo(rid, j)
+            self.joint_index[info[1].decode()] = j
+            self.link_index[info[12].decode()] = j
+        missing = [n for n in self.limits if n not in self.joint_index]
+        if missing or [self.joint_index[n] for n in rm.WHEEL_JOINTS] != [0, 1, 2, 3]:
+            raise RuntimeError(f"robot URDF joints are not as expected (missing {missing})")
+        # pybullet reports the root's centre-of-mass frame; keep the offset to base_link
+        self._base_com_offset = np.array(c.getDynamicsInfo(rid, -1)[3])
+        com = np.array([spawn.x, spawn.y, 0.0]) + self._rotate_yaw(self._base_com_offset, spawn.yaw)
+        c.resetBasePositionAndOrientation(rid, com.tolist(), yaw_quaternion(spawn.yaw))
+        self.actuated = [n for n in self.limits]  # wheels, lift, arm, fingers
+        self.actuated_ids = [self.joint_index[n] for n in self.actuated]
+        scale = self.cfg.wheel_lateral_friction_scale
+        for name in rm.WHEEL_JOINTS:
+            c.changeDynamics(rid, self.joint_index[name], lateralFriction=self.geometry.wheel_friction,
+                             anisotropicFriction=[1.0, scale, 1.0])
+        for link in ("left_finger_link", "right_finger_link"):
+            c.changeDynamics(rid, self.link_index[link], lateralFriction=self.geometry.finger_friction)
+        self.gripper_link_ids = {self.link_index[n] for n in rm.GRIPPER_LINKS}
+        # default: arm holds its start pose, gripper open, base braked
+        start = {n: 0.0 for n in rm.TRAJECTORY_JOINTS}
+        start.update(arm_pose)
+        for name, q in start.items():
+            c.resetJointState(rid, self.joint_index[name], q)
+        self.arm_targets = dict(start)
+        self.set_arm_targets(start)
+        self.set_gripper_opening(self.geometry.opening_range[1])
+        self.set_base_velocity(0.0, 0.0)
+        self.peak_effort_ratio = {n: 0.0 for n in self.actuated}
+        self._imu_prev_velocity: Optional[np.ndarray] = None
+        self._imu_prev_time = 0.0
+        self.imu_link = self.link_index[rm.IMU_LINK]
+
+    @staticmethod
+    def _rotate_yaw(v: np.ndarray, yaw: float) -> np.ndarray:
+        c, s = math.cos(yaw), math.sin(yaw)
+        return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]])
+
+    # ------------------------------------------------------------------ actuation
+    def set_base_velocity(self, v: float, omega: float) -> Tuple[float, float]:
+        """Drive the wheels for body velocity v (m/s), omega (rad/s); returns wheel rates (rad/s)."""
+        left, right = self.drive.wheel_rates(v, omega)
+        c, rid = self.client, self.robot_id
+        force = self.geometry.wheel_limit.effort
+        for name in rm.LEFT_WHEELS:
+            c.setJointMotorControl2(rid, self.joint_index[name], pybullet.VELOCITY_CONTROL,
+                                    targetVelocity=left, force=force)
+        for name in rm.RIGHT_WHEELS:
+            c.setJointMotorControl2(rid, self.joint_index[name], pybullet.VELOCITY_CONTROL,
+                                    targetVelocity=right, force=force)
+        return left, right
+
+    def set_arm_targets(self, targets: Dict[str, float]) -> None:
+        """Position targets for lift/arm joints; force capped at each joint's effort limit."""
+        c, rid = self.client, self.robot_id
+        for name, q in targets.items():
+            lim = self.limits[name]
+            self.arm_targets[name] = q
+            c.setJointMotorControl2(rid, self.joint_index[name], pybullet.POSITION_CONTROL,
+                                    targetPosition=q, force=lim.effort, maxVelocity=lim.velocity)
+
+    def set_gripper_opening(self, opening: float) -> None:
+        """Pad-to-pad opening (m); fingers squeeze with at most ``grip_force`` N each."""
+        q = self.geometry.opening_to_finger(opening)
+        force = min(self.cfg.grip_force, self.geometry.finger_limit.effort)
+        for name in rm.FINGER_JOINTS:
+            self.client.setJointMotorControl2(self.robot_id, self.joint_index[name],
+                                              pybullet.POSITION_CONTROL, targetPosition=q,
+                                              force=force, maxVelocity=self.geometry.finger_limit.velocity)
+
+    # ------------------------------------------------------------------ stepping
+    def step(self, n: int = 1) -> None:
+        c, rid = self.client, self.robot_id
+        for _ in range(n):
+            c.stepSimulation()
+            self.step_count += 1
+            states = c.getJointStates(rid, self.actuated_ids)
+            for name, st in zip(self.actuated, states):
+                ratio = abs(st[3]) / self.limits[name].effort
+                if ratio > self.peak_effort_ratio[name]:
+                    self.peak_effort_ratio[name] = ratio
+
+    @property
+    def time(self) -> float:
+        return self.step_count * self.dt
+
+    def reset_effort_peaks(self) -> Dict[str, float]:
+        peaks = dict(self.peak_effort_ratio)
+        self.peak_effort_ratio = {n: 0.0 for n in self.actuated}
+        return peaks
+
+    # ------------------------------------------------------------------ ground truth
+    def base_pose(self) -> Tuple[np.ndarray, np.ndarray]:
+        """base_link position (3,) and quaternion xyzw (4,) in map."""
+        c = self.client
+        com, quat = c.getBasePositionAndOrientation(self.robot_id)
+        rot = np.array(c.getMatrixFromQuaternion(quat)).reshape(3, 3)
+        return np.array(com) - rot @ self._base_com_offset, np.array(quat)
+
+    def base_twist(self) -> Tuple[np.ndarray, np.ndarray]:
+        """Linear velocity of base_link's origin and angular velocity, both in base_link."""
+        c = self.client
+        lin, ang = c.getBaseVelocity(self.robot_id)
+        _, quat = c.getBasePositionAndOrientation(self.robot_id)
+        rot = np.array(c.getMatrixFromQuaternion(quat)).reshape(3, 3)
+        ang = np.array(ang)
+        lin = np.array(lin) + np.cross(ang, -rot @ self._base_com_offset)
+        return rot.T @ lin, rot.T @ ang
+
+    def body_pose(self, body: int) -> Tuple[np.ndarray, np.ndarray]:
+        pos, quat = self.client.getBasePositionAndOrientation(body)
+        return np.array(pos), np.array(quat)
+
+    def link_pose(self, link_name: str) -> Tuple[np.ndarray, np.ndarray]:
+        """World pose of a robot link frame (URDF link origin)."""
+        if link_name == "base_link":
+            return self.base_pose()
+        st = self.client.getLinkState(self.robot_id, self.link_index[link_name],
+                                      computeForwardKinematics=1)
+        return np.array(st[4]), np.array(st[5])
+
+    # ------------------------------------------------------------------ sensors
+    def lidar(self) -> np.ndarray:
+        """36 ranges (m), counter-clockwise from lidar_link's +x; +inf where nothing is hit."""
+        cfg, g = self.cfg.lidar, self.geometry
+        pos, quat = self.link_pose(rm.LIDAR_LINK)
+        rot = np.array(self.client.getMatrixFromQuaternion(quat)).reshape(3, 3)
+        ang = np.arange(cfg.beams) * (2 * math.pi / cfg.beams)
+        dirs = np.stack([np.cos(ang), np.sin(ang), np.zeros_like(ang)], axis=1) @ rot.T
+        start = pos + dirs * g.lidar_min_range
+        end = pos + dirs * cfg.range_max
+        hits = self.client.rayTestBatch(start.tolist(), end.tolist())
+        span = cfg.range_max - g.lidar_min_range
+        ranges = np.array([g.lidar_min_range + h[2] * span if h[0] >= 0 else np.inf for h in hits])
+        valid = np.isfinite(ranges)
+        ranges[valid] += self.rng.normal(0.0, cfg.noise, int(valid.sum()))
+        ranges[valid] = np.clip(ranges[valid], g.lidar_min_range, cfg.range_max)
+        return ranges
+
+    def camera(self) -> CameraFrame:
+        cfg = self.cfg.camera
+        pos, quat = self.link_pose(rm.CAMERA_LINK)
+        rot = np.array(self.client.getMatrixFromQuaternion(quat)).reshape(3, 3)
+        forward, up = rot[:, 0], rot[:, 2]
+        view = self.client.computeViewMatrix(pos.tolist(), (pos + forward).tolist(), up.tolist())
+        proj = self.client.computeProjectionMatrixFOV(cfg.fov_deg, cfg.width / cfg.height,
+                                                      cfg.near, cfg.far)
+        _, _, rgba, depth_buf, _ = self.client.getCameraImage(
+            cfg.width, cfg.height, view, proj, renderer=pybullet.ER_TINY_RENDERER,
+            flags=pybullet.ER_NO_SEGMENTATION_MASK)
+        rgb = np.asarray(rgba, dtype=np.uint8).reshape(cfg.height, cfg.width, 4)[:, :, :3]
+        buf = np.asarray(depth_buf, dtype=np.float64).reshape(cfg.height, cfg.width)
+        noisy = np.clip(buf + self.rng.normal(0.0, cfg.depth_buffer_noise, buf.shape), 0.0, 1.0)
+        noisy[buf >= 1.0] = 1.0  # nothing hit stays nothing hit
+        return CameraFrame(np.ascontiguousarray(rgb), linearize_depth(noisy, cfg.near, cfg.far))
+
+    def imu(self) -> ImuReading:
+        """Gyro and accelerometer in imu_link; acceleration averaged since the last call."""
+        st = self.client.getLinkState(self.robot_id, self.imu_link, computeLinkVelocity=1,
+                                      computeForwardKinematics=1)
+        rot = np.array(self.client.getMatrixFromQuaternion(st[5])).reshape(3, 3)
+        vel, ang = np.array(st[6]), np.array(st[7])
+        now = self.time
+        if self._imu_prev_velocity is None or now <= self._imu_prev_time:
+            accel_world = np.zeros(3)
+        else:
+            accel_world = (vel - self._imu_prev_velocity) / (now - self._imu_prev_time)
+        self._imu_prev_velocity, self._imu_prev_time = vel, now
+        specific = accel_world + np.array([0.0, 0.0, GRAVITY])
+        n = self.cfg.noise
+        return ImuReading(rot.T @ ang + self.rng.normal(0.0, n.gyro, 3),
+                          rot.T @ specific + self.rng.normal(0.0, n.accel, 3))
+
+    def joint_states(self) -> JointReading:
+        states = self.client.getJointStates(self.robot_id, self.actuated_ids)
+        pos = np.array([s[0] for s in states])
+        vel = np.array([s[1] for s in states])
+        eff = np.array([s[3] for s in states])
+        n = self.cfg.noise
+        pos = pos + self.rng.normal(0.0, n.joint_position, pos.shape)
+        vel = vel + self.rng.normal(0.0, n.joint_velocity, vel.shape)
+        return JointReading(list(self.actuated), pos, vel, eff)
+
+    def true_joint_positions(self, names: Sequence[str]) -> np.ndarray:
+        return np.array([self.client.getJointState(self.robot_id, self.joint_index[n])[0]
+                         for n in names])
+
+    def gripper_contacts(self, body: Optional[int] = None) -> Dict[int, float]:
+        """Normal force (N) summed per gripper link touching anything outside the robot."""
+        forces: Dict[int, float] = {}
+        kwargs = {"bodyB": body} if body is not None else {}
+        for cp in self.client.getContactPoints(bodyA=self.robot_id, **kwargs):
+            if cp[2] == self.robot_id or cp[3] not in self.gripper_link_ids:
+                continue
+            forces[cp[3]] = forces.get(cp[3], 0.0) + cp[9]
+        return forces
+
+    def touch(self, threshold: float = 0.05) -> bool:
+        return any(f > threshold for f in self.gripper_contacts().values())
+
+    def close(self) -> None:
+        try:
+            self.client.disconnect()
+        except pybullet.error:
+            pass

@@ -1,0 +1,48 @@
+"""Taking part in the bridge's lockstep from any node (DESIGN.md section 5).
+
+A participant subscribes to /clock (reliable, every instant). For each instant it first
+lets the executor deliver every message stamped with that instant, then calls
+``on_instant(stamp_ns)`` (where the node publishes its outputs), then acks on
+/lockstep/ack with a std_msgs/Header carrying the stamp and the node name. The
+deferral goes through a guard condition: rclpy's executor serves ready subscriptions
+before guard conditions, and the bridge publishes an instant's sensors before its
+/clock, so by the time the guard runs the instant's inputs have been handled.
+"""
+from __future__ import annotations
+
+from typing import Callable, Optional
+
+from builtin_interfaces.msg import Time
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import Header
+
+CLOCK_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+ACK_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+
+
+class LockstepParticipant:
+    def __init__(self, node: Node, on_instant: Optional[Callable[[int], None]] = None,
+                 name: Optional[str] = None) -> None:
+        self._node = node
+        self._name = name or node.get_name()
+        self._on_instant = on_instant
+        self._pending: list[Time] = []
+        self._ack_pub = node.create_publisher(Header, "/lockstep/ack", ACK_QOS)
+        self._guard = node.create_guard_condition(self._finish)
+        node.create_subscription(Clock, "/clock", self._on_clock, CLOCK_QOS)
+        self.last_stamp_ns = -1
+
+    def _on_clock(self, msg: Clock) -> None:
+        self._pending.append(msg.clock)
+        self._guard.trigger()
+
+    def _finish(self) -> None:
+        while self._pending:
+            stamp = self._pending.pop(0)
+            ns = stamp.sec * 1_000_000_000 + stamp.nanosec
+            self.last_stamp_ns = ns
+            if self._on_instant is not None:
+                self._on_instant(ns)
+            self._ack_pub.publish(Header(stamp=stamp, frame_id=self._name))

@@ -1,0 +1,457 @@
+"""sim_bridge_node: owns the PyBullet world and is the robot's hardware on ROS 2.
+
+Publishes /clock, camera, /scan, /imu, /joint_states, /gripper/touch, the robot
+description, the semantic map, ground truth (evaluation only), /viz/transforms and
+/diagnostics; takes /cmd_vel, /arm_controller/joint_trajectory and
+/gripper_controller/command; serves /sim/reset. See DESIGN.md sections 4-5.
+
+The node is a thin edge: world, robot and sensors live in ``sim_bridge.core``.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from typing import Dict, List, Optional
+
+import numpy as np
+import rclpy
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import PoseStamped, TransformStamped, TwistStamped
+from nav_msgs.msg import Odometry
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy,
+                       qos_profile_sensor_data)
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import CameraInfo, Image, Imu, JointState, LaserScan
+from std_msgs.msg import Bool, Float64, Header, String
+from std_srvs.srv import Trigger
+from trajectory_msgs.msg import JointTrajectory
+
+from .core import robot_model as rm
+from .core.commands import CommandError, Trajectory, check_opening, check_twist, parse_trajectory
+from .core.lockstep import AckBarrier, control_instant_step, rate_divisor
+from .core.sim import (CameraConfig, LidarConfig, NoiseConfig, SimConfig, Simulation,
+                       camera_intrinsics)
+from .core.world_gen import Pose2D, generate_world
+from .params import declare_parameters
+
+DESCRIPTIONS = {
+    "seed": "World seed: table pose, target spot, cubes and all sensor noise derive from it.",
+    "mode": "'lockstep' (wait for every participant each control instant) or 'realtime'.",
+    "lockstep_participants": "Node names that must ack each instant on /lockstep/ack.",
+    "lockstep_timeout_s": "Wall seconds to wait for a participant's ack before failing loudly.",
+    "duration_s": "Sim seconds to run, then exit cleanly; 0 runs until shutdown.",
+    "realtime_factor": "In realtime mode, sim seconds per wall second.",
+    "control_rate_hz": "Control instants per sim second; sensor rates must divide it.",
+    "camera_rate_hz": "Color + depth image rate (Hz).",
+    "scan_rate_hz": "LaserScan rate (Hz).",
+    "imu_rate_hz": "Imu rate (Hz).",
+    "joint_states_rate_hz": "JointState rate (Hz).",
+    "touch_rate_hz": "/gripper/touch rate (Hz).",
+    "ground_truth_rate_hz": "/ground_truth/odom rate (Hz), evaluation only.",
+    "target_pose_rate_hz": "/ground_truth/target_pose rate (Hz), evaluation only.",
+    "diagnostics_rate_hz": "/diagnostics (joint effort vs limit) rate (Hz).",
+    "cmd_vel_timeout_s": "Base stops when no /cmd_vel arrived for this many sim seconds.",
+    "grip_force": "Maximum squeezing force per finger (N), capped at the finger effort limit.",
+    "wheel_lateral_friction_scale": "Wheel friction along the axle relative to rolling (tyre scrub).",
+    "wheel_separation_multiplier": "Effective track / geometric track for cmd_vel -> wheel rates.",
+    "camera_near": "Depth buffer near plane (m).",
+    "camera_far": "Depth buffer far plane (m); beyond it depth is +inf.",
+    "depth_buffer_noise": "Gaussian std dev added to the normalised depth buffer.",
+    "lidar_noise": "Gaussian std dev of LiDAR ranges (m).",
+    "gyro_noise": "Gaussian std dev of the gyro (rad/s).",
+    "accel_noise": "Gaussian std dev of the accelerometer (m/s^2).",
+    "joint_position_noise": "Gaussian std dev of joint positions (rad or m).",
+    "joint_velocity_noise": "Gaussian std dev of joint velocities (rad/s or m/s).",
+    "spawn_x": "Robot spawn x in map (m); tests may move it, missions keep 0.",
+    "spawn_y": "Robot spawn y in map (m).",
+    "spawn_yaw": "Robot spawn heading in map (rad).",
+    "initial_arm": "Start positions of lift_joint and the five arm joints (stowed).",
+    "initial_map_path": "Where the semantic map of each world is written (initial_map.json).",
+    "error_throttle_s": "Minimum wall seconds between repeats of the same input error.",
+}
+
+RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                      history=HistoryPolicy.KEEP_LAST)
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+ACK_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+
+SENSOR_TOPICS = ("camera", "scan", "imu", "joint_states", "touch", "ground_truth", "target_pose",
+                 "diagnostics")
+
+
+class LockstepTimeout(RuntimeError):
+    """A lockstep participant did not ack in time."""
+
+
+def stamp_of(ns: int) -> Time:
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def quat_msg(msg, q) -> None:
+    msg.x, msg.y, msg.z, msg.w = (float(v) for v in q)
+
+
+class SimBridgeNode(Node):
+    """Steps the physics, publishes the sensors, applies the commands."""
+
+    def __init__(self) -> None:
+        super().__init__("sim_bridge")
+        p = declare_parameters(self, "sim_bridge", "sim_bridge.yaml", DESCRIPTIONS)
+        self.p = p
+        if p["mode"] not in ("lockstep", "realtime"):
+            raise ValueError(f"mode must be 'lockstep' or 'realtime', not {p['mode']!r}")
+        self.control_hz = int(p["control_rate_hz"])
+        self.every = {name: rate_divisor(self.control_hz, p[f"{name}_rate_hz"])
+                      for name in SENSOR_TOPICS}
+        cfg = SimConfig(
+            camera=CameraConfig(near=p["camera_near"], far=p["camera_far"],
+                                depth_buffer_noise=p["depth_buffer_noise"]),
+            lidar=LidarConfig(noise=p["lidar_noise"]),
+            noise=NoiseConfig(gyro=p["gyro_noise"], accel=p["accel_noise"],
+                              joint_position=p["joint_position_noise"],
+                              joint_velocity=p["joint_velocity_noise"]),
+            grip_force=p["grip_force"],
+            wheel_separation_multiplier=p["wheel_separation_multiplier"],
+            wheel_lateral_friction_scale=p["wheel_lateral_friction_scale"])
+        self.sim = Simulation(cfg)
+        self.physics_hz = int(cfg.physics.rate_hz)
+        if len(p["initial_arm"]) != len(rm.TRAJECTORY_JOINTS):
+            raise ValueError(f"initial_arm needs {len(rm.TRAJECTORY_JOINTS)} values "
+                             f"({', '.join(rm.TRAJECTORY_JOINTS)})")
+        self.barrier = AckBarrier.of(p["lockstep_participants"])
+        self._last_error: Dict[str, float] = {}
+        self._make_interfaces()
+        self._reset_world(int(p["seed"]))
+
+    # ------------------------------------------------------------------ wiring
+    def _make_interfaces(self) -> None:
+        pub = self.create_publisher
+        self.pub_clock = pub(Clock, "/clock", RELIABLE)
+        self.pub_rgb = pub(Image, "/camera/color/image_raw", RELIABLE)
+        self.pub_depth = pub(Image, "/camera/depth/image_raw", RELIABLE)
+        self.pub_rgb_info = pub(CameraInfo, "/camera/color/camera_info", RELIABLE)
+        self.pub_depth_info = pub(CameraInfo, "/camera/depth/camera_info", RELIABLE)
+        self.pub_scan = pub(LaserScan, "/scan", RELIABLE)
+        self.pub_imu = pub(Imu, "/imu", RELIABLE)
+        self.pub_joints = pub(JointState, "/joint_states", RELIABLE)
+        self.pub_touch = pub(Bool, "/gripper/touch", RELIABLE)
+        self.pub_description = pub(String, "/robot_description", LATCHED)
+        self.pub_map = pub(String, "/semantic_map", LATCHED)
+        self.pub_gt_odom = pub(Odometry, "/ground_truth/odom", RELIABLE)
+        self.pub_gt_target = pub(PoseStamped, "/ground_truth/target_pose", RELIABLE)
+        self.pub_tf = pub(TransformStamped, "/viz/transforms", RELIABLE)
+        self.pub_diag = pub(DiagnosticArray, "/diagnostics", RELIABLE)
+        # commands first: the executor serves subscriptions in creation order, so a command
+        # that arrives with a lockstep ack is applied before the ack completes the instant
+        self.create_subscription(TwistStamped, "/cmd_vel", self._on_cmd_vel, COMMAND_QOS)
+        self.create_subscription(JointTrajectory, "/arm_controller/joint_trajectory",
+                                 self._on_trajectory, COMMAND_QOS)
+        self.create_subscription(Float64, "/gripper_controller/command", self._on_gripper,
+                                 COMMAND_QOS)
+        self.create_subscription(Header, "/lockstep/ack", self._on_ack, ACK_QOS)
+        self.create_service(Trigger, "/sim/reset", self._on_reset)
+
+    def _reset_world(self, seed: int) -> None:
+        p = self.p
+        spec = generate_world(seed)
+        arm = dict(zip(rm.TRAJECTORY_JOINTS, (float(v) for v in p["initial_arm"])))
+        self.sim.build(spec, Pose2D(p["spawn_x"], p["spawn_y"], p["spawn_yaw"]), arm)
+        self.instant = 0
+        self.trajectory: Optional[Trajectory] = None
+        self.trajectory_start_ns = 0
+        self.trajectory_from: Dict[str, float] = {}
+        self.last_cmd_ns: Optional[int] = None
+        self.cmd = (0.0, 0.0)
+        self.effort_peak_total = {n: 0.0 for n in self.sim.actuated}
+        path = p["initial_map_path"]
+        if path:
+            os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+            with open(path, "w", encoding="utf-8") as fh:
+                fh.write(spec.semantic_map_json())
+        self.pub_map.publish(String(data=json.dumps(spec.semantic_map(), sort_keys=True)))
+        self.pub_description.publish(String(data=self.sim.urdf_text))
+        self.get_logger().info(
+            f"world seed {seed}: table at ({spec.table.x:.2f}, {spec.table.y:.2f}, "
+            f"yaw {spec.table.yaw:.2f}), {len(spec.cubes)} cubes, layout attempt {spec.attempts}; "
+            f"mode {p['mode']}, participants {sorted(self.barrier.participants) or 'none'}")
+        self._publish_static_frames()
+
+    # ------------------------------------------------------------------ loop
+    @property
+    def now_ns(self) -> int:
+        return self.sim.step_count * 1_000_000_000 // self.physics_hz
+
+    def advance(self) -> None:
+        """Apply commands, step physics to the next control instant, publish what is due."""
+        self._apply_commands()
+        self.instant += 1
+        target_step = control_instant_step(self.instant, self.physics_hz, self.control_hz)
+        self.sim.step(target_step - self.sim.step_count)
+        self._publish_sensors()
+        self.pub_clock.publish(Clock(clock=stamp_of(self.now_ns)))
+        self.barrier.open(self.now_ns)
+
+    def wait_for_participants(self, executor: SingleThreadedExecutor) -> None:
+        deadline = time.monotonic() + self.p["lockstep_timeout_s"]
+        while not self.barrier.complete:
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                raise LockstepTimeout(
+                    f"lockstep: no ack for t={self.now_ns / 1e9:.3f} s from "
+                    f"{sorted(self.barrier.missing())} within {self.p['lockstep_timeout_s']} s")
+            executor.spin_once(timeout_sec=min(remaining, 0.1))
+
+    @property
+    def finished(self) -> bool:
+        d = self.p["duration_s"]
+        return d > 0 and self.now_ns >= int(d * 1e9)
+
+    # ------------------------------------------------------------------ commands
+    def _throttled_error(self, key: str, text: str) -> None:
+        now = time.monotonic()
+        if now - self._last_error.get(key, -1e9) >= self.p["error_throttle_s"]:
+            self._last_error[key] = now
+            self.get_logger().error(text)
+
+    def _on_cmd_vel(self, msg: TwistStamped) -> None:
+        try:
+            v, w = check_twist(msg.twist.linear.x, msg.twist.angular.z)
+        except CommandError as exc:
+            self._throttled_error("cmd_vel", f"/cmd_vel rejected: {exc}")
+            return
+        self.cmd = (v, w)
+        self.last_cmd_ns = self.now_ns
+
+    def _on_trajectory(self, msg: JointTrajectory) -> None:
+        points = [(list(pt.positions), pt.time_from_start.sec + pt.time_from_start.nanosec * 1e-9)
+                  for pt in msg.points]
+        limits = {n: self.sim.limits[n] for n in rm.TRAJECTORY_JOINTS}
+        try:
+            traj = parse_trajectory(msg.joint_names, points, limits)
+        except CommandError as exc:
+            self._throttled_error("trajectory", f"/arm_controller/joint_trajectory rejected: {exc}")
+            return
+        self.trajectory = traj
+        self.trajectory_start_ns = self.now_ns
+        self.trajectory_from = dict(self.sim.arm_targets)
+
+    def _on_gripper(self, msg: Float64) -> None:
+        try:
+            opening = check_opening(msg.data, self.sim.geometry.opening_range)
+        except CommandError as exc:
+            self._throttled_error("gripper", f"/gripper_controller/command rejected: {exc}")
+            return
+        self.sim.set_gripper_opening(opening)
+
+    def _on_ack(self, msg: Header) -> None:
+        ns = msg.stamp.sec * 1_000_000_000 + msg.stamp.nanosec
+        self.barrier.ack(msg.frame_id, ns)
+
+    def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        seed = int(self.get_parameter("seed").value)
+        try:
+            self._reset_world(seed)
+        except RuntimeError as exc:
+            response.success, response.message = False, str(exc)
+            return response
+        response.success, response.message = True, f"world rebuilt for seed {seed}"
+        return response
+
+    def _apply_commands(self) -> None:
+        timeout_ns = int(self.p["cmd_vel_timeout_s"] * 1e9)
+        if self.last_cmd_ns is not None and self.now_ns - self.last_cmd_ns <= timeout_ns:
+            self.sim.set_base_velocity(*self.cmd)
+        else:
+            self.sim.set_base_velocity(0.0, 0.0)
+        if self.trajectory is not None:
+            t = (self.now_ns - self.trajectory_start_ns) / 1e9
+            self.sim.set_arm_targets(self.trajectory.sample(t, self.trajectory_from))
+            if t >= self.trajectory.duration:
+                self.trajectory = None
+
+    # ------------------------------------------------------------------ publishing
+    def _header(self, frame: str) -> Header:
+        return Header(stamp=stamp_of(self.now_ns), frame_id=frame)
+
+    def _due(self, name: str) -> bool:
+        return self.instant % self.every[name] == 0
+
+    def _publish_sensors(self) -> None:
+        if self._due("imu"):
+            self._publish_imu()
+        if self._due("joint_states"):
+            self._publish_joints()
+        if self._due("scan"):
+            self._publish_scan()
+        if self._due("camera"):
+            self._publish_camera()
+        if self._due("touch"):
+            self.pub_touch.publish(Bool(data=self.sim.touch()))
+        if self._due("ground_truth"):
+            self._publish_ground_truth()
+        if self._due("target_pose"):
+            self._publish_target()
+        if self._due("diagnostics"):
+            self._publish_diagnostics()
+
+    def _publish_imu(self) -> None:
+        r = self.sim.imu()
+        msg = Imu(header=self._header(rm.IMU_LINK))
+        msg.orientation_covariance[0] = -1.0  # no orientation estimate (REP 145)
+        msg.angular_velocity.x, msg.angular_velocity.y, msg.angular_velocity.z = \
+            (float(v) for v in r.angular_velocity)
+        msg.linear_acceleration.x, msg.linear_acceleration.y, msg.linear_acceleration.z = \
+            (float(v) for v in r.linear_acceleration)
+        n = self.sim.cfg.noise
+        for i in (0, 4, 8):
+            msg.angular_velocity_covariance[i] = n.gyro ** 2
+            msg.linear_acceleration_covariance[i] = n.accel ** 2
+        self.pub_imu.publish(msg)
+
+    def _publish_joints(self) -> None:
+        r = self.sim.joint_states()
+        self.pub_joints.publish(JointState(header=self._header(""), name=r.names,
+                                           position=r.position.tolist(),
+                                           velocity=r.velocity.tolist(),
+                                           effort=r.effort.tolist()))
+
+    def _publish_scan(self) -> None:
+        cfg = self.sim.cfg.lidar
+        ranges = self.sim.lidar()
+        inc = 2 * math.pi / cfg.beams
+        self.pub_scan.publish(LaserScan(
+            header=self._header(rm.LIDAR_LINK), angle_min=0.0,
+            angle_max=float(inc * (cfg.beams - 1)), angle_increment=float(inc), time_increment=0.0,
+            scan_time=1.0 / self.p["scan_rate_hz"], range_min=float(self.sim.geometry.lidar_min_range),
+            range_max=float(cfg.range_max), ranges=ranges.astype(np.float32).tolist()))
+
+    def _camera_info(self, header: Header) -> CameraInfo:
+        cfg = self.sim.cfg.camera
+        fx, fy, cx, cy = camera_intrinsics(cfg)
+        return CameraInfo(header=header, width=cfg.width, height=cfg.height,
+                          distortion_model="plumb_bob", d=[0.0] * 5,
+                          k=[fx, 0.0, cx, 0.0, fy, cy, 0.0, 0.0, 1.0],
+                          r=[1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+                          p=[fx, 0.0, cx, 0.0, 0.0, fy, cy, 0.0, 0.0, 0.0, 1.0, 0.0])
+
+    def _publish_camera(self) -> None:
+        frame = self.sim.camera()
+        header = self._header(rm.CAMERA_OPTICAL_FRAME)
+        h, w = frame.depth.shape
+        self.pub_rgb.publish(Image(header=header, height=h, width=w, encoding="rgb8",
+                                   is_bigendian=0, step=3 * w, data=frame.rgb.tobytes()))
+        self.pub_depth.publish(Image(header=header, height=h, width=w, encoding="32FC1",
+                                     is_bigendian=0, step=4 * w,
+                                     data=frame.depth.astype("<f4").tobytes()))
+        info = self._camera_info(header)
+        self.pub_rgb_info.publish(info)
+        self.pub_depth_info.publish(info)
+
+    def _publish_ground_truth(self) -> None:
+        pos, quat = self.sim.base_pose()
+        lin, ang = self.sim.base_twist()
+        msg = Odometry(header=self._header("map"), child_frame_id="base_link")
+        msg.pose.pose.position.x, msg.pose.pose.position.y, msg.pose.pose.position.z = \
+            (float(v) for v in pos)
+        quat_msg(msg.pose.pose.orientation, quat)
+        msg.twist.twist.linear.x, msg.twist.twist.linear.y, msg.twist.twist.linear.z = \
+            (float(v) for v in lin)
+        msg.twist.twist.angular.x, msg.twist.twist.angular.y, msg.twist.twist.angular.z = \
+            (float(v) for v in ang)
+        self.pub_gt_odom.publish(msg)
+
+    def _publish_target(self) -> None:
+        pos, quat = self.sim.body_pose(self.sim.target_id)
+        msg = PoseStamped(header=self._header("map"))
+        msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(v) for v in pos)
+        quat_msg(msg.pose.orientation, quat)
+        self.pub_gt_target.publish(msg)
+
+    def _publish_diagnostics(self) -> None:
+        window = self.sim.reset_effort_peaks()
+        for n, v in window.items():
+            self.effort_peak_total[n] = max(self.effort_peak_total[n], v)
+        worst = max(window, key=window.get)
+        violated = [n for n, v in window.items() if v > 1.0 + 1e-6]
+        level = DiagnosticStatus.ERROR if violated else (
+            DiagnosticStatus.WARN if window[worst] >= 0.999 else DiagnosticStatus.OK)
+        text = (f"effort limit exceeded by {violated}" if violated else
+                f"peak effort {window[worst]:.0%} of limit ({worst})")
+        values = [KeyValue(key=f"{n}.peak_ratio", value=f"{window[n]:.4f}") for n in window]
+        values += [KeyValue(key=f"{n}.peak_ratio_total", value=f"{self.effort_peak_total[n]:.4f}")
+                   for n in window]
+        status = DiagnosticStatus(level=level, name="sim_bridge: joint effort",
+                                  hardware_id="navgrasp_robot", message=text, values=values)
+        self.pub_diag.publish(DiagnosticArray(header=self._header(""), status=[status]))
+
+    def _publish_static_frames(self) -> None:
+        """Fixed sensor frames relative to their parents, from the robot model."""
+        g = self.sim.geometry
+        frames = [("base_link", rm.LIDAR_LINK, (0, 0, g.lidar_height), (0, 0, 0, 1)),
+                  ("base_link", rm.IMU_LINK, g.imu_xyz, (0, 0, 0, 1)),
+                  ("base_link", rm.CAMERA_LINK, g.camera_xyz,
+                   (0, math.sin(g.camera_pitch / 2), 0, math.cos(g.camera_pitch / 2))),
+                  (rm.CAMERA_LINK, rm.CAMERA_OPTICAL_FRAME, (0, 0, 0), (-0.5, 0.5, -0.5, 0.5))]
+        for parent, child, xyz, q in frames:
+            msg = TransformStamped(header=self._header(parent), child_frame_id=child)
+            msg.transform.translation.x, msg.transform.translation.y, msg.transform.translation.z = \
+                (float(v) for v in xyz)
+            quat_msg(msg.transform.rotation, q)
+            self.pub_tf.publish(msg)
+
+
+def run(node: SimBridgeNode, executor: SingleThreadedExecutor) -> None:
+    """The main loop (not a callback): advance, then wait for acks or the wall clock."""
+    lockstep = node.p["mode"] == "lockstep"
+    period = 1.0 / (node.control_hz * node.p["realtime_factor"])
+    next_wall = time.monotonic()
+    while rclpy.ok() and not node.finished:
+        node.advance()
+        if lockstep:
+            node.wait_for_participants(executor)
+            executor.spin_once(timeout_sec=0.0)
+        else:
+            next_wall += period
+            while True:
+                remaining = next_wall - time.monotonic()
+                if remaining <= 0:
+                    break
+                executor.spin_once(timeout_sec=remaining)
+            if time.monotonic() - next_wall > 1.0:  # far behind: don't try to catch up
+                next_wall = time.monotonic()
+
+
+def main(args: Optional[List[str]] = None) -> None:
+    rclpy.init(args=args)
+    node = None
+    code = 0
+    try:
+        node = SimBridgeNode()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        run(node, executor)
+        node.get_logger().info(f"finished at t={node.now_ns / 1e9:.2f} s sim time")
+    except LockstepTimeout as exc:
+        if node is not None:
+            node.get_logger().fatal(str(exc))
+        code = 3
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.sim.close()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    if code:
+        raise SystemExit(code)
+
+
+if __name__ == "__main__":
+    main()
