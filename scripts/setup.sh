@@ -33,6 +33,13 @@ req_hash="$(sha256sum requirements.txt | cut -c1-16)"
 if [ "$(cat "$VENV/.requirements.sha" 2>/dev/null)" != "$req_hash" ]; then
   log "installing requirements.txt (first time: several minutes, pybullet compiles)"
   "$VENV/bin/python" -m pip install -q --upgrade pip
+  # pybullet only returns camera images as numpy arrays (about 6 ms a frame faster than
+  # tuples) when numpy is importable while it compiles: build it without isolation.
+  pin() { grep -iE "^$1==" requirements.txt; }
+  "$VENV/bin/python" -m pip install -q "$(pin numpy)" "$(pin setuptools)"
+  if ! "$VENV/bin/python" -c 'import pybullet, sys; sys.exit(0 if pybullet.isNumpyEnabled() else 1)' 2>/dev/null; then
+    "$VENV/bin/python" -m pip install -q --no-build-isolation --no-cache-dir --force-reinstall --no-deps "$(pin pybullet)"
+  fi
   "$VENV/bin/python" -m pip install -q -r requirements.txt
   echo "$req_hash" > "$VENV/.requirements.sha"
 else

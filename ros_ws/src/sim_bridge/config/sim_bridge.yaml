@@ -32,6 +32,6 @@ sim_bridge:
     spawn_x: 0.0
     spawn_y: 0.0
     spawn_yaw: 0.0
-    initial_arm: [0.05, 0.0, -1.5, 2.6, 0.0, 0.0]
+    initial_arm: [0.10, 0.0, -1.5, 2.5, 0.0, 0.0]
     initial_map_path: initial_map.json
     error_throttle_s: 1.0

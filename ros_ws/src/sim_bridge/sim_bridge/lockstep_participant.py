@@ -22,6 +22,10 @@ CLOCK_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 ACK_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 
 
+def _ns(t: Time) -> int:
+    return t.sec * 1_000_000_000 + t.nanosec
+
+
 class LockstepParticipant:
     def __init__(self, node: Node, on_instant: Optional[Callable[[int], None]] = None,
                  name: Optional[str] = None) -> None:
@@ -35,13 +39,20 @@ class LockstepParticipant:
         self.last_stamp_ns = -1
 
     def _on_clock(self, msg: Clock) -> None:
+        ns = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
+        if any(_ns(t) == ns for t in self._pending):
+            return  # a re-sent instant still waiting to be handled: it will be acked then
+        if ns == self.last_stamp_ns:
+            # the bridge re-sent an instant it has no ack for yet: ack again, do not redo it
+            self._ack_pub.publish(Header(stamp=msg.clock, frame_id=self._name))
+            return
         self._pending.append(msg.clock)
         self._guard.trigger()
 
     def _finish(self) -> None:
         while self._pending:
             stamp = self._pending.pop(0)
-            ns = stamp.sec * 1_000_000_000 + stamp.nanosec
+            ns = _ns(stamp)
             self.last_stamp_ns = ns
             if self._on_instant is not None:
                 self._on_instant(ns)

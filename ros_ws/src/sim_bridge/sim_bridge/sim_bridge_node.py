@@ -82,6 +82,8 @@ LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
 ACK_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
+CLOCK_RESEND_S = 0.5  # wall s without all acks before /clock is published again
+
 SENSOR_TOPICS = ("camera", "scan", "imu", "joint_states", "touch", "ground_truth", "target_pose",
                  "diagnostics")
 
@@ -198,15 +200,35 @@ class SimBridgeNode(Node):
         self.pub_clock.publish(Clock(clock=stamp_of(self.now_ns)))
         self.barrier.open(self.now_ns)
 
-    def wait_for_participants(self, executor: SingleThreadedExecutor) -> None:
+    def wait_for_discovery(self, executor: SingleThreadedExecutor) -> None:
+        """Before the first instant: every participant publishes acks and hears /clock."""
+        names = set(self.barrier.participants)
         deadline = time.monotonic() + self.p["lockstep_timeout_s"]
+        while names:
+            ackers = {i.node_name for i in self.get_publishers_info_by_topic("/lockstep/ack")}
+            if names <= ackers and self.pub_clock.get_subscription_count() >= len(names):
+                self.get_logger().info(f"lockstep participants present: {sorted(names)}")
+                return
+            if time.monotonic() > deadline:
+                raise LockstepTimeout(f"lockstep: participants {sorted(names - ackers)} not "
+                                      f"discovered within {self.p['lockstep_timeout_s']} s")
+            executor.spin_once(timeout_sec=0.05)
+
+    def wait_for_participants(self, executor: SingleThreadedExecutor) -> None:
+        """Spin until every participant acked this instant; /clock is re-sent now and then
+        so that a sample lost to a late match cannot stall the graph."""
+        start = time.monotonic()
+        resend = start + CLOCK_RESEND_S
         while not self.barrier.complete:
-            remaining = deadline - time.monotonic()
-            if remaining <= 0:
+            now = time.monotonic()
+            if now - start > self.p["lockstep_timeout_s"]:
                 raise LockstepTimeout(
                     f"lockstep: no ack for t={self.now_ns / 1e9:.3f} s from "
                     f"{sorted(self.barrier.missing())} within {self.p['lockstep_timeout_s']} s")
-            executor.spin_once(timeout_sec=min(remaining, 0.1))
+            if now > resend:
+                self.pub_clock.publish(Clock(clock=stamp_of(self.now_ns)))
+                resend = now + CLOCK_RESEND_S
+            executor.spin_once(timeout_sec=0.02)
 
     @property
     def finished(self) -> bool:
@@ -411,6 +433,8 @@ def run(node: SimBridgeNode, executor: SingleThreadedExecutor) -> None:
     """The main loop (not a callback): advance, then wait for acks or the wall clock."""
     lockstep = node.p["mode"] == "lockstep"
     period = 1.0 / (node.control_hz * node.p["realtime_factor"])
+    if lockstep:
+        node.wait_for_discovery(executor)
     next_wall = time.monotonic()
     while rclpy.ok() and not node.finished:
         node.advance()

@@ -4,7 +4,7 @@ Pure numpy. ``generate_world(seed)`` returns a :class:`WorldSpec`; the same seed
 the same world on every machine. A layout is accepted only when a collision-free route
 for the robot's footprint exists from the spawn pose to the approach pose beside the
 table's long edge nearest the target (checked on an occupancy grid, see
-:func:`route_exists`); otherwise it is resampled.
+:func:`solvable`); otherwise it is resampled.
 """
 from __future__ import annotations
 
@@ -40,7 +40,8 @@ CUBE_COLORS = (  # name, rgba; order fixed by the contract
 CLEARANCE = 0.2  # m, between cubes, and between cubes and the table
 ROBOT_RADIUS = 0.36  # m, circumscribed footprint radius (0.5 x 0.5 with wheels)
 SPAWN_CLEARANCE = 0.3  # m, free ring around the spawn footprint
-APPROACH_STANDOFF = 0.30  # m, base centre distance beyond base half length from the edge
+APPROACH_GAP = 0.08  # m, least gap between the base's front and the table edge when grasping
+GRASP_REACH = 0.60  # m, preferred base-centre-to-target distance (arm comfortably bent)
 ROBOT_HALF_LENGTH = 0.25  # m
 GRID_RESOLUTION = 0.05  # m
 ROUTE_MARGIN = 0.05  # m, extra inflation of obstacles for the route check
@@ -122,15 +123,28 @@ def world_to_table(table: Pose2D, x: float, y: float) -> Tuple[float, float]:
 
 
 def approach_pose(table: Pose2D, target_offset: Tuple[float, float],
-                  standoff: float = APPROACH_STANDOFF) -> Pose2D:
-    """Base pose beside the long edge nearest the target, facing the table.
+                  gap: float = APPROACH_GAP) -> Pose2D:
+    """Base pose beside the long edge nearest the target, facing the table, level with it.
 
-    The base centre sits ``standoff + ROBOT_HALF_LENGTH`` from the edge, level with the
-    target along the edge.
+    The base centre is ``GRASP_REACH`` from the target, but never closer to the edge than
+    ``gap`` in front of the base (targets deep on the table are reached with a straighter arm).
     """
+    edge_to_target = TABLE_SIZE[1] / 2 - abs(target_offset[1])
+    return _pose_beside_edge(table, target_offset,
+                             max(gap + ROBOT_HALF_LENGTH, GRASP_REACH - edge_to_target))
+
+
+def staging_pose(table: Pose2D, target_offset: Tuple[float, float]) -> Pose2D:
+    """Where the free-space route ends: straight back from the approach pose, far enough
+    from the table that the robot's turning circle clears it. The last leg is a straight
+    drive forward to :func:`approach_pose`."""
+    return _pose_beside_edge(table, target_offset, ROBOT_RADIUS + ROUTE_MARGIN + GRID_RESOLUTION)
+
+
+def _pose_beside_edge(table: Pose2D, target_offset: Tuple[float, float], distance: float) -> Pose2D:
     dx, dy = target_offset
     side = 1.0 if dy >= 0 else -1.0
-    dist = TABLE_SIZE[1] / 2 + standoff + ROBOT_HALF_LENGTH
+    dist = TABLE_SIZE[1] / 2 + distance
     x, y = table_to_world(table, dx, side * dist)
     yaw = math.atan2(math.sin(table.yaw - side * math.pi / 2), math.cos(table.yaw - side * math.pi / 2))
     return Pose2D(x, y, yaw)
@@ -195,8 +209,24 @@ def find_route(spec: WorldSpec, start=(0.0, 0.0), goal: Optional[Pose2D] = None,
     return None
 
 
-def route_exists(spec: WorldSpec, **kwargs) -> bool:
-    return find_route(spec, **kwargs) is not None
+def final_leg_clear(spec: WorldSpec, start: Pose2D, end: Pose2D,
+                    clearance: float = ROBOT_RADIUS + ROUTE_MARGIN) -> bool:
+    """True when no cube or wall comes within ``clearance`` of the straight leg start -> end."""
+    pts = np.linspace((start.x, start.y), (end.x, end.y), 20)
+    if np.any(np.abs(pts) > ROOM_HALF - clearance):
+        return False
+    for cube in spec.cubes:
+        if np.any(_dist_point_rect(pts[:, 0], pts[:, 1], cube.pose,
+                                   (cube.size / 2, cube.size / 2)) < clearance):
+            return False
+    return True
+
+
+def solvable(spec: WorldSpec) -> bool:
+    """Route from the spawn to the staging pose, then a clear straight leg to the approach."""
+    staging = staging_pose(spec.table, spec.target_offset)
+    return (find_route(spec, goal=staging) is not None
+            and final_leg_clear(spec, staging, spec.approach))
 
 
 @dataclass
@@ -256,6 +286,6 @@ def generate_world(seed: int, limits: Optional[WorldLimits] = None) -> WorldSpec
             continue
         spec = WorldSpec(seed=int(seed), table=table, target_offset=offset, cubes=cubes,
                          attempts=attempt, approach=approach_pose(table, offset))
-        if route_exists(spec):
+        if solvable(spec):
             return spec
     raise RuntimeError(f"no solvable world for seed {seed} in {limits.max_attempts} attempts")

@@ -1,0 +1,108 @@
+"""A small lockstep participant that watches the bridge's topics and prints a summary.
+
+Used by scripts/run_mission.sh until the autonomy nodes exist: it takes part in the
+barrier, counts what each topic carries (rate in sim time, frame), prints progress every
+few sim seconds and a one-line summary at the end, and writes the figures as JSON.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from collections import defaultdict
+from typing import Dict, List, Optional
+
+import rclpy
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Odometry
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Image, Imu, JointState, LaserScan
+from std_msgs.msg import Bool
+
+from .lockstep_participant import LockstepParticipant
+
+WATCHED = {"/camera/color/image_raw": Image, "/camera/depth/image_raw": Image, "/scan": LaserScan,
+           "/imu": Imu, "/joint_states": JointState, "/gripper/touch": Bool,
+           "/ground_truth/odom": Odometry, "/ground_truth/target_pose": PoseStamped}
+PROGRESS_EVERY_S = 5.0
+
+
+class Observer(Node):
+    def __init__(self, duration: float) -> None:
+        super().__init__("observer")
+        self.duration = duration
+        self.counts: Dict[str, int] = defaultdict(int)
+        self.frames: Dict[str, str] = {}
+        self.odom: Optional[Odometry] = None
+        self.first_odom: Optional[Odometry] = None
+        self.last_s = 0.0
+        self.next_progress = PROGRESS_EVERY_S
+        qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
+        for topic, msg_type in WATCHED.items():
+            self.create_subscription(msg_type, topic, lambda m, t=topic: self._count(t, m), qos)
+        LockstepParticipant(self, self._on_instant)
+
+    def _count(self, topic: str, msg) -> None:
+        self.counts[topic] += 1
+        header = getattr(msg, "header", None)
+        if header is not None:
+            self.frames[topic] = header.frame_id
+        if topic == "/ground_truth/odom":
+            self.odom = msg
+            self.first_odom = self.first_odom or msg
+
+    def _on_instant(self, stamp_ns: int) -> None:
+        self.last_s = stamp_ns / 1e9
+        if self.last_s >= self.next_progress:
+            self.next_progress += PROGRESS_EVERY_S
+            self.get_logger().info(f"t={self.last_s:.1f}/{self.duration:.0f} s sim, "
+                                   f"{sum(self.counts.values())} messages")
+
+    @property
+    def done(self) -> bool:
+        return self.last_s >= self.duration - 1e-9
+
+    def summary(self) -> dict:
+        rows = {t: {"messages": self.counts[t],
+                    "rate_hz": round(self.counts[t] / self.last_s, 2) if self.last_s else 0.0,
+                    "frame_id": self.frames.get(t, "")} for t in WATCHED}
+        moved = 0.0
+        if self.odom and self.first_odom:
+            a, b = self.first_odom.pose.pose.position, self.odom.pose.pose.position
+            moved = math.hypot(b.x - a.x, b.y - a.y)
+        return {"sim_time_s": self.last_s, "topics": rows, "robot_moved_m": moved}
+
+
+def main(args: Optional[List[str]] = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--duration", type=float, required=True, help="sim seconds to watch")
+    parser.add_argument("--summary", help="write the figures as JSON here")
+    opts, ros_args = parser.parse_known_args(args)
+    rclpy.init(args=ros_args)
+    node = Observer(opts.duration)
+    try:
+        while rclpy.ok() and not node.done:
+            rclpy.spin_once(node, timeout_sec=0.1)
+        s = node.summary()
+        for topic, row in s["topics"].items():
+            node.get_logger().info(f"{topic:28s} {row['messages']:6d} msgs {row['rate_hz']:7.2f} Hz "
+                                   f"frame '{row['frame_id']}'")
+        total = sum(r["messages"] for r in s["topics"].values())
+        node.get_logger().info(f"SUMMARY: {s['sim_time_s']:.1f} s sim, {total} messages on "
+                               f"{sum(1 for r in s['topics'].values() if r['messages'])}/{len(WATCHED)} "
+                               f"topics, robot moved {s['robot_moved_m']:.3f} m")
+        if opts.summary:
+            with open(opts.summary, "w", encoding="utf-8") as fh:
+                json.dump(s, fh, indent=2)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()

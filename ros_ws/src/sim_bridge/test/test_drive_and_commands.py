@@ -1,0 +1,75 @@
+import math
+
+import pytest
+
+from sim_bridge.core.commands import CommandError, check_opening, check_twist, parse_trajectory
+from sim_bridge.core.drive import DiffDrive
+from sim_bridge.core.lockstep import AckBarrier, control_instant_step, rate_divisor
+from sim_bridge.core.robot_model import DEFAULT_GEOMETRY, TRAJECTORY_JOINTS
+
+LIMITS = {n: DEFAULT_GEOMETRY.joint_limits()[n] for n in TRAJECTORY_JOINTS}
+
+
+def test_wheel_rates_round_trip_and_limit_keeps_curvature():
+    d = DiffDrive(0.1, 0.45, 12.0)
+    left, right = d.wheel_rates(0.3, 0.5)
+    assert d.body_velocity(left, right) == pytest.approx((0.3, 0.5))
+    left, right = d.wheel_rates(3.0, 2.0)  # far beyond the wheel limit
+    assert max(abs(left), abs(right)) == pytest.approx(12.0)
+    v, w = d.body_velocity(left, right)
+    assert w / v == pytest.approx(2.0 / 3.0)
+
+
+def test_bad_twist_and_gripper_values_are_rejected():
+    with pytest.raises(CommandError):
+        check_twist(float("nan"), 0.0)
+    with pytest.raises(CommandError):
+        check_twist(0.0, float("inf"))
+    lo, hi = DEFAULT_GEOMETRY.opening_range
+    assert check_opening((lo + hi) / 2, (lo, hi)) == (lo + hi) / 2
+    for bad in (float("nan"), hi + 0.01, lo - 0.01):
+        with pytest.raises(CommandError):
+            check_opening(bad, (lo, hi))
+
+
+@pytest.mark.parametrize("names, points, why", [
+    ([], [([], 1.0)], "no joint names"),
+    (["tail_joint"], [([0.0], 1.0)], "unknown joints"),
+    (["elbow_joint", "elbow_joint"], [([0.0, 0.0], 1.0)], "repeats"),
+    (["elbow_joint"], [], "no points"),
+    (["elbow_joint"], [([0.0, 1.0], 1.0)], "2 positions for 1 joints"),
+    (["elbow_joint"], [([float("nan")], 1.0)], "not finite"),
+    (["elbow_joint"], [([9.0], 1.0)], "outside"),
+    (["elbow_joint"], [([0.1], 1.0), ([0.2], 0.5)], "not after"),
+])
+def test_bad_trajectories_are_rejected_with_a_reason(names, points, why):
+    with pytest.raises(CommandError, match=why):
+        parse_trajectory(names, points, LIMITS)
+
+
+def test_trajectory_interpolates_from_the_start_pose():
+    traj = parse_trajectory(["lift_joint", "elbow_joint"], [([0.2, 1.0], 2.0), ([0.4, 0.0], 3.0)], LIMITS)
+    start = {"lift_joint": 0.0, "elbow_joint": 0.0}
+    assert traj.sample(1.0, start) == pytest.approx({"lift_joint": 0.1, "elbow_joint": 0.5})
+    assert traj.sample(2.5, start) == pytest.approx({"lift_joint": 0.3, "elbow_joint": 0.5})
+    assert traj.sample(10.0, start) == pytest.approx({"lift_joint": 0.4, "elbow_joint": 0.0})
+
+
+def test_barrier_counts_only_current_known_acks():
+    b = AckBarrier.of(["a", "b"])
+    b.open(100)
+    assert not b.ack("a", 99) and not b.ack("z", 100)
+    assert b.ack("a", 100) and not b.complete and b.missing() == {"b"}
+    assert b.ack("b", 100) and b.complete
+    assert AckBarrier.of([]).complete
+
+
+def test_rates_must_divide_the_control_rate():
+    assert rate_divisor(100, 20) == 5
+    with pytest.raises(ValueError):
+        rate_divisor(100, 30)
+    with pytest.raises(ValueError):
+        rate_divisor(100, 0)
+    steps = [control_instant_step(i, 240, 100) for i in range(6)]
+    assert steps == [0, 3, 5, 8, 10, 12]  # ceil(2.4 i)
+    assert control_instant_step(100, 240, 100) == 240

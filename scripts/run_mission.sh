@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# The main job: set up on first use, start the sim bridge headless in lockstep for a seed
+# and a duration (sim seconds), report what it publishes, print a one-line summary.
+#   scripts/run_mission.sh [--seed N] [--duration S]
+# Later issues grow this into the full mission (all nodes, recorded to MCAP).
+set -euo pipefail
+source "$(dirname "${BASH_SOURCE[0]}")/_common.sh"
+SEED=0
+DURATION=10
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --seed) SEED="$2"; shift 2 ;;
+    --duration) DURATION="$2"; shift 2 ;;
+    -h|--help) sed -n '2,6p' "$0"; exit 0 ;;
+    *) echo "run_mission: unknown argument '$1' (use --seed N --duration S)" >&2; exit 2 ;;
+  esac
+done
+[[ "$SEED" =~ ^[0-9]+$ ]] || { echo "run_mission: --seed must be a non-negative integer" >&2; exit 2; }
+[[ "$DURATION" =~ ^[0-9]+([.][0-9]+)?$ ]] || { echo "run_mission: --duration must be a number of seconds" >&2; exit 2; }
+DURATION="$(printf '%.3f' "$DURATION")"  # a double parameter, also for "10"
+export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$((10 + $$ % 90))}"
+RUN_DIR="$NAVGRASP_ROOT/bags/run_$(date -u +%Y%m%dT%H%M%SZ)_seed${SEED}"
+mkdir -p "$RUN_DIR"
+echo "[mission] seed $SEED, $DURATION s sim time, lockstep; output in ${RUN_DIR#$NAVGRASP_ROOT/}"
+
+# the observer takes part in lockstep, so the bridge never outruns it
+python -m sim_bridge.observe --duration "$DURATION" --summary "$RUN_DIR/summary.json" &
+OBSERVER=$!
+ros2_run sim_bridge sim_bridge_node --ros-args -p seed:="$SEED" -p duration_s:="$DURATION" \
+  -p lockstep_participants:="[observer]" -p initial_map_path:="$RUN_DIR/initial_map.json" \
+  > "$RUN_DIR/sim_bridge.log" 2>&1 &
+BRIDGE=$!
+cleanup() { kill -INT "$BRIDGE" "$OBSERVER" 2>/dev/null || true; wait 2>/dev/null || true; }
+trap cleanup INT TERM
+set +e
+wait "$BRIDGE"; BRIDGE_RC=$?
+wait "$OBSERVER"; OBS_RC=$?
+set -e
+trap - INT TERM
+grep -E "world seed|finished|FATAL|ERROR" "$RUN_DIR/sim_bridge.log" | sed 's/^/[sim_bridge] /' || true
+if [ "$BRIDGE_RC" -ne 0 ] || [ "$OBS_RC" -ne 0 ]; then
+  echo "[mission] FAILED (bridge exit $BRIDGE_RC, observer exit $OBS_RC); log: $RUN_DIR/sim_bridge.log" >&2
+  exit 1
+fi

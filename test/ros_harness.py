@@ -1,0 +1,144 @@
+"""System-test harness: the real bridge in its own process, a real rclpy node in the test.
+
+Every pytest session gets its own ROS_DOMAIN_ID (unless one is set) and stays on
+loopback (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST), so parallel runs never cross-talk.
+"""
+from __future__ import annotations
+
+import math
+import os
+import signal
+import subprocess
+import tempfile
+import time
+from contextlib import contextmanager
+from typing import Callable, Dict, List, Optional
+
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from sim_bridge.lockstep_participant import LockstepParticipant
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+BRIDGE_EXE = os.path.join(ROOT, "ros_ws", "install", "sim_bridge", "lib", "sim_bridge",
+                          "sim_bridge_node")
+RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+DRIVER = "test_driver"
+
+
+def ros_env() -> Dict[str, str]:
+    env = dict(os.environ)
+    env.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 100))
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env["RMW_IMPLEMENTATION"] = "rmw_fastrtps_cpp"
+    return env
+
+
+os.environ.update({k: v for k, v in ros_env().items()
+                   if k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE", "RMW_IMPLEMENTATION")})
+
+
+def _param(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (list, tuple)):
+        return "[" + ",".join(_param(v) for v in value) + "]"
+    if isinstance(value, str):
+        return value if value else "''"
+    return repr(value)
+
+
+class BridgeProcess:
+    def __init__(self, params: Dict[str, object]):
+        self.log_path = tempfile.mktemp(prefix="sim_bridge_", suffix=".log")
+        self.map_path = tempfile.mktemp(prefix="initial_map_", suffix=".json")
+        params = {"initial_map_path": self.map_path, **params}
+        args = [BRIDGE_EXE, "--ros-args"]
+        for k, v in params.items():
+            args += ["-p", f"{k}:={_param(v)}"]
+        self._log = open(self.log_path, "w")
+        self.proc = subprocess.Popen(args, env=ros_env(), stdout=self._log,
+                                     stderr=subprocess.STDOUT)
+
+    def log(self) -> str:
+        self._log.flush()
+        with open(self.log_path) as fh:
+            return fh.read()
+
+    def alive(self) -> bool:
+        return self.proc.poll() is None
+
+    def wait(self, timeout: float) -> int:
+        return self.proc.wait(timeout)
+
+    def stop(self) -> int:
+        if self.alive():
+            self.proc.send_signal(signal.SIGINT)
+            try:
+                self.proc.wait(10)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        self._log.close()
+        return self.proc.returncode
+
+
+@contextmanager
+def bridge(**params):
+    proc = BridgeProcess(params)
+    try:
+        yield proc
+    finally:
+        proc.stop()
+
+
+@contextmanager
+def ros_node(name: str = DRIVER):
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = Node(name, context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    try:
+        yield node, executor
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+
+class Recorder:
+    """Keeps every message of the given topics, in arrival order."""
+
+    def __init__(self, node: Node, topics: Dict[str, type], qos: QoSProfile = RELIABLE):
+        self.messages: Dict[str, List] = {t: [] for t in topics}
+        for topic, msg_type in topics.items():
+            node.create_subscription(msg_type, topic, self.messages[topic].append, qos)
+
+
+def spin_until(executor: SingleThreadedExecutor, done: Callable[[], bool], timeout: float,
+               proc: Optional[BridgeProcess] = None, what: str = "condition") -> None:
+    deadline = time.monotonic() + timeout
+    while not done():
+        if time.monotonic() > deadline:
+            extra = f"\n--- bridge log ---\n{proc.log()[-3000:]}" if proc else ""
+            raise TimeoutError(f"timed out after {timeout} s waiting for {what}{extra}")
+        executor.spin_once(timeout_sec=0.05)
+
+
+def run_lockstep(node: Node, executor: SingleThreadedExecutor, proc: BridgeProcess,
+                 on_instant: Callable[[int], None], timeout: float = 240.0) -> None:
+    """Take part in the bridge's lockstep until it exits (duration_s reached)."""
+    LockstepParticipant(node, on_instant)
+    spin_until(executor, lambda: not proc.alive(), timeout, proc, "the bridge to finish")
+    assert proc.proc.returncode == 0, f"bridge exited with {proc.proc.returncode}\n{proc.log()[-3000:]}"
+
+
+def stamp_s(header) -> float:
+    return header.stamp.sec + header.stamp.nanosec * 1e-9
+
+
+def yaw_of(q) -> float:
+    return math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
