@@ -9,6 +9,7 @@ The node is a thin edge: world, robot and sensors live in ``sim_bridge.core``.
 """
 from __future__ import annotations
 
+import array
 import json
 import math
 import os
@@ -94,6 +95,13 @@ class LockstepTimeout(RuntimeError):
 
 def stamp_of(ns: int) -> Time:
     return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def _byte_array(a: np.ndarray) -> array.array:
+    """uint8[] field data; rclpy takes an array('B') without converting element by element."""
+    out = array.array("B")
+    out.frombytes(np.ascontiguousarray(a).tobytes())
+    return out
 
 
 def quat_msg(msg, q) -> None:
@@ -368,10 +376,10 @@ class SimBridgeNode(Node):
         header = self._header(rm.CAMERA_OPTICAL_FRAME)
         h, w = frame.depth.shape
         self.pub_rgb.publish(Image(header=header, height=h, width=w, encoding="rgb8",
-                                   is_bigendian=0, step=3 * w, data=frame.rgb.tobytes()))
+                                   is_bigendian=0, step=3 * w, data=_byte_array(frame.rgb)))
         self.pub_depth.publish(Image(header=header, height=h, width=w, encoding="32FC1",
                                      is_bigendian=0, step=4 * w,
-                                     data=frame.depth.astype("<f4").tobytes()))
+                                     data=_byte_array(frame.depth.astype("<f4"))))
         info = self._camera_info(header)
         self.pub_rgb_info.publish(info)
         self.pub_depth_info.publish(info)
