@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Set up everything navgrasp needs, idempotently:
-#   .venv (Python 3.10-3.12) with the pinned requirements.txt,
+#   .venv (Python 3.12) with the pinned requirements.txt,
 #   ros_ws built with colcon (symlink install), and env.sh to source.
 # A second run with nothing changed takes seconds (hash stamps skip pip and colcon).
 set -euo pipefail
@@ -10,21 +10,26 @@ VENV="$ROOT/.venv"
 
 log() { echo "[setup] $*"; }
 
+# Python 3.12: ROS 2 Jazzy's own Python, and the pinned numpy needs it.
+PY_OK='import sys; sys.exit(0 if sys.version_info[:2] == (3, 12) else 1)'
 find_python() {
   local c
-  for c in "${NAVGRASP_PYTHON:-}" python3.12 python3.11 python3.10 \
-           /root/.pyenv/versions/3.12*/bin/python3.12 /usr/bin/python3.12 python3; do
+  for c in "${NAVGRASP_PYTHON:-}" python3.12 /root/.pyenv/versions/3.12*/bin/python3.12 \
+           /usr/local/bin/python3.12 /usr/bin/python3.12 python3; do
     [ -n "$c" ] || continue
-    command -v "$c" >/dev/null 2>&1 || [ -x "$c" ] || continue
-    if "$c" -c 'import sys; sys.exit(0 if (3,10) <= sys.version_info[:2] <= (3,12) else 1)' 2>/dev/null; then
+    if "$c" -c "$PY_OK" 2>/dev/null; then
       echo "$c"; return 0
     fi
   done
   return 1
 }
 
+if [ -x "$VENV/bin/python" ] && ! "$VENV/bin/python" -c "$PY_OK" 2>/dev/null; then
+  log "existing .venv is not Python 3.12: recreating it"
+  rm -rf "$VENV"
+fi
 if [ ! -x "$VENV/bin/python" ]; then
-  PY="$(find_python)" || { echo "[setup] error: need Python 3.10-3.12 (set NAVGRASP_PYTHON)" >&2; exit 1; }
+  PY="$(find_python)" || { echo "[setup] error: need Python 3.12 (set NAVGRASP_PYTHON=/path/to/python3.12)" >&2; exit 1; }
   log "creating .venv with $PY ($("$PY" --version))"
   "$PY" -m venv "$VENV"
 fi
