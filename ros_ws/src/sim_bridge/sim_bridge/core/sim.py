@@ -165,12 +165,7 @@ class Simulation:
             half = (t / 2, ROOM_HALF + t, h) if sx else (ROOM_HALF + t, t / 2, h)
             wall_halves.append(half)
             wall_pos.append((sx * (ROOM_HALF + t / 2), sy * (ROOM_HALF + t / 2), h))
-        n = len(wall_halves)
-        walls_col = c.createCollisionShapeArray([pybullet.GEOM_BOX] * n, halfExtents=wall_halves,
-                                                collisionFramePositions=wall_pos)
-        walls_vis = c.createVisualShapeArray([pybullet.GEOM_BOX] * n, halfExtents=wall_halves,
-                                             visualFramePositions=wall_pos,
-                                             rgbaColors=[(0.9, 0.9, 0.88, 1)] * n)
+        walls_col, walls_vis = self._box_compound(wall_halves, wall_pos, (0.9, 0.9, 0.88, 1))
         room = c.createMultiBody(0, floor_col, floor_vis, basePosition=(0, 0, -t / 2),
                                  linkMasses=[0], linkCollisionShapeIndices=[walls_col],
                                  linkVisualShapeIndices=[walls_vis],
@@ -182,6 +177,15 @@ class Simulation:
         for link in (-1, 0):  # floor and walls
             c.changeDynamics(room, link, lateralFriction=self.cfg.physics.floor_friction)
         return room
+
+    def _box_compound(self, halves, frames, rgba) -> Tuple[int, int]:
+        """Collision and visual shape of boxes (half extents, centres in the body frame)."""
+        n = len(halves)
+        col = self.client.createCollisionShapeArray([pybullet.GEOM_BOX] * n, halfExtents=halves,
+                                                    collisionFramePositions=frames)
+        vis = self.client.createVisualShapeArray([pybullet.GEOM_BOX] * n, halfExtents=halves,
+                                                 visualFramePositions=frames, rgbaColors=[rgba] * n)
+        return col, vis
 
     def _build_table(self, pose: Pose2D) -> int:
         c = self.client
@@ -196,12 +200,7 @@ class Simulation:
             for sy in (-1, 1):
                 halves.append(leg_half)
                 frames.append((sx * lx, sy * ly, leg_h / 2))
-        n = len(halves)
-        col = c.createCollisionShapeArray([pybullet.GEOM_BOX] * n, halfExtents=halves,
-                                          collisionFramePositions=frames)
-        vis = c.createVisualShapeArray([pybullet.GEOM_BOX] * n, halfExtents=halves,
-                                       visualFramePositions=frames,
-                                       rgbaColors=[(0.55, 0.35, 0.2, 1)] * n)
+        col, vis = self._box_compound(halves, frames, (0.55, 0.35, 0.2, 1))
         table = c.createMultiBody(0, col, vis, basePosition=(pose.x, pose.y, 0),
                                   baseOrientation=yaw_quaternion(pose.yaw))
         c.changeDynamics(table, -1, lateralFriction=self.cfg.physics.table_friction)
