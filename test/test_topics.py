@@ -28,9 +28,9 @@ CONTRACT = {
     "/ground_truth/odom": (Odometry, "map", 50.0),
     "/ground_truth/target_pose": (PoseStamped, "map", 2.0),
     "/diagnostics": (DiagnosticArray, "", 1.0),
-    "/viz/transforms": (TransformStamped, None, None),
 }
 LATCHED = {"/robot_description": String, "/semantic_map": String}
+STATIC = {"/viz/transforms": TransformStamped}  # transient_local, depth 20
 
 
 def test_contract_topics_types_frames_rates_and_reset():
@@ -40,6 +40,8 @@ def test_contract_topics_types_frames_rates_and_reset():
                                                lockstep_participants=[DRIVER]) as proc:
         rec = Recorder(node, {t: spec[0] for t, spec in CONTRACT.items()})
         latched = Recorder(node, LATCHED, latched_qos)
+        static = Recorder(node, STATIC, QoSProfile(depth=20, reliability=ReliabilityPolicy.RELIABLE,
+                                                   durability=DurabilityPolicy.TRANSIENT_LOCAL))
         LockstepParticipant(node)
         spin_until(executor, lambda: "/cmd_vel" in dict(node.get_topic_names_and_types()), 30, proc,
                    "the bridge's subscriptions")
@@ -66,7 +68,7 @@ def test_contract_topics_types_frames_rates_and_reset():
         [stamp_s(m.header) for m in rec.messages["/camera/depth/image_raw"]]
     scan = rec.messages["/scan"][0]
     assert len(scan.ranges) == 36 and scan.range_max == 5.0
-    children = {m.child_frame_id for m in rec.messages["/viz/transforms"]}
+    children = {m.child_frame_id for m in static.messages["/viz/transforms"]}
     assert {"lidar_link", "imu_link", "rgbd_camera_link", "rgbd_camera_optical_frame"} <= children
     semantic = json.loads(latched.messages["/semantic_map"][0].data)
     assert semantic["seed"] == 8 and len(semantic["obstacles"]) == 5

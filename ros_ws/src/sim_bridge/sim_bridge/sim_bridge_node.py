@@ -81,6 +81,9 @@ RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                       history=HistoryPolicy.KEEP_LAST)
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# fixed frames are sent once per world, like /tf_static: late joiners still get them
+STATIC_FRAMES = QoSProfile(depth=20, reliability=ReliabilityPolicy.RELIABLE,
+                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
 ACK_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
@@ -164,7 +167,7 @@ class SimBridgeNode(Node):
         self.pub_map = pub(String, "/semantic_map", LATCHED)
         self.pub_gt_odom = pub(Odometry, "/ground_truth/odom", RELIABLE)
         self.pub_gt_target = pub(PoseStamped, "/ground_truth/target_pose", RELIABLE)
-        self.pub_tf = pub(TransformStamped, "/viz/transforms", RELIABLE)
+        self.pub_tf = pub(TransformStamped, "/viz/transforms", STATIC_FRAMES)
         self.pub_diag = pub(DiagnosticArray, "/diagnostics", RELIABLE)
         # commands first: the executor serves subscriptions in creation order, so a command
         # that arrives with a lockstep ack is applied before the ack completes the instant
