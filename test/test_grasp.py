@@ -43,21 +43,13 @@ def _trajectory(joints, seconds):
 def _tcp_frame(kin, joints_msg, base_msg):
     """TCP pose from measured joints + base pose, through the kinematics client."""
     p = base_msg.pose.pose
-    kin.client.resetBasePositionAndOrientation(
-        kin.robot_id, _com_from_base(kin, p), (p.orientation.x, p.orientation.y, p.orientation.z,
-                                               p.orientation.w))
+    kin.place_base((p.position.x, p.position.y, p.position.z),
+                   (p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w))
     for name, q in zip(joints_msg.name, joints_msg.position):
         kin.client.resetJointState(kin.robot_id, kin.joint_index[name], q)
     pos, quat = kin.link_pose(rm.TCP_LINK)
     rot = np.array(kin.client.getMatrixFromQuaternion(quat)).reshape(3, 3)
     return pos, rot
-
-
-def _com_from_base(kin, pose):
-    q = (pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w)
-    rot = np.array(kin.client.getMatrixFromQuaternion(q)).reshape(3, 3)
-    base = np.array([pose.position.x, pose.position.y, pose.position.z])
-    return (base + rot @ kin._base_com_offset).tolist()
 
 
 @pytest.mark.parametrize("seed", [2, 7, 13])

@@ -22,7 +22,8 @@ CLOCK_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 ACK_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 
 
-def _ns(t: Time) -> int:
+def ns_of(t: Time) -> int:
+    """builtin_interfaces/Time as integer nanoseconds."""
     return t.sec * 1_000_000_000 + t.nanosec
 
 
@@ -39,8 +40,8 @@ class LockstepParticipant:
         self.last_stamp_ns = -1
 
     def _on_clock(self, msg: Clock) -> None:
-        ns = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
-        if any(_ns(t) == ns for t in self._pending):
+        ns = ns_of(msg.clock)
+        if any(ns_of(t) == ns for t in self._pending):
             return  # a re-sent instant still waiting to be handled: it will be acked then
         if ns == self.last_stamp_ns:
             # the bridge re-sent an instant it has no ack for yet: ack again, do not redo it
@@ -52,7 +53,7 @@ class LockstepParticipant:
     def _finish(self) -> None:
         while self._pending:
             stamp = self._pending.pop(0)
-            ns = _ns(stamp)
+            ns = ns_of(stamp)
             self.last_stamp_ns = ns
             if self._on_instant is not None:
                 self._on_instant(ns)

@@ -39,6 +39,7 @@ from .core.lockstep import AckBarrier, control_instant_step, rate_divisor
 from .core.sim import (CameraConfig, LidarConfig, NoiseConfig, SimConfig, Simulation,
                        camera_intrinsics)
 from .core.world_gen import Pose2D, generate_world
+from .lockstep_participant import ns_of
 from .params import declare_parameters
 
 DESCRIPTIONS = {
@@ -292,8 +293,7 @@ class SimBridgeNode(Node):
         self.sim.set_gripper_opening(opening)
 
     def _on_ack(self, msg: Header) -> None:
-        ns = msg.stamp.sec * 1_000_000_000 + msg.stamp.nanosec
-        self.barrier.ack(msg.frame_id, ns)
+        self.barrier.ack(msg.frame_id, ns_of(msg.stamp))
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         seed = int(self.get_parameter("seed").value)

@@ -46,7 +46,7 @@ def test_layout_constraints(worlds):
             assert math.hypot(a.pose.x, a.pose.y) > wg.ROBOT_RADIUS + 0.2 * math.sqrt(2)
             d_table = float(wg._dist_point_rect(np.array([p[0] for p in corners]),
                                                 np.array([p[1] for p in corners]), w.table, half_t).min())
-            assert d_table >= wg.CLEARANCE - 1e-9 or d_table > 0.19, (w.seed, d_table)
+            assert d_table >= wg.CLEARANCE - 1e-9, (w.seed, d_table)
             for b in w.cubes[i + 1:]:
                 assert math.hypot(a.pose.x - b.pose.x, a.pose.y - b.pose.y) >= 0.4 + wg.CLEARANCE
 

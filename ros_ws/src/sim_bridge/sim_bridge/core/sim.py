@@ -18,9 +18,10 @@ from pybullet_utils.bullet_client import BulletClient
 
 from . import robot_model as rm
 from .drive import DiffDrive
-from .world_gen import (CUBE_SIZE, ROOM_HALF, ROOM_HEIGHT, TABLE_HEIGHT, TABLE_LEG_INSET, TABLE_LEG_SIZE,
+from .world_gen import (CUBE_SIZE, ROOM_HALF, ROOM_HEIGHT, TABLE_HEIGHT, TABLE_LEG_SIZE,
                         TABLE_SIZE, TABLE_TOP_THICKNESS, TARGET_HEIGHT, TARGET_MASS,
-                        TARGET_RADIUS, WALL_THICKNESS, Pose2D, WorldSpec)
+                        TARGET_RADIUS, WALL_THICKNESS, Pose2D, WorldSpec,
+                        table_leg_offsets)
 
 GRAVITY = 9.81  # m/s^2
 
@@ -194,12 +195,9 @@ class Simulation:
         leg_half = (TABLE_LEG_SIZE / 2, TABLE_LEG_SIZE / 2, leg_h / 2)
         halves = [top_half]
         frames = [(0, 0, TABLE_HEIGHT - TABLE_TOP_THICKNESS / 2)]
-        lx = TABLE_SIZE[0] / 2 - TABLE_LEG_INSET
-        ly = TABLE_SIZE[1] / 2 - TABLE_LEG_INSET
-        for sx in (-1, 1):
-            for sy in (-1, 1):
-                halves.append(leg_half)
-                frames.append((sx * lx, sy * ly, leg_h / 2))
+        for lx, ly in table_leg_offsets():
+            halves.append(leg_half)
+            frames.append((lx, ly, leg_h / 2))
         col, vis = self._box_compound(halves, frames, (0.55, 0.35, 0.2, 1))
         table = c.createMultiBody(0, col, vis, basePosition=(pose.x, pose.y, 0),
                                   baseOrientation=yaw_quaternion(pose.yaw))
@@ -244,8 +242,7 @@ class Simulation:
             raise RuntimeError(f"robot URDF joints are not as expected (missing {missing})")
         # pybullet reports the root's centre-of-mass frame; keep the offset to base_link
         self._base_com_offset = np.array(c.getDynamicsInfo(rid, -1)[3])
-        com = np.array([spawn.x, spawn.y, 0.0]) + self._rotate_yaw(self._base_com_offset, spawn.yaw)
-        c.resetBasePositionAndOrientation(rid, com.tolist(), yaw_quaternion(spawn.yaw))
+        self.place_base((spawn.x, spawn.y, 0.0), yaw_quaternion(spawn.yaw))
         self.actuated = [n for n in self.limits]  # wheels, lift, arm, fingers
         self.actuated_ids = [self.joint_index[n] for n in self.actuated]
         scale = self.cfg.wheel_lateral_friction_scale
@@ -269,10 +266,11 @@ class Simulation:
         self._imu_prev_time = 0.0
         self.imu_link = self.link_index[rm.IMU_LINK]
 
-    @staticmethod
-    def _rotate_yaw(v: np.ndarray, yaw: float) -> np.ndarray:
-        c, s = math.cos(yaw), math.sin(yaw)
-        return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]])
+    def place_base(self, position, quat) -> None:
+        """Teleport the robot so that base_link (not its centre of mass) is at the pose."""
+        rot = np.array(self.client.getMatrixFromQuaternion(quat)).reshape(3, 3)
+        com = np.asarray(position, dtype=float) + rot @ self._base_com_offset
+        self.client.resetBasePositionAndOrientation(self.robot_id, com.tolist(), list(quat))
 
     # ------------------------------------------------------------------ actuation
     def set_base_velocity(self, v: float, omega: float) -> Tuple[float, float]:

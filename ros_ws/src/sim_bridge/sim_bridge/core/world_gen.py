@@ -86,9 +86,7 @@ class WorldSpec:
 
     def table_legs(self) -> List[Tuple[float, float]]:
         """World xy of the four leg centres."""
-        lx = TABLE_SIZE[0] / 2 - TABLE_LEG_INSET
-        ly = TABLE_SIZE[1] / 2 - TABLE_LEG_INSET
-        return [table_to_world(self.table, sx * lx, sy * ly) for sx in (-1, 1) for sy in (-1, 1)]
+        return [table_to_world(self.table, lx, ly) for lx, ly in table_leg_offsets()]
 
     def semantic_map(self) -> dict:
         """The robot's prior knowledge (initial_map.json): everything except the target."""
@@ -109,6 +107,13 @@ class WorldSpec:
 
     def semantic_map_json(self) -> str:
         return json.dumps(self.semantic_map(), indent=2, sort_keys=True)
+
+
+def table_leg_offsets() -> List[Tuple[float, float]]:
+    """Leg centres in the table frame (m)."""
+    lx = TABLE_SIZE[0] / 2 - TABLE_LEG_INSET
+    ly = TABLE_SIZE[1] / 2 - TABLE_LEG_INSET
+    return [(sx * lx, sy * ly) for sx in (-1, 1) for sy in (-1, 1)]
 
 
 def table_to_world(table: Pose2D, dx: float, dy: float) -> Tuple[float, float]:
