@@ -76,3 +76,23 @@ def test_pushing_a_cube_moves_it_without_tipping():
     free_run = 1.0 - 0.2 - 0.25  # centre distance - cube half size - base half length
     assert travelled > free_run + 0.3, f"robot moved {travelled:.2f} m: the cube did not give way"
     assert tilt.max() < 0.1, f"robot tilted {math.degrees(tilt.max()):.1f} deg while pushing"
+
+
+def test_free_running_bridge_still_takes_commands():
+    """Lockstep with no participants runs as fast as it can and polls commands at
+    free_run_poll_hz: a steady /cmd_vel stream must still drive the base."""
+    from geometry_msgs.msg import TwistStamped
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+    from ros_harness import spin_until
+    with ros_node() as (node, executor), bridge(seed=SEED, duration_s=20.0) as proc:
+        rec = Recorder(node, {"/ground_truth/odom": Odometry})
+        pub = node.create_publisher(TwistStamped, "/cmd_vel",
+                                    QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+        msg = TwistStamped()
+        msg.twist.linear.x = 0.3
+        node.create_timer(0.02, lambda: pub.publish(msg))  # wall 50 Hz
+        spin_until(executor, lambda: not proc.alive(), 120, proc, "the bridge to finish")
+    p0 = rec.messages["/ground_truth/odom"][0].pose.pose.position
+    p1 = rec.messages["/ground_truth/odom"][-1].pose.pose.position
+    assert math.hypot(p1.x - p0.x, p1.y - p0.y) > 0.5

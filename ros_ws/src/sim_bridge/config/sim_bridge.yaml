@@ -9,6 +9,7 @@ sim_bridge:
     duration_s: 0.0
     realtime_factor: 1.0
     control_rate_hz: 100
+    free_run_poll_hz: 20.0
     camera_rate_hz: 10.0
     scan_rate_hz: 20.0
     imu_rate_hz: 100.0

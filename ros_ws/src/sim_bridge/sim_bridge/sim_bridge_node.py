@@ -50,6 +50,8 @@ DESCRIPTIONS = {
     "duration_s": "Sim seconds to run, then exit cleanly; 0 runs until shutdown.",
     "realtime_factor": "In realtime mode, sim seconds per wall second.",
     "control_rate_hz": "Control instants per sim second; sensor rates must divide it.",
+    "free_run_poll_hz": "Lockstep without participants: how often (sim Hz) incoming commands "
+                        "are taken; each executor poll costs about 0.3 ms of wall time.",
     "camera_rate_hz": "Color + depth image rate (Hz).",
     "scan_rate_hz": "LaserScan rate (Hz).",
     "imu_rate_hz": "Imu rate (Hz).",
@@ -125,6 +127,7 @@ class SimBridgeNode(Node):
         self.control_hz = int(p["control_rate_hz"])
         self.every = {name: rate_divisor(self.control_hz, p[f"{name}_rate_hz"])
                       for name in SENSOR_TOPICS}
+        self.poll_every = rate_divisor(self.control_hz, p["free_run_poll_hz"])
         cfg = SimConfig(
             camera=CameraConfig(near=p["camera_near"], far=p["camera_far"],
                                 depth_buffer_noise=p["depth_buffer_noise"]),
@@ -457,9 +460,12 @@ def run(node: SimBridgeNode, executor: SingleThreadedExecutor) -> None:
     next_wall = time.monotonic()
     while rclpy.ok() and not node.finished:
         node.advance()
-        if lockstep:
+        if lockstep and node.barrier.participants:
             node.wait_for_participants(executor)
             executor.spin_once(timeout_sec=0.0)
+        elif lockstep:  # free-running: nobody to wait for, take commands now and then
+            if node.instant % node.poll_every == 0:
+                executor.spin_once(timeout_sec=0.0)
         else:
             next_wall += period
             while True:
