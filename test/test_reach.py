@@ -1,7 +1,5 @@
 """Reach: from the approach pose beside the long edge nearest the cylinder, the gripper
 reaches every spot where the cylinder can spawn (IK in its own DIRECT client)."""
-import math
-
 import numpy as np
 import pytest
 

@@ -27,6 +27,11 @@ def ns_of(t: Time) -> int:
     return t.sec * 1_000_000_000 + t.nanosec
 
 
+def time_of(ns: int) -> Time:
+    """Integer nanoseconds as builtin_interfaces/Time."""
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
 class LockstepParticipant:
     def __init__(self, node: Node, on_instant: Optional[Callable[[int], None]] = None,
                  name: Optional[str] = None) -> None:

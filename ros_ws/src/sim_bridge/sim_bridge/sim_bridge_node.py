@@ -18,15 +18,13 @@ from typing import Dict, List, Optional
 
 import numpy as np
 import rclpy
-from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, TransformStamped, TwistStamped
 from nav_msgs.msg import Odometry
 from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy,
-                       qos_profile_sensor_data)
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, Imu, JointState, LaserScan
 from std_msgs.msg import Bool, Float64, Header, String
@@ -35,11 +33,12 @@ from trajectory_msgs.msg import JointTrajectory
 
 from .core import robot_model as rm
 from .core.commands import CommandError, Trajectory, check_opening, check_twist, parse_trajectory
-from .core.lockstep import AckBarrier, control_instant_step, rate_divisor
+from .core.lockstep import control_instant_step, rate_divisor
 from .core.sim import (CameraConfig, LidarConfig, NoiseConfig, SimConfig, Simulation,
                        camera_intrinsics)
 from .core.world_gen import Pose2D, generate_world
-from .lockstep_participant import ns_of
+from .lockstep_leader import LockstepLeader, LockstepTimeout
+from .lockstep_participant import time_of
 from .params import declare_parameters
 
 DESCRIPTIONS = {
@@ -87,21 +86,10 @@ LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
 # fixed frames are sent once per world, like /tf_static: late joiners still get them
 STATIC_FRAMES = QoSProfile(depth=20, reliability=ReliabilityPolicy.RELIABLE,
                            durability=DurabilityPolicy.TRANSIENT_LOCAL)
-ACK_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-
-CLOCK_RESEND_S = 0.5  # wall s without all acks before /clock is published again
 
 SENSOR_TOPICS = ("camera", "scan", "imu", "joint_states", "touch", "ground_truth", "target_pose",
                  "diagnostics")
-
-
-class LockstepTimeout(RuntimeError):
-    """A lockstep participant did not ack in time."""
-
-
-def stamp_of(ns: int) -> Time:
-    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
 
 def _byte_array(a: np.ndarray) -> array.array:
@@ -143,7 +131,6 @@ class SimBridgeNode(Node):
         if len(p["initial_arm"]) != len(rm.TRAJECTORY_JOINTS):
             raise ValueError(f"initial_arm needs {len(rm.TRAJECTORY_JOINTS)} values "
                              f"({', '.join(rm.TRAJECTORY_JOINTS)})")
-        self.barrier = AckBarrier.of(p["lockstep_participants"])
         self._last_error: Dict[str, float] = {}
         self._make_interfaces()
         self._reset_world(int(p["seed"]))
@@ -180,7 +167,8 @@ class SimBridgeNode(Node):
                                  self._on_trajectory, COMMAND_QOS)
         self.create_subscription(Float64, "/gripper_controller/command", self._on_gripper,
                                  COMMAND_QOS)
-        self.create_subscription(Header, "/lockstep/ack", self._on_ack, ACK_QOS)
+        self.lockstep = LockstepLeader(self, self.p["lockstep_participants"], self.pub_clock,
+                                       self.p["lockstep_timeout_s"])
         self.create_service(Trigger, "/sim/reset", self._on_reset)
 
     def _reset_world(self, seed: int) -> None:
@@ -205,7 +193,7 @@ class SimBridgeNode(Node):
         self.get_logger().info(
             f"world seed {seed}: table at ({spec.table.x:.2f}, {spec.table.y:.2f}, "
             f"yaw {spec.table.yaw:.2f}), {len(spec.cubes)} cubes, layout attempt {spec.attempts}; "
-            f"mode {p['mode']}, participants {sorted(self.barrier.participants) or 'none'}")
+            f"mode {p['mode']}, participants {sorted(self.lockstep.participants) or 'none'}")
         self._publish_static_frames()
 
     # ------------------------------------------------------------------ loop
@@ -220,38 +208,7 @@ class SimBridgeNode(Node):
         target_step = control_instant_step(self.instant, self.physics_hz, self.control_hz)
         self.sim.step(target_step - self.sim.step_count)
         self._publish_sensors()
-        self.pub_clock.publish(Clock(clock=stamp_of(self.now_ns)))
-        self.barrier.open(self.now_ns)
-
-    def wait_for_discovery(self, executor: SingleThreadedExecutor) -> None:
-        """Before the first instant: every participant publishes acks and hears /clock."""
-        names = set(self.barrier.participants)
-        deadline = time.monotonic() + self.p["lockstep_timeout_s"]
-        while names:
-            ackers = {i.node_name for i in self.get_publishers_info_by_topic("/lockstep/ack")}
-            if names <= ackers and self.pub_clock.get_subscription_count() >= len(names):
-                self.get_logger().info(f"lockstep participants present: {sorted(names)}")
-                return
-            if time.monotonic() > deadline:
-                raise LockstepTimeout(f"lockstep: participants {sorted(names - ackers)} not "
-                                      f"discovered within {self.p['lockstep_timeout_s']} s")
-            executor.spin_once(timeout_sec=0.05)
-
-    def wait_for_participants(self, executor: SingleThreadedExecutor) -> None:
-        """Spin until every participant acked this instant; /clock is re-sent now and then
-        so that a sample lost to a late match cannot stall the graph."""
-        start = time.monotonic()
-        resend = start + CLOCK_RESEND_S
-        while not self.barrier.complete:
-            now = time.monotonic()
-            if now - start > self.p["lockstep_timeout_s"]:
-                raise LockstepTimeout(
-                    f"lockstep: no ack for t={self.now_ns / 1e9:.3f} s from "
-                    f"{sorted(self.barrier.missing())} within {self.p['lockstep_timeout_s']} s")
-            if now > resend:
-                self.pub_clock.publish(Clock(clock=stamp_of(self.now_ns)))
-                resend = now + CLOCK_RESEND_S
-            executor.spin_once(timeout_sec=0.02)
+        self.lockstep.publish_instant(self.now_ns)
 
     @property
     def finished(self) -> bool:
@@ -295,9 +252,6 @@ class SimBridgeNode(Node):
             return
         self.sim.set_gripper_opening(opening)
 
-    def _on_ack(self, msg: Header) -> None:
-        self.barrier.ack(msg.frame_id, ns_of(msg.stamp))
-
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         seed = int(self.get_parameter("seed").value)
         try:
@@ -322,7 +276,7 @@ class SimBridgeNode(Node):
 
     # ------------------------------------------------------------------ publishing
     def _header(self, frame: str) -> Header:
-        return Header(stamp=stamp_of(self.now_ns), frame_id=frame)
+        return Header(stamp=time_of(self.now_ns), frame_id=frame)
 
     def _due(self, name: str) -> bool:
         return self.instant % self.every[name] == 0
@@ -456,12 +410,12 @@ def run(node: SimBridgeNode, executor: SingleThreadedExecutor) -> None:
     lockstep = node.p["mode"] == "lockstep"
     period = 1.0 / (node.control_hz * node.p["realtime_factor"])
     if lockstep:
-        node.wait_for_discovery(executor)
+        node.lockstep.wait_for_discovery(executor)
     next_wall = time.monotonic()
     while rclpy.ok() and not node.finished:
         node.advance()
-        if lockstep and node.barrier.participants:
-            node.wait_for_participants(executor)
+        if lockstep and node.lockstep.participants:
+            node.lockstep.wait(executor)
             executor.spin_once(timeout_sec=0.0)
         elif lockstep:  # free-running: nobody to wait for, take commands now and then
             if node.instant % node.poll_every == 0:
