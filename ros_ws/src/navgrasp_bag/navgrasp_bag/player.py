@@ -1,0 +1,146 @@
+"""player: publish a bag's recorded bytes with their recorded QoS, and /clock from log_time.
+
+    ros2_bag_play <bag> [--rate R] [--topics T ...] [--remap FROM:=TO ...]
+                  [--lockstep-participants NAME ...] [--no-clock] [--ros-args ...]
+
+Messages sharing a log_time form one instant: they are published, then /clock for it.
+At ``--rate R`` instants are paced to R x the recorded time line. With lockstep
+participants the player goes as fast as the consumers allow: after each instant it
+waits for every participant's ack, like the sim bridge, so a node under test sees the
+same inputs in the same order on every replay.
+"""
+from __future__ import annotations
+
+import argparse
+import itertools
+import time
+from typing import Dict, List, Optional
+
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sim_bridge.lockstep_leader import LockstepLeader, LockstepTimeout
+
+from .core.bagfile import read_messages, read_topics
+from .recorder_node import message_class
+
+LOCKSTEP_TIMEOUT_S = 10.0
+DEFAULT_DEPTH = 100
+
+
+def parse_remaps(items: List[str]) -> Dict[str, str]:
+    out = {}
+    for item in items:
+        if ":=" not in item:
+            raise ValueError(f"remap {item!r} is not FROM:=TO")
+        a, b = item.split(":=", 1)
+        out[a] = b
+    return out
+
+
+def playback_qos(info) -> QoSProfile:
+    """The recorded publishers' reliability and durability (the strictest offered)."""
+    offered = info.qos
+    reliable = not offered or all(q.reliability == "reliable" for q in offered)
+    latched = bool(offered) and all(q.durability == "transient_local" for q in offered)
+    return QoSProfile(depth=max([DEFAULT_DEPTH] + [q.depth for q in offered]),
+                      reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+
+
+class Player(Node):
+    def __init__(self, opts) -> None:
+        super().__init__("player")
+        self.opts = opts
+        topics = read_topics(opts.bag)
+        remaps = parse_remaps(opts.remap)
+        wanted = set(opts.topics) if opts.topics else set(topics)
+        unknown = wanted - set(topics)
+        if unknown:
+            raise ValueError(f"topics not in the bag: {sorted(unknown)}")
+        if opts.clock:
+            wanted.discard("/clock")  # the player's own clock replaces the recorded one
+        self.topics = sorted(wanted)
+        self.pubs = {t: self.create_publisher(message_class(topics[t].type), remaps.get(t, t),
+                                              playback_qos(topics[t])) for t in self.topics}
+        self.clock_pub = self.create_publisher(
+            Clock, "/clock", QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+        self.lockstep = LockstepLeader(self, opts.lockstep_participants, self.clock_pub,
+                                       LOCKSTEP_TIMEOUT_S)
+        self.published = 0
+
+    def play(self, executor: SingleThreadedExecutor) -> None:
+        lockstep = bool(self.lockstep.participants)
+        if lockstep:
+            self.lockstep.wait_for_discovery(executor)
+        else:
+            self._wait_for_subscribers(executor)
+        start_wall, start_log = time.monotonic(), None
+        messages = read_messages(self.opts.bag, self.topics)
+        for log_ns, group in itertools.groupby(messages, key=lambda m: m.log_time_ns):
+            if not rclpy.ok():
+                return
+            start_log = log_ns if start_log is None else start_log
+            if not lockstep:
+                due = start_wall + (log_ns - start_log) / 1e9 / self.opts.rate
+                while rclpy.ok() and time.monotonic() < due:
+                    executor.spin_once(timeout_sec=max(0.0, due - time.monotonic()))
+            for m in group:
+                self.pubs[m.topic].publish(m.data)  # raw bytes, as recorded
+                self.published += 1
+            if self.opts.clock:
+                self.lockstep.publish_instant(log_ns)
+            if lockstep:
+                self.lockstep.wait(executor)
+
+    def _wait_for_subscribers(self, executor, timeout_s: float = 2.0) -> None:
+        """Give late subscribers a moment to match (discovery takes up to ~3 s)."""
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline and not all(p.get_subscription_count() for p in self.pubs.values()):
+            executor.spin_once(timeout_sec=0.05)
+
+
+def parse_args(argv: Optional[List[str]]) -> tuple:
+    parser = argparse.ArgumentParser(prog="ros2 bag play", description="Replay a bag.")
+    parser.add_argument("bag", help="bag directory or .mcap file")
+    parser.add_argument("--rate", "-r", type=float, default=1.0, help="speed factor (default 1)")
+    parser.add_argument("--topics", nargs="+", default=[], help="only these topics")
+    parser.add_argument("--remap", "-m", nargs="+", default=[], help="FROM:=TO topic remaps")
+    parser.add_argument("--lockstep-participants", nargs="+", default=[],
+                        help="wait for these nodes' acks after each instant (as fast as they allow)")
+    parser.add_argument("--no-clock", dest="clock", action="store_false",
+                        help="do not publish /clock from log_time")
+    opts, ros_args = parser.parse_known_args(argv)
+    if opts.rate <= 0:
+        parser.error("--rate must be positive")
+    return opts, ros_args
+
+
+def main(argv: Optional[List[str]] = None) -> None:
+    import sys
+    opts, ros_args = parse_args(sys.argv[1:] if argv is None else argv)
+    rclpy.init(args=["player"] + ros_args)
+    node = None
+    code = 0
+    try:
+        node = Player(opts)
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        node.play(executor)
+        node.get_logger().info(f"played {node.published} messages on {len(node.topics)} topics")
+    except (FileNotFoundError, ValueError) as exc:
+        print(f"ros2 bag play: {exc}", file=sys.stderr)
+        code = 1
+    except LockstepTimeout as exc:
+        node.get_logger().fatal(str(exc))
+        code = 3
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    if code:
+        raise SystemExit(code)

@@ -1,0 +1,168 @@
+"""recorder: every topic (or a chosen list) to one rosbag2-layout MCAP bag, raw CDR.
+
+Subscribes with ``raw=True`` (the bytes as they arrived, never re-serialized), matches
+each topic's publishers' reliability and durability, finds topics that appear later, and
+with ``lockstep: true`` takes part in the bridge's barrier so the simulation never
+outruns it. log_time is sim time (latest /clock) when use_sim_time is on, else wall
+time, and never decreases. SIGINT or SIGTERM finish a valid file.
+"""
+from __future__ import annotations
+
+import importlib
+import os
+import re
+import signal
+import time
+from typing import Dict, List, Optional
+
+import rclpy
+from rclpy.clock import Clock as RosClock, ClockType
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sim_bridge.lockstep_participant import LockstepParticipant, ns_of
+from sim_bridge.params import declare_parameters
+
+from .core.bagfile import BagWriter, QosProfile
+
+DESCRIPTIONS = {
+    "output": "Bag directory to create; empty: bags/rosbag2_<UTC time> under the current folder.",
+    "topics": "Topics to record; empty records every topic (also ones that appear later).",
+    "exclude_regex": "Topics matching this regular expression are not recorded.",
+    "discovery_period_s": "Wall seconds between looks for new topics.",
+    "chunk_size": "Bytes of messages per compressed MCAP chunk (also the most lost on SIGKILL).",
+    "queue_depth": "Subscription queue depth per topic.",
+    "lockstep": "Take part in the sim bridge's lockstep barrier as node 'recorder'.",
+}
+JOIN_PERIOD_S = 0.05  # wall s between checks that the sim's topics are matched
+
+
+def message_class(type_name: str):
+    """'pkg/msg/Type' -> the Python message class."""
+    pkg, kind, name = type_name.split("/")
+    return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
+
+
+def _policy_name(value) -> str:
+    return value.name.lower()
+
+
+class Recorder(Node):
+    def __init__(self) -> None:
+        super().__init__("recorder")
+        p = declare_parameters(self, "navgrasp_bag", "recorder.yaml", DESCRIPTIONS)
+        self.p = p
+        out = p["output"] or os.path.join("bags", time.strftime("rosbag2_%Y_%m_%d-%H_%M_%S",
+                                                                 time.gmtime()))
+        self.writer = BagWriter(out, chunk_size=int(p["chunk_size"]))
+        self.exclude = re.compile(p["exclude_regex"]) if p["exclude_regex"] else None
+        self.wanted = set(p["topics"])
+        self.sim_time = bool(self.get_parameter("use_sim_time").value)
+        self.clock_ns = 0
+        self.last_ns = 0
+        self._subs: Dict[str, object] = {}
+        if self.sim_time:
+            self.create_subscription(Clock, "/clock", self._on_clock,
+                                     QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+        self._discover()
+        # wall-clock timers: with use_sim_time a ROS timer would wait for the first /clock,
+        # which the bridge only sends once we have joined
+        steady = RosClock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(p["discovery_period_s"], self._discover, clock=steady)
+        self._joining = (self.create_timer(JOIN_PERIOD_S, self._join_lockstep, clock=steady)
+                         if p["lockstep"] else None)
+        self.get_logger().info(f"recording to {self.writer.directory} "
+                               f"({'sim' if self.sim_time else 'wall'} time)")
+
+    def _join_lockstep(self) -> None:
+        """Ack nothing before the sim's topics are subscribed and matched: the bridge starts
+        stepping when it sees our ack publisher, and nothing it sends may be missed."""
+        if self.count_publishers("/clock") == 0:
+            return
+        self._discover()
+        live = [s for s in self._subs.values() if s is not None]
+        if not live or any(s.get_publisher_count() == 0 for s in live):
+            return
+        self._joining.cancel()
+        self.destroy_timer(self._joining)
+        LockstepParticipant(self, name="recorder")
+        self.get_logger().info(f"joined lockstep with {len(live)} topics subscribed")
+
+    def _on_clock(self, msg: Clock) -> None:
+        self.clock_ns = max(self.clock_ns, ns_of(msg.clock))
+
+    def _now_ns(self) -> int:
+        now = self.clock_ns if self.sim_time else time.time_ns()
+        self.last_ns = max(self.last_ns, now)
+        return self.last_ns
+
+    def _discover(self) -> None:
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self._subs or (self.wanted and topic not in self.wanted):
+                continue
+            if self.exclude is not None and self.exclude.search(topic):
+                continue
+            if len(types) != 1:
+                self.get_logger().warning(f"{topic} has several types {types}: not recorded")
+                self._subs[topic] = None
+                continue
+            pubs = self.get_publishers_info_by_topic(topic)
+            if not pubs:
+                continue
+            self._subscribe(topic, types[0], pubs)
+
+    def _subscribe(self, topic: str, type_name: str, pubs) -> None:
+        try:
+            cls = message_class(type_name)
+        except (ImportError, AttributeError, ValueError) as exc:
+            self.get_logger().warning(f"{topic}: type {type_name} not importable ({exc})")
+            self._subs[topic] = None
+            return
+        offered = [QosProfile(history=_policy_name(i.qos_profile.history), depth=i.qos_profile.depth,
+                              reliability=_policy_name(i.qos_profile.reliability),
+                              durability=_policy_name(i.qos_profile.durability),
+                              liveliness=_policy_name(i.qos_profile.liveliness)) for i in pubs]
+        reliable = all(i.qos_profile.reliability == ReliabilityPolicy.RELIABLE for i in pubs)
+        latched = all(i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in pubs)
+        qos = QoSProfile(depth=int(self.p["queue_depth"]), history=HistoryPolicy.KEEP_LAST,
+                         reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+        type_hash = str(pubs[0].topic_type_hash) if hasattr(pubs[0], "topic_type_hash") else ""
+        self.writer.add_topic(topic, type_name, offered, type_hash)
+        self._subs[topic] = self.create_subscription(
+            cls, topic, lambda data, t=topic: self.writer.write(t, data, self._now_ns()), qos, raw=True)
+        self.get_logger().info(f"subscribed to {topic} [{type_name}]")
+
+    def close(self) -> None:
+        self.writer.close()
+        counts = {t.name: t.count for t in self.writer.topics.values()}
+        self.get_logger().info(f"bag finished: {self.writer.directory}, "
+                               f"{sum(counts.values())} messages on {len(counts)} topics")
+
+
+def _interrupt(signum, frame) -> None:
+    raise KeyboardInterrupt
+
+
+def main(args: Optional[List[str]] = None) -> None:
+    # own SIGINT/SIGTERM handling: the bag is finished while the node can still log
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    signal.signal(signal.SIGINT, _interrupt)
+    signal.signal(signal.SIGTERM, _interrupt)
+    node = None
+    try:
+        node = Recorder()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.close()
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()

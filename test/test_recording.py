@@ -1,0 +1,174 @@
+"""Recorder and player against live publishers in separate processes.
+
+- nothing lost: known sequences on several topics (an image stream included) at the
+  default sensor rates all arrive in the file, in order, and readers this project did not
+  write (rosbags, mcap + mcap-ros2-support) agree with what was published;
+- SIGTERM and SIGINT finish a valid file; after SIGKILL, ``ros2_bag_recover`` gets back a
+  gap-free prefix;
+- the player republishes the recorded bytes, with /clock from log_time, remapped on request.
+"""
+import os
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosbags.highlevel import AnyReader
+from rosbags.typesys import Stores, get_typestore
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Image, Imu, LaserScan
+
+from ros_harness import DRIVER, ROOT, ros_env, ros_node, spin_until
+from sim_bridge.lockstep_participant import LockstepParticipant
+
+BAG_LIB = os.path.join(ROOT, "ros_ws", "install", "navgrasp_bag", "lib", "navgrasp_bag")
+QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+STREAMS = {"/test/image": (Image, 10.0), "/test/imu": (Imu, 100.0), "/test/scan": (LaserScan, 20.0)}
+SECONDS = 3.0
+EXCLUDE = "^/(rosout|parameter_events)$"
+
+
+def start(exe, *args):
+    log = open(f"/tmp/{exe}_{os.getpid()}_{time.monotonic_ns()}.log", "w")
+    proc = subprocess.Popen([os.path.join(BAG_LIB, exe), *args], env=ros_env(), stdout=log,
+                            stderr=subprocess.STDOUT)
+    proc.log_path = log.name
+    return proc
+
+
+def stop(proc, sig=signal.SIGINT, timeout=20):
+    proc.send_signal(sig)
+    rc = proc.wait(timeout)
+    return rc, open(proc.log_path).read()
+
+
+def _make(msg_type, i):
+    m = msg_type()
+    m.header.frame_id = str(i)
+    m.header.stamp.sec = i
+    if msg_type is Image:
+        m.height, m.width, m.encoding, m.step = 240, 320, "rgb8", 960
+        m.data = bytes([i % 251]) * (240 * 960)
+    elif msg_type is LaserScan:
+        m.ranges = [float(i)] * 36
+    else:
+        m.linear_acceleration.z = float(i)
+    return m
+
+
+def publish_streams(node, executor, pubs, seconds):
+    """Publish each stream at its rate for ``seconds`` of wall time; returns counts."""
+    counts = {t: 0 for t in pubs}
+    start_t = time.monotonic()
+    while time.monotonic() - start_t < seconds:
+        now = time.monotonic() - start_t
+        for topic, (msg_type, rate) in STREAMS.items():
+            while counts[topic] <= now * rate:
+                pubs[topic].publish(_make(msg_type, counts[topic]))
+                counts[topic] += 1
+        executor.spin_once(timeout_sec=0.002)
+    return counts
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory):
+    bag = tmp_path_factory.mktemp("rec") / "streams"
+    with ros_node("test_publisher") as (node, executor):
+        pubs = {t: node.create_publisher(mt, t, QOS) for t, (mt, _) in STREAMS.items()}
+        rec = start("ros2_bag_record", "-a", "-o", str(bag), "-x", EXCLUDE)
+        spin_until(executor, lambda: all(p.get_subscription_count() for p in pubs.values()), 30,
+                   what="the recorder to subscribe")
+        counts = publish_streams(node, executor, pubs, SECONDS)
+        late = node.create_publisher(Imu, "/test/late", QOS)  # a topic that appears later
+        spin_until(executor, lambda: late.get_subscription_count() > 0, 30, what="late topic match")
+        for i in range(5):
+            late.publish(_make(Imu, i))
+        end = time.monotonic() + 1.0
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+        rc, log = stop(rec, signal.SIGTERM)
+    assert rc == 0, log
+    counts["/test/late"] = 5
+    return bag, counts
+
+
+def test_nothing_lost_and_readers_agree(recorded):
+    bag, counts = recorded
+    assert counts["/test/imu"] >= 0.9 * SECONDS * 100
+    typestore = get_typestore(Stores.ROS2_JAZZY)
+    for target in (bag, bag / "streams_0.mcap"):
+        with AnyReader([Path(target)], default_typestore=typestore) as r:
+            assert {c.topic for c in r.connections} == set(counts)  # exclusion worked
+            seen = {t: [] for t in counts}
+            last = -1
+            for c, t_ns, raw in r.messages():
+                assert t_ns >= last
+                last = t_ns
+                m = r.deserialize(raw, c.msgtype)
+                seen[c.topic].append(m)
+        for topic, n in counts.items():
+            assert [int(m.header.frame_id) for m in seen[topic]] == list(range(n)), topic
+        img = seen["/test/image"][7]
+        assert (img.width, img.height, len(img.data), int(img.data[100])) == (320, 240, 240 * 960, 7)
+        assert seen["/test/scan"][3].ranges[0] == 3.0
+    with open(bag / "streams_0.mcap", "rb") as fh:
+        reader = make_reader(fh, decoder_factories=[DecoderFactory()])
+        assert reader.get_header().profile == "ros2"
+        decoded = {}
+        for schema, channel, message, msg in reader.iter_decoded_messages():
+            assert schema.encoding == "ros2msg" and channel.message_encoding == "cdr"
+            assert "offered_qos_profiles" in channel.metadata and channel.metadata["topic_type_hash"].startswith("RIHS01_")
+            decoded.setdefault(channel.topic, []).append(int(msg.header.frame_id))
+        summary = reader.get_summary()
+        assert summary.chunk_indexes and summary.statistics.message_count == sum(counts.values())
+        assert "rosbag2" in {m.name for m in reader.iter_metadata()}
+    assert {t: len(v) for t, v in decoded.items()} == counts
+
+
+def test_sigkill_leaves_a_recoverable_prefix(tmp_path):
+    bag = tmp_path / "killed"
+    with ros_node("test_publisher") as (node, executor):
+        pubs = {t: node.create_publisher(mt, t, QOS) for t, (mt, _) in STREAMS.items()}
+        rec = start("recorder_node", "--ros-args", "-p", f"output:={bag}", "-p", "chunk_size:=65536",
+                    "-p", f"exclude_regex:={EXCLUDE}")
+        spin_until(executor, lambda: all(p.get_subscription_count() for p in pubs.values()), 30,
+                   what="the recorder to subscribe")
+        counts = publish_streams(node, executor, pubs, 2.0)
+        time.sleep(0.5)
+        rec.kill()
+        rec.wait(10)
+    fixed = tmp_path / "fixed"
+    out = subprocess.run([os.path.join(BAG_LIB, "ros2_bag_recover"), str(bag / "killed_0.mcap"),
+                          "-o", str(fixed)], env=ros_env(), capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    with AnyReader([fixed], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as r:
+        got = {}
+        for c, _, raw in r.messages():
+            got.setdefault(c.topic, []).append(int(r.deserialize(raw, c.msgtype).header.frame_id))
+    for topic, seq in got.items():
+        assert seq == list(range(len(seq))), f"{topic}: recovered messages have gaps"
+    assert sum(map(len, got.values())) > 0.5 * sum(counts.values()), (got.keys(), counts)
+
+
+def test_player_republishes_bytes_with_clock_and_remap(recorded):
+    bag, counts = recorded
+    typestore = get_typestore(Stores.ROS2_JAZZY)
+    with AnyReader([bag], default_typestore=typestore) as r:
+        conns = [c for c in r.connections if c.topic == "/test/imu"]
+        expected = [(t, bytes(raw)) for _, t, raw in r.messages(connections=conns)]
+    with ros_node(DRIVER) as (node, executor):
+        got, clocks = [], []
+        node.create_subscription(Imu, "/replayed/imu", lambda raw: got.append(bytes(raw)), QOS, raw=True)
+        node.create_subscription(Clock, "/clock", lambda m: clocks.append(m.clock.sec * 10**9 + m.clock.nanosec), QOS)
+        LockstepParticipant(node)
+        play = start("ros2_bag_play", str(bag), "--topics", "/test/imu", "--remap", "/test/imu:=/replayed/imu",
+                     "--lockstep-participants", DRIVER)
+        spin_until(executor, lambda: play.poll() is not None, 120, what="the player to finish")
+        executor.spin_once(timeout_sec=0.2)
+        assert play.returncode == 0, open(play.log_path).read()
+    assert got == [raw for _, raw in expected]
+    assert clocks == [t for t, _ in expected]  # one instant per distinct log_time
