@@ -3,12 +3,16 @@ NAVGRASP_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 bash "$NAVGRASP_ROOT/scripts/setup.sh" >&2
 # shellcheck disable=SC1091
 source "$NAVGRASP_ROOT/env.sh"
-# Start a package's executable the ROS 2 way when a ros2 command exists.
-ros2_run() {
-  local pkg="$1" exe="$2"; shift 2
+# ros2_start VAR PKG EXE [ARGS...]: start a node in the background the ROS 2 way (`ros2 run`
+# when a ros2 command exists, else the installed executable) and put its PID in VAR.
+# The PID is the node's own process, so `kill -TERM` reaches it (a background subshell
+# would ignore SIGINT).
+ros2_start() {
+  local __var="$1" pkg="$2" exe="$3"; shift 3
   if command -v ros2 >/dev/null 2>&1; then
-    ros2 run "$pkg" "$exe" "$@"
+    ros2 run "$pkg" "$exe" "$@" &
   else
-    "$NAVGRASP_ROOT/ros_ws/install/$pkg/lib/$pkg/$exe" "$@"
+    "$NAVGRASP_ROOT/ros_ws/install/$pkg/lib/$pkg/$exe" "$@" &
   fi
+  printf -v "$__var" '%s' "$!"
 }

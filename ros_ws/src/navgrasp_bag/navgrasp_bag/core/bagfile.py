@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 from typing import Callable, Dict, Iterator, List, Optional, Sequence, Tuple
 
 import yaml
+from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from mcap.records import Channel, Message, Schema
 from mcap.stream_reader import StreamReader
@@ -88,12 +89,13 @@ class BagWriter:
 
     def __init__(self, directory: str, chunk_size: int = DEFAULT_CHUNK_SIZE,
                  definition: Callable[[str], str] = full_definition) -> None:
-        if os.path.exists(directory) and os.listdir(directory):
-            raise FileExistsError(f"bag directory {directory} exists and is not empty")
-        os.makedirs(directory, exist_ok=True)
         self.directory = directory
         self.file_name = f"{os.path.basename(os.path.normpath(directory))}_0.mcap"
         self.path = os.path.join(directory, self.file_name)
+        for name in (self.file_name, "metadata.yaml"):  # other files (logs) may sit beside
+            if os.path.exists(os.path.join(directory, name)):
+                raise FileExistsError(f"{directory} already holds a bag ({name})")
+        os.makedirs(directory, exist_ok=True)
         self._fh = open(self.path, "wb")
         self._writer = Writer(self._fh, chunk_size=chunk_size, compression=CompressionType.ZSTD,
                               index_types=IndexType.ALL, use_chunking=True,
@@ -215,7 +217,10 @@ def read_messages(bag: str, topics: Optional[Sequence[str]] = None) -> Iterator[
 def read_topics(bag: str) -> Dict[str, TopicInfo]:
     """Topics with type, QoS, type hash and message counts, from the summary."""
     with open(mcap_path(bag), "rb") as fh:
-        summary = make_reader(fh).get_summary()
+        try:
+            summary = make_reader(fh).get_summary()
+        except McapError:
+            summary = None
     if summary is None:
         raise ValueError(f"{bag} has no summary (unfinished recording? use recover)")
     counts = summary.statistics.channel_message_counts if summary.statistics else {}
