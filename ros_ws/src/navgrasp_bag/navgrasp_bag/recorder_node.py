@@ -85,6 +85,8 @@ class Recorder(Node):
         live = [s for s in self._subs.values() if s is not None]
         if not live or any(s.get_publisher_count() == 0 for s in live):
             return
+        if self.wanted - set(self._subs):
+            return  # an explicit topic list: wait until every listed topic is there
         self._joining.cancel()
         self.destroy_timer(self._joining)
         LockstepParticipant(self, name="recorder")

@@ -1,0 +1,195 @@
+"""Regression replay against golden bags (bags/golden/<name>/).
+
+A golden bag holds a run's inputs and the outputs of the node(s) under test. The harness
+replays the inputs into a fresh graph, collects the outputs, and compares them with the
+golden ones message by message: integers and strings exactly, floats within a stated
+tolerance per field, angles wrapped. A mismatch names the topic, the message, the field
+and by how much.
+
+Regenerate a golden bag on purpose (and commit it):
+
+    scripts/regen_golden.sh sim_bridge_drive
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import shutil
+import signal
+import subprocess
+import sys
+from dataclasses import dataclass, field
+from typing import Dict, Iterable, List, Optional, Sequence, Tuple
+
+import rclpy.serialization
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+
+from drive_scripts import MIXED, cmd_vel_driver  # noqa: E402
+from ros_harness import DRIVER, ROOT, bridge, ros_env, ros_node, run_lockstep  # noqa: E402
+from navgrasp_bag.core.bagfile import read_messages  # noqa: E402
+from navgrasp_bag.recorder_node import message_class  # noqa: E402
+
+GOLDEN_DIR = os.path.join(ROOT, "bags", "golden")
+RECORDER = os.path.join(ROOT, "ros_ws", "install", "navgrasp_bag", "lib", "navgrasp_bag",
+                        "recorder_node")
+QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+
+
+# ---------------------------------------------------------------------- comparing
+@dataclass
+class Tolerance:
+    """Absolute tolerance for float fields whose dotted path starts with a key; fields
+    listed in ``angles`` are compared as angles (wrapped to [-pi, pi))."""
+    floats: Dict[str, float] = field(default_factory=lambda: {"": 0.0})
+    angles: Tuple[str, ...] = ()
+
+    def of(self, path: str) -> float:
+        best = ""
+        for key in self.floats:
+            if path.startswith(key) and len(key) >= len(best):
+                best = key
+        return self.floats.get(best, 0.0)
+
+
+def flatten(msg, prefix: str = "") -> Dict[str, object]:
+    """Message -> {dotted.field[index]: leaf value}."""
+    out: Dict[str, object] = {}
+    if hasattr(msg, "get_fields_and_field_types"):
+        for name in msg.get_fields_and_field_types():
+            out.update(flatten(getattr(msg, name), f"{prefix}{name}."))
+        return out
+    key = prefix[:-1]
+    if isinstance(msg, (bytes, bytearray)) or (hasattr(msg, "__len__") and not isinstance(msg, str)):
+        seq = list(msg)
+        out[f"{key}.len"] = len(seq)
+        for i, v in enumerate(seq):
+            out.update(flatten(v, f"{key}[{i}]."))
+        return out
+    out[key] = msg
+    return out
+
+
+def compare(topic: str, index: int, want, got, tol: Tolerance) -> List[str]:
+    """Differences between two messages, one line each (empty when they match)."""
+    a, b = flatten(want), flatten(got)
+    diffs = []
+    for path in sorted(set(a) | set(b)):
+        if path not in a or path not in b:
+            diffs.append(f"{topic} message {index}: field {path} only in {'golden' if path in a else 'replay'}")
+            continue
+        x, y = a[path], b[path]
+        if isinstance(x, float) or isinstance(y, float):
+            if x == y or (math.isnan(x) and math.isnan(y)):
+                continue  # equal, also both +inf (no return) or both NaN
+            d = float(y) - float(x)
+            if any(path.startswith(p) for p in tol.angles):
+                d = math.atan2(math.sin(d), math.cos(d))
+            if not abs(d) <= tol.of(path):
+                diffs.append(f"{topic} message {index}: {path} golden {x!r} replay {y!r} "
+                             f"(off by {d:.3g}, tolerance {tol.of(path):.3g})")
+        elif x != y:
+            diffs.append(f"{topic} message {index}: {path} golden {x!r} replay {y!r}")
+    return diffs
+
+
+def compare_streams(golden: Dict[str, list], replay: Dict[str, list],
+                    tolerances: Dict[str, Tolerance], limit: int = 20) -> List[str]:
+    diffs: List[str] = []
+    for topic, tol in tolerances.items():
+        g, r = golden.get(topic, []), replay.get(topic, [])
+        if len(g) != len(r):
+            diffs.append(f"{topic}: golden has {len(g)} messages, replay {len(r)}")
+        for i, (a, b) in enumerate(zip(g, r)):
+            diffs += compare(topic, i, a, b, tol)
+            if len(diffs) >= limit:
+                return diffs[:limit] + ["... (more differences cut)"]
+    return diffs
+
+
+def load(bag: str, topics: Iterable[str]) -> Dict[str, list]:
+    """Decoded messages of a bag per topic, in log-time order."""
+    out: Dict[str, list] = {t: [] for t in topics}
+    for m in read_messages(bag, list(out)):
+        out[m.topic].append(rclpy.serialization.deserialize_message(m.data, message_class(m.type)))
+    return out
+
+
+# ---------------------------------------------------------------------- the sim bridge case
+SIM_BRIDGE_DRIVE = "sim_bridge_drive"
+SIM_BRIDGE_SEED = 11
+SIM_BRIDGE_DURATION = 8.0
+SIM_BRIDGE_INPUTS = ("/cmd_vel",)
+# outputs compared, with tolerances: physics is deterministic, so these are tight
+SIM_BRIDGE_OUTPUTS = {
+    "/ground_truth/odom": Tolerance({"": 1e-9}),
+    "/joint_states": Tolerance({"": 1e-9}),
+    "/scan": Tolerance({"": 1e-6}),
+    "/imu": Tolerance({"": 1e-9}),
+}
+SIM_BRIDGE_TOPICS = SIM_BRIDGE_INPUTS + tuple(SIM_BRIDGE_OUTPUTS) + ("/clock", "/semantic_map")
+
+
+def record_sim_bridge_golden(out_dir: str) -> None:
+    """Scripted drive (straight, turn, arc) with the recorder in lockstep."""
+    if os.path.exists(out_dir):
+        shutil.rmtree(out_dir)
+    rec = subprocess.Popen([RECORDER, "--ros-args", "-p", f"output:={out_dir}", "-p", "lockstep:=true",
+                            "-p", "use_sim_time:=true",
+                            "-p", "topics:=[" + ",".join(SIM_BRIDGE_TOPICS) + "]"], env=ros_env())
+    try:
+        with ros_node() as (node, executor), bridge(seed=SIM_BRIDGE_SEED, duration_s=SIM_BRIDGE_DURATION,
+                                                   lockstep_participants=[DRIVER, "recorder"]) as proc:
+            run_lockstep(node, executor, proc, cmd_vel_driver(node, MIXED))
+    finally:
+        rec.send_signal(signal.SIGTERM)
+        rec.wait(30)
+
+
+def replay_sim_bridge(golden: str) -> Dict[str, list]:
+    """Feed the golden /cmd_vel into a fresh bridge, instant by instant (by header stamp),
+    and collect the bridge's outputs."""
+    from geometry_msgs.msg import TwistStamped
+    commands: Dict[int, List[bytes]] = {}
+    for m in read_messages(golden, list(SIM_BRIDGE_INPUTS)):
+        msg = rclpy.serialization.deserialize_message(m.data, TwistStamped)
+        commands.setdefault(msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec, []).append(m.data)
+    outputs: Dict[str, list] = {t: [] for t in SIM_BRIDGE_OUTPUTS}
+    with ros_node() as (node, executor), bridge(seed=SIM_BRIDGE_SEED, duration_s=SIM_BRIDGE_DURATION,
+                                               lockstep_participants=[DRIVER]) as proc:
+        for topic in SIM_BRIDGE_OUTPUTS:
+            node.create_subscription(message_class(_type_of(golden, topic)), topic,
+                                     outputs[topic].append, QOS)
+        pub = node.create_publisher(TwistStamped, "/cmd_vel", QOS)
+
+        def on_instant(stamp_ns: int) -> None:
+            for raw in commands.get(stamp_ns, []):
+                pub.publish(raw)  # the recorded bytes
+
+        run_lockstep(node, executor, proc, on_instant)
+        executor.spin_once(timeout_sec=0.2)
+    return outputs
+
+
+def _type_of(bag: str, topic: str) -> str:
+    from navgrasp_bag.core.bagfile import read_topics
+    return read_topics(bag)[topic].type
+
+
+CASES = {SIM_BRIDGE_DRIVE: record_sim_bridge_golden}
+
+
+def main(argv: Optional[Sequence[str]] = None) -> None:
+    parser = argparse.ArgumentParser(description="Regenerate a golden bag on purpose.")
+    parser.add_argument("case", choices=sorted(CASES))
+    opts = parser.parse_args(argv)
+    out = os.path.join(GOLDEN_DIR, opts.case)
+    CASES[opts.case](out)
+    print(f"golden bag written: {os.path.relpath(out, ROOT)}")
+
+
+if __name__ == "__main__":
+    main()
