@@ -1,9 +1,12 @@
 #!/usr/bin/env bash
-# Benchmark of sim_bridge (real-time factor, cost split, bridge vs bare PyBullet loop).
-# Usage: scripts/bench.sh [--duration S] [--seed N] [--repeats N]
+# Benchmarks: scripts/bench.sh [sim_bridge|recorder] [--duration S] [--seed N] [--repeats N]
+#   sim_bridge (default): real-time factor, cost split, bridge vs bare PyBullet loop
+#   recorder:             bridge RTF with and without the recorder, its CPU, drops
 set -euo pipefail
 # shellcheck disable=SC1091
 source "$(dirname "$0")/_common.sh"
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$((60 + $$ % 40))}"
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
-exec python "$NAVGRASP_ROOT/scripts/bench_sim_bridge.py" "$@"
+which="sim_bridge"
+case "${1:-}" in sim_bridge|recorder) which="$1"; shift ;; esac
+exec python "$NAVGRASP_ROOT/scripts/bench_$which.py" "$@"

@@ -30,7 +30,7 @@ import threading
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Callable, Dict, List, Optional, Tuple
+from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
 from sim_bridge.core import robot_model as rm
 from sim_bridge.core.lockstep import control_instant_step, rate_divisor
@@ -171,10 +171,12 @@ class BridgeResult:
     returncode: int
 
 
-def bridge_command(duration_s: float, seed: int, map_path: str) -> List[str]:
-    return [str(BRIDGE_EXE), "--ros-args", "-p", f"duration_s:={duration_s}",
-            "-p", f"seed:={seed}", "-p", f"initial_map_path:={map_path}",
-            "-p", "mode:=lockstep"]
+def bridge_command(duration_s: float, seed: int, map_path: str,
+                   extra: Sequence[str] = ()) -> List[str]:
+    """The bridge's command line; ``extra`` are more ``name:=value`` parameters."""
+    params = [f"duration_s:={duration_s}", f"seed:={seed}", f"initial_map_path:={map_path}",
+              "mode:=lockstep", *extra]
+    return [str(BRIDGE_EXE), "--ros-args"] + [a for p in params for a in ("-p", p)]
 
 
 def bridge_env() -> Dict[str, str]:
@@ -204,11 +206,11 @@ def watch_bridge(proc: subprocess.Popen) -> Tuple[Dict[str, Tuple[float, str]], 
     return marks, lines
 
 
-def run_bridge(duration_s: float, seed: int) -> BridgeResult:
+def run_bridge(duration_s: float, seed: int, extra: Sequence[str] = ()) -> BridgeResult:
     """Start the real executable, time it from "world seed" to "finished at"."""
     map_path = f"/tmp/bench_sim_bridge_{os.getpid()}.json"
     limit = BRIDGE_START_TIMEOUT_S + duration_s / BRIDGE_MIN_RTF_FOR_TIMEOUT
-    proc = subprocess.Popen(bridge_command(duration_s, seed, map_path), env=bridge_env(),
+    proc = subprocess.Popen(bridge_command(duration_s, seed, map_path, extra), env=bridge_env(),
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, bufsize=1)
     killer = threading.Timer(limit, proc.kill)
     killer.start()

@@ -17,6 +17,7 @@ from typing import Dict, List, Optional
 
 import rclpy
 from rclpy.clock import Clock as RosClock, ClockType
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
@@ -35,8 +36,14 @@ DESCRIPTIONS = {
     "chunk_size": "Bytes of messages per compressed MCAP chunk (also the most lost on SIGKILL).",
     "queue_depth": "Subscription queue depth per topic.",
     "lockstep": "Take part in the sim bridge's lockstep barrier as node 'recorder'.",
+    "lockstep_lead_s": "Sim seconds the simulation may run ahead of the recorder (acks are sent "
+                       "that far ahead); bounded by the publishers' queue depth at their rates.",
 }
 JOIN_PERIOD_S = 0.05  # wall s between checks that the sim's topics are matched
+JOIN_SETTLE_S = 0.5  # wall s the set of matched topics must stay the same before joining
+# No default QoS-event handlers: each adds waitables that every executor wait walks
+# (measured: most of the recorder's CPU); the QoS is matched to the publishers anyway.
+QUIET = SubscriptionEventCallbacks(use_default_callbacks=False)
 
 
 def message_class(type_name: str):
@@ -63,6 +70,8 @@ class Recorder(Node):
         self.clock_ns = 0
         self.last_ns = 0
         self._subs: Dict[str, object] = {}
+        self._join_seen: tuple = ()
+        self._join_since = 0.0
         if self.sim_time:
             self.create_subscription(Clock, "/clock", self._on_clock,
                                      QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
@@ -87,9 +96,18 @@ class Recorder(Node):
             return
         if self.wanted - set(self._subs):
             return  # an explicit topic list: wait until every listed topic is there
+        # a remote node's endpoints are discovered one by one: wait until the set settles
+        seen = tuple(sorted((t, s.get_publisher_count()) for t, s in self._subs.items() if s))
+        now = time.monotonic()
+        if seen != self._join_seen:
+            self._join_seen, self._join_since = seen, now
+            return
+        if now - self._join_since < JOIN_SETTLE_S:
+            return
         self._joining.cancel()
         self.destroy_timer(self._joining)
-        LockstepParticipant(self, name="recorder")
+        LockstepParticipant(self, name="recorder",
+                            ack_ahead_ns=int(self.p["lockstep_lead_s"] * 1e9))
         self.get_logger().info(f"joined lockstep with {len(live)} topics subscribed")
 
     def _on_clock(self, msg: Clock) -> None:
@@ -134,7 +152,8 @@ class Recorder(Node):
         type_hash = str(pubs[0].topic_type_hash) if hasattr(pubs[0], "topic_type_hash") else ""
         self.writer.add_topic(topic, type_name, offered, type_hash)
         self._subs[topic] = self.create_subscription(
-            cls, topic, lambda data, t=topic: self.writer.write(t, data, self._now_ns()), qos, raw=True)
+            cls, topic, lambda data, t=topic: self.writer.write(t, data, self._now_ns()), qos, raw=True,
+            event_callbacks=QUIET)
         self.get_logger().info(f"subscribed to {topic} [{type_name}]")
 
     def close(self) -> None:

@@ -33,11 +33,20 @@ def time_of(ns: int) -> Time:
 
 
 class LockstepParticipant:
+    """``ack_ahead_ns`` > 0: for nodes that only consume (a recorder). Each /clock is acked
+    on arrival with its stamp plus ``ack_ahead_ns`` ("done up to there"), so the leader
+    steps on while the node works, yet never gets more than that much sim time ahead of
+    it: the /clock that would pass the ack reaches the node after everything published
+    before it. Nodes that publish outputs keep the default 0 (ack after the instant)."""
+
     def __init__(self, node: Node, on_instant: Optional[Callable[[int], None]] = None,
-                 name: Optional[str] = None) -> None:
+                 name: Optional[str] = None, ack_ahead_ns: int = 0) -> None:
         self._node = node
         self._name = name or node.get_name()
         self._on_instant = on_instant
+        self._ack_ahead_ns = ack_ahead_ns
+        if ack_ahead_ns and on_instant is not None:
+            raise ValueError("a participant with outputs (on_instant) cannot ack ahead")
         self._pending: list[Time] = []
         self._ack_pub = node.create_publisher(Header, "/lockstep/ack", ACK_QOS)
         self._guard = node.create_guard_condition(self._finish)
@@ -51,6 +60,10 @@ class LockstepParticipant:
         if ns == self.last_stamp_ns:
             # the bridge re-sent an instant it has no ack for yet: ack again, do not redo it
             self._ack_pub.publish(Header(stamp=msg.clock, frame_id=self._name))
+            return
+        if self._ack_ahead_ns:
+            self.last_stamp_ns = ns
+            self._ack_pub.publish(Header(stamp=time_of(ns + self._ack_ahead_ns), frame_id=self._name))
             return
         self._pending.append(msg.clock)
         self._guard.trigger()

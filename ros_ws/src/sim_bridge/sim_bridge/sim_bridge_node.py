@@ -415,8 +415,7 @@ def run(node: SimBridgeNode, executor: SingleThreadedExecutor) -> None:
     while rclpy.ok() and not node.finished:
         node.advance()
         if lockstep and node.lockstep.participants:
-            node.lockstep.wait(executor)
-            executor.spin_once(timeout_sec=0.0)
+            node.lockstep.wait(executor)  # commands sent before an ack are served before it
         elif lockstep:  # free-running: nobody to wait for, take commands now and then
             if node.instant % node.poll_every == 0:
                 executor.spin_once(timeout_sec=0.0)

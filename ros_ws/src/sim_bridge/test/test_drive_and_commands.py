@@ -55,12 +55,20 @@ def test_trajectory_interpolates_from_the_start_pose():
     assert traj.sample(10.0, start) == pytest.approx({"lift_joint": 0.4, "elbow_joint": 0.0})
 
 
-def test_barrier_counts_only_current_known_acks():
+def test_barrier_counts_known_acks_up_to_their_stamp():
     b = AckBarrier.of(["a", "b"])
     b.open(100)
     assert not b.ack("a", 99) and not b.ack("z", 100)
     assert b.ack("a", 100) and not b.complete and b.missing() == {"b"}
-    assert b.ack("b", 100) and b.complete
+    assert b.ack("b", 150) and b.complete  # b acked ahead, up to 150
+    b.open(130)
+    assert b.missing() == {"a"}  # a must ack again, b is covered
+    b.ack("a", 130)
+    b.open(160)
+    assert b.missing() == {"a", "b"}
+    b.open(10)  # time went back (world reset): old acks do not count
+    b.ack("a", 10)
+    assert b.missing() == {"b"}
     assert AckBarrier.of([]).complete
 
 
