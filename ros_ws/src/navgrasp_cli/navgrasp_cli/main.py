@@ -1,0 +1,109 @@
+"""The `ros2` command: the real ros2cli where it is importable, else navgrasp_cli's verbs.
+
+    ros2 run <pkg> <exe> [args] [--ros-args ...]
+    ros2 topic list | echo | hz | info | pub ...
+    ros2 node list | info ...
+    ros2 bag record | play | info ...      (forwarded to the navgrasp_bag executables)
+
+Syntax and output follow ros2cli. An error is one line on stderr and exit code 1; Ctrl-C
+ends echo / hz / pub with exit code 2 (ros2cli returns signal.SIGINT). Set
+NAVGRASP_CLI_OWN=1 to use these verbs even where ros2cli is installed (tests do).
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import os
+import sys
+from typing import Callable, List, Optional, Sequence
+
+from .errors import INTERRUPTED_EXIT_CODE, CliError
+
+OWN_ENV = "NAVGRASP_CLI_OWN"
+SCRIPT_NAME = "ros2"
+# command: (module, help); a module is imported only when its command runs, so that
+# `ros2 run` never pays for importing rclpy
+COMMANDS = {
+    "bag": ("navgrasp_cli.verbs.bag", "Record, play and inspect bags (navgrasp_bag)"),
+    "node": ("navgrasp_cli.verbs.node", "Various node related sub-commands"),
+    "run": ("navgrasp_cli.verbs.run", "Run a package specific executable"),
+    "topic": ("navgrasp_cli.verbs.topic", "Various topic related sub-commands"),
+}
+
+
+def real_ros2cli_main() -> Optional[Callable[[], object]]:
+    """ros2cli's main when ros2cli is importable (and NAVGRASP_CLI_OWN is unset), else None."""
+    if os.environ.get(OWN_ENV):
+        return None
+    try:
+        from ros2cli.cli import main as ros2cli_main
+    except ImportError:
+        return None
+    return ros2cli_main
+
+
+def _first_positional(argv: Sequence[str]) -> Optional[str]:
+    return next((a for a in argv if not a.startswith("-")), None)
+
+
+def _add_verbs(parser: argparse.ArgumentParser, module, command: str) -> None:
+    """Sub-parsers for a command made of verbs (topic, node)."""
+    if command == "topic":
+        parser.add_argument("--include-hidden-topics", dest="include_hidden_topics_global",
+                            action="store_true", help="Consider hidden topics as well")
+    verbs = parser.add_subparsers(metavar="Commands", title="Commands")
+    for verb, (help_text, add_arguments, verb_main) in sorted(module.VERBS.items()):
+        verb_parser = verbs.add_parser(verb, help=help_text, description=help_text)
+        add_arguments(verb_parser)
+        verb_parser.set_defaults(handler=verb_main)
+
+
+def build_parser(selected: Optional[str]) -> argparse.ArgumentParser:
+    """The top-level parser; only the selected command's arguments are loaded."""
+    parser = argparse.ArgumentParser(
+        prog=SCRIPT_NAME, description=f"{SCRIPT_NAME} is an extensible command-line tool for "
+        "ROS 2 (navgrasp_cli: run, topic, node, bag).")
+    commands = parser.add_subparsers(metavar="Commands", title="Commands")
+    for name, (module_name, help_text) in sorted(COMMANDS.items()):
+        command_parser = commands.add_parser(name, help=help_text, description=help_text)
+        command_parser.set_defaults(command_parser=command_parser)
+        if name != selected:
+            continue
+        module = importlib.import_module(module_name)
+        if hasattr(module, "VERBS"):
+            _add_verbs(command_parser, module, name)
+        else:
+            module.add_arguments(command_parser)
+            command_parser.set_defaults(handler=module.main)
+    return parser
+
+
+def run(argv: List[str]) -> int:
+    """Parse argv (without the program name), run the verb, return the exit code."""
+    parser = build_parser(_first_positional(argv))
+    args = parser.parse_args(argv)
+    handler = getattr(args, "handler", None)
+    if handler is None:
+        getattr(args, "command_parser", parser).print_help()
+        return 0
+    if getattr(args, "include_hidden_topics_global", False):
+        args.include_hidden_topics = True
+    try:
+        return handler(args)
+    except CliError as exc:
+        print(exc, file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        return INTERRUPTED_EXIT_CODE
+
+
+def main() -> int:
+    """Console entry point `ros2`."""
+    ros2cli_main = real_ros2cli_main()
+    if ros2cli_main is not None:
+        return ros2cli_main()
+    return run(sys.argv[1:])
+
+
+if __name__ == "__main__":
+    sys.exit(main())
