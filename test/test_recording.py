@@ -127,6 +127,17 @@ def test_nothing_lost_and_readers_agree(recorded):
         assert summary.chunk_indexes and summary.statistics.message_count == sum(counts.values())
         assert "rosbag2" in {m.name for m in reader.iter_metadata()}
     assert {t: len(v) for t, v in decoded.items()} == counts
+    # metadata.yaml (what `ros2 bag play <dir>` reads) agrees with the channels
+    import yaml
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert meta["version"] == 9 and meta["relative_file_paths"] == ["streams_0.mcap"]
+    by_topic = {t["topic_metadata"]["name"]: t for t in meta["topics_with_message_count"]}
+    assert {t: v["message_count"] for t, v in by_topic.items()} == counts
+    for ch in summary.channels.values():
+        tm = by_topic[ch.topic]["topic_metadata"]
+        assert tm["type"] == summary.schemas[ch.schema_id].name
+        assert tm["type_description_hash"] == ch.metadata["topic_type_hash"]
+        assert yaml.safe_load(ch.metadata["offered_qos_profiles"]) == tm["offered_qos_profiles"]
 
 
 def test_sigkill_leaves_a_recoverable_prefix(tmp_path):

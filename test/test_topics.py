@@ -9,6 +9,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, Imu, JointState, LaserScan
 from std_msgs.msg import Bool, String
 from std_srvs.srv import Trigger
+from visualization_msgs.msg import MarkerArray
 
 from ros_harness import DRIVER, Recorder, bridge, ros_node, spin_until, stamp_s
 from sim_bridge.lockstep_participant import LockstepParticipant
@@ -28,6 +29,7 @@ CONTRACT = {
     "/ground_truth/odom": (Odometry, "map", 50.0),
     "/ground_truth/target_pose": (PoseStamped, "map", 2.0),
     "/diagnostics": (DiagnosticArray, "", 1.0),
+    "/viz/scene": (MarkerArray, None, None),
 }
 LATCHED = {"/robot_description": String, "/semantic_map": String}
 STATIC = {"/viz/transforms": TransformStamped}  # transient_local, depth 20
@@ -70,6 +72,11 @@ def test_contract_topics_types_frames_rates_and_reset():
     assert len(scan.ranges) == 36 and scan.range_max == 5.0
     children = {m.child_frame_id for m in static.messages["/viz/transforms"]}
     assert {"lidar_link", "imu_link", "rgbd_camera_link", "rgbd_camera_optical_frame"} <= children
+    scene = rec.messages["/viz/scene"][-1].markers
+    assert {m.ns for m in scene} == {"room", "table", "cubes", "target", "robot"}
+    assert {m.header.frame_id for m in scene} == {"map"}
+    assert sorted(m.text for m in scene if m.ns == "cubes") == sorted(["blue", "pink", "orange", "yellow", "black"])
+    assert abs(len(rec.messages["/viz/scene"]) - 2.0 * DURATION) <= 1
     semantic = json.loads(latched.messages["/semantic_map"][0].data)
     assert semantic["seed"] == 8 and len(semantic["obstacles"]) == 5
     assert "<robot" in latched.messages["/robot_description"][0].data

@@ -17,6 +17,7 @@ sim_bridge:
     touch_rate_hz: 50.0
     ground_truth_rate_hz: 50.0
     target_pose_rate_hz: 2.0
+    scene_markers_rate_hz: 2.0
     diagnostics_rate_hz: 1.0
     cmd_vel_timeout_s: 0.5
     grip_force: 20.0

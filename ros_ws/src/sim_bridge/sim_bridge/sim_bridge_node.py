@@ -30,13 +30,15 @@ from sensor_msgs.msg import CameraInfo, Image, Imu, JointState, LaserScan
 from std_msgs.msg import Bool, Float64, Header, String
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
+from visualization_msgs.msg import Marker, MarkerArray
 
 from .core import robot_model as rm
 from .core.commands import CommandError, Trajectory, check_opening, check_twist, parse_trajectory
 from .core.lockstep import control_instant_step, rate_divisor
 from .core.sim import (CameraConfig, LidarConfig, NoiseConfig, SimConfig, Simulation,
                        camera_intrinsics)
-from .core.world_gen import Pose2D, generate_world
+from .core.world_gen import (ROOM_HALF, ROOM_HEIGHT, TABLE_LEG_SIZE, TABLE_SIZE, TABLE_TOP_THICKNESS,
+                              TARGET_HEIGHT, TARGET_RADIUS, Pose2D, generate_world)
 from .lockstep_leader import LockstepLeader, LockstepTimeout
 from .lockstep_participant import time_of
 from .params import declare_parameters
@@ -58,6 +60,8 @@ DESCRIPTIONS = {
     "touch_rate_hz": "/gripper/touch rate (Hz).",
     "ground_truth_rate_hz": "/ground_truth/odom rate (Hz), evaluation only.",
     "target_pose_rate_hz": "/ground_truth/target_pose rate (Hz), evaluation only.",
+    "scene_markers_rate_hz": "/viz/scene (room, table, cubes, target, robot as true poses) rate "
+                             "(Hz), for viewers and recordings only.",
     "diagnostics_rate_hz": "/diagnostics (joint effort vs limit) rate (Hz).",
     "cmd_vel_timeout_s": "Base stops when no /cmd_vel arrived for this many sim seconds.",
     "grip_force": "Maximum squeezing force per finger (N), capped at the finger effort limit.",
@@ -89,6 +93,7 @@ STATIC_FRAMES = QoSProfile(depth=20, reliability=ReliabilityPolicy.RELIABLE,
 COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
 SENSOR_TOPICS = ("camera", "scan", "imu", "joint_states", "touch", "ground_truth", "target_pose",
+                 "scene_markers",
                  "diagnostics")
 
 
@@ -160,6 +165,7 @@ class SimBridgeNode(Node):
         self.pub_gt_target = pub(PoseStamped, "/ground_truth/target_pose", RELIABLE)
         self.pub_tf = pub(TransformStamped, "/viz/transforms", STATIC_FRAMES)
         self.pub_diag = pub(DiagnosticArray, "/diagnostics", RELIABLE)
+        self.pub_scene = pub(MarkerArray, "/viz/scene", RELIABLE)
         # commands first: the executor serves subscriptions in creation order, so a command
         # that arrives with a lockstep ack is applied before the ack completes the instant
         self.create_subscription(TwistStamped, "/cmd_vel", self._on_cmd_vel, COMMAND_QOS)
@@ -298,6 +304,8 @@ class SimBridgeNode(Node):
             self._publish_target()
         if self._due("diagnostics"):
             self._publish_diagnostics()
+        if self._due("scene_markers"):
+            self._publish_scene()
 
     def _publish_imu(self) -> None:
         r = self.sim.imu()
@@ -371,6 +379,48 @@ class SimBridgeNode(Node):
         msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(v) for v in pos)
         quat_msg(msg.pose.orientation, quat)
         self.pub_gt_target.publish(msg)
+
+    def _marker(self, ident: int, ns: str, shape: int, pos, quat, scale, rgba) -> Marker:
+        m = Marker(header=self._header("map"), ns=ns, id=ident, type=shape, action=Marker.ADD)
+        m.pose.position.x, m.pose.position.y, m.pose.position.z = (float(v) for v in pos)
+        quat_msg(m.pose.orientation, quat)
+        m.scale.x, m.scale.y, m.scale.z = (float(v) for v in scale)
+        m.color.r, m.color.g, m.color.b, m.color.a = (float(v) for v in rgba)
+        m.frame_locked = False
+        return m
+
+    def _publish_scene(self) -> None:
+        """Room, table, cubes, target and robot as markers at their true poses (viewers only)."""
+        spec, sim = self.sim.spec, self.sim
+        box, cyl = Marker.CUBE, Marker.CYLINDER
+        h = ROOM_HEIGHT / 2
+        markers = [self._marker(0, "room", box, (0, 0, -0.05), (0, 0, 0, 1),
+                                (2 * ROOM_HALF, 2 * ROOM_HALF, 0.1), (0.75, 0.75, 0.7, 1.0))]
+        for i, (sx, sy) in enumerate(((1, 0), (-1, 0), (0, 1), (0, -1))):
+            size = (0.1, 2 * ROOM_HALF, 2 * h) if sx else (2 * ROOM_HALF, 0.1, 2 * h)
+            markers.append(self._marker(1 + i, "room", box, (sx * ROOM_HALF, sy * ROOM_HALF, h),
+                                        (0, 0, 0, 1), size, (0.9, 0.9, 0.88, 0.3)))
+        pos, quat = sim.body_pose(sim.table_id)
+        t = spec.table
+        top = (t.x, t.y, spec.table_height - TABLE_TOP_THICKNESS / 2)
+        markers.append(self._marker(0, "table", box, top, quat, (*TABLE_SIZE, TABLE_TOP_THICKNESS),
+                                    (0.55, 0.35, 0.2, 1.0)))
+        for i, (lx, ly) in enumerate(spec.table_legs()):
+            leg_h = spec.table_height - TABLE_TOP_THICKNESS
+            markers.append(self._marker(1 + i, "table", box, (lx, ly, leg_h / 2), quat,
+                                        (TABLE_LEG_SIZE, TABLE_LEG_SIZE, leg_h), (0.55, 0.35, 0.2, 1.0)))
+        for i, (cube, body) in enumerate(zip(spec.cubes, sim.cube_ids)):
+            pos, quat = sim.body_pose(body)
+            markers.append(self._marker(i, "cubes", box, pos, quat, (cube.size,) * 3, cube.rgba))
+            markers[-1].text = cube.color
+        pos, quat = sim.body_pose(sim.target_id)
+        markers.append(self._marker(0, "target", cyl, pos, quat,
+                                    (2 * TARGET_RADIUS, 2 * TARGET_RADIUS, TARGET_HEIGHT), (0.9, 0.05, 0.05, 1.0)))
+        pos, quat = sim.base_pose()
+        g = sim.geometry
+        markers.append(self._marker(0, "robot", box, (pos[0], pos[1], g.base_height), quat,
+                                    g.base_size, (0.2, 0.2, 0.22, 1.0)))
+        self.pub_scene.publish(MarkerArray(markers=markers))
 
     def _publish_diagnostics(self) -> None:
         window = self.sim.reset_effort_peaks()
