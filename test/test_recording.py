@@ -183,3 +183,21 @@ def test_player_republishes_bytes_with_clock_and_remap(recorded):
         assert play.returncode == 0, open(play.log_path).read()
     assert got == [raw for _, raw in expected]
     assert clocks == [t for t, _ in expected]  # one instant per distinct log_time
+
+
+def test_sigint_finishes_a_valid_bag(tmp_path):
+    bag = tmp_path / "interrupted"
+    with ros_node("test_publisher") as (node, executor):
+        pub = node.create_publisher(Imu, "/test/imu", QOS)
+        rec = start("ros2_bag_record", "/test/imu", "-o", str(bag))
+        spin_until(executor, lambda: pub.get_subscription_count() > 0, 30, what="the recorder to subscribe")
+        for i in range(20):
+            pub.publish(_make(Imu, i))
+        end = time.monotonic() + 0.5
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+        rc, log = stop(rec, signal.SIGINT)
+    assert rc == 0, log
+    with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as r:
+        frames = [int(r.deserialize(raw, c.msgtype).header.frame_id) for c, _, raw in r.messages()]
+    assert frames == list(range(20))
