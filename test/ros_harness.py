@@ -128,6 +128,13 @@ def spin_until(executor: SingleThreadedExecutor, done: Callable[[], bool], timeo
         executor.spin_once(timeout_sec=0.05)
 
 
+def spin_for(executor: SingleThreadedExecutor, seconds: float) -> None:
+    """Serve callbacks for ``seconds`` of wall time (lets in-flight messages arrive)."""
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        executor.spin_once(timeout_sec=min(0.05, max(0.0, end - time.monotonic())))
+
+
 def run_lockstep(node: Node, executor: SingleThreadedExecutor, proc: BridgeProcess,
                  on_instant: Callable[[int], None], timeout: float = 240.0) -> None:
     """Take part in the bridge's lockstep until it exits (duration_s reached)."""

@@ -22,7 +22,7 @@ from rosbags.typesys import Stores, get_typestore
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image, Imu, LaserScan
 
-from ros_harness import DRIVER, ROOT, ros_env, ros_node, spin_until
+from ros_harness import DRIVER, ROOT, ros_env, ros_node, spin_for, spin_until
 from sim_bridge.lockstep_participant import LockstepParticipant
 
 BAG_LIB = os.path.join(ROOT, "ros_ws", "install", "navgrasp_bag", "lib", "navgrasp_bag")
@@ -87,9 +87,7 @@ def recorded(tmp_path_factory):
         spin_until(executor, lambda: late.get_subscription_count() > 0, 30, what="late topic match")
         for i in range(5):
             late.publish(_make(Imu, i))
-        end = time.monotonic() + 1.0
-        while time.monotonic() < end:
-            executor.spin_once(timeout_sec=0.05)
+        spin_for(executor, 1.0)
         rc, log = stop(rec, signal.SIGTERM)
     assert rc == 0, log
     counts["/test/late"] = 5
@@ -149,7 +147,7 @@ def test_sigkill_leaves_a_recoverable_prefix(tmp_path):
         spin_until(executor, lambda: all(p.get_subscription_count() for p in pubs.values()), 30,
                    what="the recorder to subscribe")
         counts = publish_streams(node, executor, pubs, 2.0)
-        time.sleep(0.5)
+        spin_for(executor, 0.5)
         rec.kill()
         rec.wait(10)
     fixed = tmp_path / "fixed"
@@ -193,9 +191,7 @@ def test_sigint_finishes_a_valid_bag(tmp_path):
         spin_until(executor, lambda: pub.get_subscription_count() > 0, 30, what="the recorder to subscribe")
         for i in range(20):
             pub.publish(_make(Imu, i))
-        end = time.monotonic() + 0.5
-        while time.monotonic() < end:
-            executor.spin_once(timeout_sec=0.05)
+        spin_for(executor, 0.5)
         rc, log = stop(rec, signal.SIGINT)
     assert rc == 0, log
     with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as r:
