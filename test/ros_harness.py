@@ -51,15 +51,19 @@ def _param(value) -> str:
 
 
 class BridgeProcess:
-    def __init__(self, params: Dict[str, object]):
+    """The sim bridge in its own process; ``launcher`` replaces the executable (for
+    example ``[ros2, "run", "sim_bridge", "sim_bridge_node"]``), ``env`` adds variables."""
+
+    def __init__(self, params: Dict[str, object], launcher: Optional[List[str]] = None,
+                 env: Optional[Dict[str, str]] = None):
         self.log_path = tempfile.mktemp(prefix="sim_bridge_", suffix=".log")
         self.map_path = tempfile.mktemp(prefix="initial_map_", suffix=".json")
         params = {"initial_map_path": self.map_path, **params}
-        args = [BRIDGE_EXE, "--ros-args"]
+        args = list(launcher or [BRIDGE_EXE]) + ["--ros-args"]
         for k, v in params.items():
             args += ["-p", f"{k}:={_param(v)}"]
         self._log = open(self.log_path, "w")
-        self.proc = subprocess.Popen(args, env=ros_env(), stdout=self._log,
+        self.proc = subprocess.Popen(args, env={**ros_env(), **(env or {})}, stdout=self._log,
                                      stderr=subprocess.STDOUT)
 
     def log(self) -> str:

@@ -12,7 +12,7 @@ from cli_testing import BRIDGE_START_TIMEOUT_S, Bridge, ros2_until  # noqa: E402
 @pytest.fixture(scope="module")
 def bridge(tmp_path_factory):
     """A running realtime bridge whose sensor topics are discovered."""
-    proc = Bridge(str(tmp_path_factory.mktemp("cli_bridge")))
+    proc = Bridge()
     try:
         listed = ros2_until(["topic", "list"], lambda r: "/imu\n" in r.stdout or
                             proc.proc.poll() is not None, BRIDGE_START_TIMEOUT_S)
