@@ -7,8 +7,9 @@ import sys
 import time
 from typing import List, Optional
 
-from .core.bagfile import mcap_path, read_topics
 from mcap.reader import make_reader
+
+from .core.bagfile import mcap_path, read_topics
 
 
 def _fmt_time(ns: int) -> str:
