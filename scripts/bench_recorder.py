@@ -26,7 +26,7 @@ import time
 from pathlib import Path
 from typing import Dict, List
 
-from bench_sim_bridge import BRIDGE_EXE, ROOT, bridge_env, run_bridge  # noqa: F401
+from bench_sim_bridge import ROOT, bridge_env, run_bridge
 from navgrasp_bag.core.bagfile import read_topics
 from sim_bridge.params import load_defaults
 
