@@ -1,4 +1,3 @@
-
 import pytest
 
 from sim_bridge.core.commands import CommandError, check_opening, check_twist, parse_trajectory
