@@ -26,7 +26,7 @@ import time
 from pathlib import Path
 from typing import Dict, List
 
-from bench_sim_bridge import ROOT, bridge_env, run_bridge
+from bench_sim_bridge import PARTICIPANTS_MARK, ROOT, bridge_env, run_bridge
 from navgrasp_bag.core.bagfile import read_topics
 from sim_bridge.params import load_defaults
 
@@ -55,7 +55,8 @@ def recorded_run(duration: float, seed: int) -> Dict[str, object]:
                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         wall0 = time.perf_counter()
-        bridge = run_bridge(duration, seed, ["lockstep_participants:=[recorder]"])
+        # timed from the first step (the recorder has joined); joining is start-up, not recording
+        bridge = run_bridge(duration, seed, ["lockstep_participants:=[recorder]"], PARTICIPANTS_MARK)
         cpu = cpu_seconds(rec.pid)
         wall = time.perf_counter() - wall0
     finally:

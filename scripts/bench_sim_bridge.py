@@ -60,6 +60,7 @@ EXIT_TARGET_MISSED = 1
 EXIT_RUN_FAILED = 2
 
 START_MARK = "world seed"
+PARTICIPANTS_MARK = "lockstep participants present"  # with participants: stepping starts here
 FINISH_RE = re.compile(r"finished at t=([0-9.]+) s sim time")
 LOG_STAMP_RE = re.compile(r"\[(\d+\.\d+)\]")  # ROS console format: [LEVEL] [stamp] [node]: msg
 
@@ -192,22 +193,25 @@ def log_stamp(line: str) -> Optional[float]:
     return float(m.group(1)) if m else None
 
 
-def watch_bridge(proc: subprocess.Popen) -> Tuple[Dict[str, Tuple[float, str]], List[str]]:
+def watch_bridge(proc: subprocess.Popen, start_mark: str = START_MARK
+                 ) -> Tuple[Dict[str, Tuple[float, str]], List[str]]:
     """Read the merged output line by line; wall arrival time of the start and finish lines."""
     marks: Dict[str, Tuple[float, str]] = {}
     lines: List[str] = []
     for line in proc.stdout:
         now = time.perf_counter()
         lines.append(line.rstrip())
-        if START_MARK in line and "start" not in marks:
+        if start_mark in line and "start" not in marks:
             marks["start"] = (now, line)
         elif FINISH_RE.search(line):
             marks["finish"] = (now, line)
     return marks, lines
 
 
-def run_bridge(duration_s: float, seed: int, extra: Sequence[str] = ()) -> BridgeResult:
-    """Start the real executable, time it from "world seed" to "finished at"."""
+def run_bridge(duration_s: float, seed: int, extra: Sequence[str] = (),
+               start_mark: str = START_MARK) -> BridgeResult:
+    """Start the real executable, time it from ``start_mark`` (default "world seed") to
+    "finished at"."""
     map_path = f"/tmp/bench_sim_bridge_{os.getpid()}.json"
     limit = BRIDGE_START_TIMEOUT_S + duration_s / BRIDGE_MIN_RTF_FOR_TIMEOUT
     proc = subprocess.Popen(bridge_command(duration_s, seed, map_path, extra), env=bridge_env(),
@@ -215,7 +219,7 @@ def run_bridge(duration_s: float, seed: int, extra: Sequence[str] = ()) -> Bridg
     killer = threading.Timer(limit, proc.kill)
     killer.start()
     try:
-        marks, lines = watch_bridge(proc)
+        marks, lines = watch_bridge(proc, start_mark)
         rc = proc.wait()
     finally:
         killer.cancel()

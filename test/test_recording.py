@@ -197,3 +197,28 @@ def test_sigint_finishes_a_valid_bag(tmp_path):
     with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as r:
         frames = [int(r.deserialize(raw, c.msgtype).header.frame_id) for c, _, raw in r.messages()]
     assert frames == list(range(20))
+
+
+def test_recorder_in_lockstep_keeps_every_sim_message(tmp_path):
+    """The recorder acks ahead of the clock: the bridge must still never outrun it."""
+    from ros_harness import bridge
+    out = tmp_path / "sim"
+    rec = start("ros2_bag_record", "-a", "-o", str(out), "--lockstep", "--use-sim-time")
+    duration = 3.0
+    with bridge(seed=5, duration_s=duration, lockstep_participants=["recorder"]) as proc:
+        proc.wait(120)
+        assert proc.proc.returncode == 0, proc.log()[-2000:]
+    rc, log = stop(rec, signal.SIGTERM)
+    assert rc == 0, log
+    from navgrasp_bag.core.bagfile import read_messages, read_topics
+    counts = {t.name: t.count for t in read_topics(str(out)).values()}
+    want = {"/clock": 100, "/imu": 100, "/joint_states": 50, "/scan": 20, "/camera/color/image_raw": 10,
+            "/camera/depth/image_raw": 10, "/ground_truth/odom": 50}
+    assert {t: counts.get(t) for t in want} == {t: int(r * duration) for t, r in want.items()}
+    clocks = [m.log_time_ns for m in read_messages(str(out), ["/clock"])]
+    from sim_bridge.core.lockstep import control_instant_step
+    instants = [control_instant_step(k, 240, 100) * 1_000_000_000 // 240 for k in range(1, len(clocks) + 1)]
+    # log_time is sim time (the latest /clock the recorder had taken): each /clock message is
+    # logged at its own stamp or, when it is taken first, at the instant before
+    assert clocks == sorted(clocks)
+    assert all(prev <= t <= now for t, now, prev in zip(clocks, instants, [0] + instants))

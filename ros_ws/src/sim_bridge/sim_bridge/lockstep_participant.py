@@ -52,6 +52,7 @@ class LockstepParticipant:
         self._guard = node.create_guard_condition(self._finish)
         node.create_subscription(Clock, "/clock", self._on_clock, CLOCK_QOS)
         self.last_stamp_ns = -1
+        self._acked_until = -1
 
     def _on_clock(self, msg: Clock) -> None:
         ns = ns_of(msg.clock)
@@ -62,11 +63,21 @@ class LockstepParticipant:
             self._ack_pub.publish(Header(stamp=msg.clock, frame_id=self._name))
             return
         if self._ack_ahead_ns:
-            self.last_stamp_ns = ns
-            self._ack_pub.publish(Header(stamp=time_of(ns + self._ack_ahead_ns), frame_id=self._name))
+            self._ack_ahead(ns)
             return
         self._pending.append(msg.clock)
         self._guard.trigger()
+
+    def _ack_ahead(self, ns: int) -> None:
+        """Ack up to ``ns + ack_ahead_ns``, but only when less than half of the previous
+        ack's lead is left (and on a re-sent or earlier instant): fewer acks for the
+        leader to take, each covering several instants."""
+        resent_or_reset = ns <= self.last_stamp_ns
+        if resent_or_reset or ns + self._ack_ahead_ns // 2 > self._acked_until:
+            if not (resent_or_reset and ns == self.last_stamp_ns):
+                self._acked_until = ns + self._ack_ahead_ns
+            self._ack_pub.publish(Header(stamp=time_of(self._acked_until), frame_id=self._name))
+        self.last_stamp_ns = ns
 
     def _finish(self) -> None:
         while self._pending:

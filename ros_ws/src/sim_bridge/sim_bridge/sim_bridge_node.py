@@ -83,8 +83,12 @@ DESCRIPTIONS = {
     "error_throttle_s": "Minimum wall seconds between repeats of the same input error.",
 }
 
-RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+# Publisher history: 0.5 s of the fastest streams (100 Hz), so a consumer that the
+# lockstep lets run up to 0.1 s behind (the recorder, see lockstep_participant) loses nothing.
+RELIABLE = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE,
                       history=HistoryPolicy.KEEP_LAST)
+IMAGES = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,  # 1 s at 10 Hz
+                    history=HistoryPolicy.KEEP_LAST)
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 # fixed frames are sent once per world, like /tf_static: late joiners still get them
@@ -151,8 +155,8 @@ class SimBridgeNode(Node):
             return self.create_publisher(msg_type, topic, qos, event_callbacks=quiet)
 
         self.pub_clock = pub(Clock, "/clock", RELIABLE)
-        self.pub_rgb = pub(Image, "/camera/color/image_raw", RELIABLE)
-        self.pub_depth = pub(Image, "/camera/depth/image_raw", RELIABLE)
+        self.pub_rgb = pub(Image, "/camera/color/image_raw", IMAGES)
+        self.pub_depth = pub(Image, "/camera/depth/image_raw", IMAGES)
         self.pub_rgb_info = pub(CameraInfo, "/camera/color/camera_info", RELIABLE)
         self.pub_depth_info = pub(CameraInfo, "/camera/depth/camera_info", RELIABLE)
         self.pub_scan = pub(LaserScan, "/scan", RELIABLE)
