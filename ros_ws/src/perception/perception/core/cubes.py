@@ -1,0 +1,230 @@
+"""Cube centre (x, y) and yaw from the visible faces' points, with the known size.
+
+Only the faces towards the camera are seen (a side or two and the top), so the centroid
+of the points is biased towards the camera by up to half the cube's size. The fit
+places a cube of the *known* edge length, resting on the floor, so that its surface
+explains the measured ranges along each pixel's viewing ray (residual: measured minus
+predicted range, m; a ray that misses the model contributes the signed distance of its
+measured point to the box). Parameters are (x, y, yaw); yaw is reported in
+[-pi/4, pi/4) because a cube looks the same every quarter turn.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import List, Optional, Tuple
+
+import numpy as np
+
+from .fitting import FitParams, FitResult, robust_fit
+from .segmentation import Blob
+
+QUARTER_TURN = math.pi / 2.0  # rad
+PARALLEL_EPS = 1e-9  # ray direction component treated as zero (unit vector units)
+SIDE_FACE_FRACTION = 0.8  # points below this fraction of the size are side-face points (yaw guess)
+START_PUSH_FRACTION = 0.5  # start the fit this fraction of the half size behind the centroid
+EXTENT_PERCENTILES = (5.0, 95.0)  # vertical spread measured between these percentiles (%)
+MIN_NORM = 1e-9  # guard for normalising a zero-length view direction (m)
+
+
+@dataclass(frozen=True)
+class CubeParams:
+    size_m: float = 0.4  # known edge length (m)
+    floor_z_m: float = 0.0  # the cubes rest on this height in map (m)
+    min_pixels: int = 40  # blob pixels needed (px)
+    min_points: int = 25  # points with valid depth needed
+    max_points: int = 200  # points used by the fit (random subset beyond)
+    min_vertical_extent_m: float = 0.06  # 5-95 % z spread of the points (m); a cube face is tall
+    max_top_margin_m: float = 0.15  # 95th percentile z at most size + this (m)
+    merge_radius_m: float = 0.6  # blobs of one colour within this of the largest are merged (m)
+    max_refine_shift_m: float = 0.5  # fitted centre at most this far from the raw centroid (m)
+    covariance_floor_m: float = 0.01  # std dev added in quadrature to x and y (m)
+    fit: FitParams = field(default_factory=lambda: FitParams(iterations=10, min_sigma=0.005))
+
+
+@dataclass
+class CubeDetection:
+    """One cube in map coordinates.
+
+    ``color``: colour name; ``position``: (3,) m, the cube's centre; ``yaw``: rad in
+    [-pi/4, pi/4); ``raw_centroid``: (3,) m mean of the visible points; ``covariance``:
+    (2, 2) m^2 of (x, y); ``yaw_std``: rad; ``n_points``; ``pixel_count``;
+    ``residual_sigma_m``: robust std dev of the range residuals (m).
+    """
+    color: str
+    position: np.ndarray
+    yaw: float
+    raw_centroid: np.ndarray
+    covariance: np.ndarray
+    yaw_std: float
+    n_points: int
+    pixel_count: int
+    residual_sigma_m: float
+
+
+@dataclass
+class CubeRejection:
+    color: str
+    reason: str
+    pixel_count: int
+
+
+def wrap_quarter(yaw: float) -> float:
+    """Yaw (rad) folded into [-pi/4, pi/4)."""
+    return (yaw + QUARTER_TURN / 2.0) % QUARTER_TURN - QUARTER_TURN / 2.0
+
+
+def box_range_residuals(theta: np.ndarray, origin: np.ndarray, rays: np.ndarray,
+                        ranges: np.ndarray, points: np.ndarray, z_centre: float,
+                        half: float) -> Tuple[np.ndarray, np.ndarray]:
+    """Residuals (N,) m and Jacobian (N, 3) w.r.t. (x, y, yaw) of an axis-``yaw`` cube
+    of half edge ``half`` centred at (x, y, z_centre). Inputs as in
+    :func:`perception.core.target.cylinder_range_residuals`."""
+    x, y, yaw = float(theta[0]), float(theta[1]), float(theta[2])
+    c, s = math.cos(yaw), math.sin(yaw)
+    # into the box frame: v_b = R(yaw)^T v
+    ox, oy = origin[0] - x, origin[1] - y
+    obx, oby, obz = c * ox + s * oy, -s * ox + c * oy, origin[2] - z_centre
+    ux, uy, uz = rays[:, 0], rays[:, 1], rays[:, 2]
+    ubx, uby = c * ux + s * uy, -s * ux + c * uy
+    n = rays.shape[0]
+    r = np.empty(n)
+    J = np.zeros((n, 3))
+    # slab test, per axis: entry (t_lo) and exit (t_hi) parameters
+    t_near = np.full(n, -np.inf)
+    t_far = np.full(n, np.inf)
+    entry_axis = np.zeros(n, dtype=np.int8)
+    for k, (o_k, u_k) in enumerate(((obx, ubx), (oby, uby), (obz, uz))):
+        u_safe = np.where(np.abs(u_k) < PARALLEL_EPS, PARALLEL_EPS, u_k)
+        ta = (-half - o_k) / u_safe
+        tb = (half - o_k) / u_safe
+        lo, hi = np.minimum(ta, tb), np.maximum(ta, tb)
+        later = lo > t_near
+        entry_axis[later] = k
+        t_near = np.where(later, lo, t_near)
+        t_far = np.minimum(t_far, hi)
+    hit = (t_near <= t_far) & (t_near > 0.0)
+    # hits: t = (b - o_k) / u_k  =>  dr/dtheta = (do_k + t du_k) / u_k
+    hx, hy = hit & (entry_axis == 0), hit & (entry_axis == 1)
+    hz = hit & (entry_axis == 2)
+    r[hit] = ranges[hit] - t_near[hit]
+    for mask, o_other, u_main, u_other, sign, dxy in (
+            (hx, oby, ubx, uby, 1.0, (-c, -s)), (hy, obx, uby, ubx, -1.0, (s, -c))):
+        if not mask.any():
+            continue
+        um, t = u_main[mask], t_near[mask]
+        J[mask, 0] = dxy[0] / um
+        J[mask, 1] = dxy[1] / um
+        J[mask, 2] = sign * (o_other + t * u_other[mask]) / um
+    del hz  # the top face's range does not depend on (x, y, yaw)
+    miss = ~hit
+    if miss.any():
+        px, py = points[miss, 0] - x, points[miss, 1] - y
+        pb = np.stack([c * px + s * py, -s * px + c * py, points[miss, 2] - z_centre], axis=1)
+        q = np.abs(pb) - half
+        qpos = np.maximum(q, 0.0)
+        out = np.sqrt((qpos ** 2).sum(axis=1))
+        r[miss] = out + np.minimum(q.max(axis=1), 0.0)
+        g = qpos / np.where(out > 0.0, out, 1.0)[:, None]
+        inside = out <= 0.0
+        if inside.any():
+            g[inside, np.argmax(q[inside], axis=1)] = 1.0
+        g *= np.sign(pb)
+        # d pb / d(x, y, yaw) for the x and y components of pb
+        J[miss, 0] = -c * g[:, 0] + s * g[:, 1]
+        J[miss, 1] = -s * g[:, 0] - c * g[:, 1]
+        J[miss, 2] = pb[:, 1] * g[:, 0] - pb[:, 0] * g[:, 1]
+    return r, J
+
+
+def _initial_yaws(points: np.ndarray, size: float) -> List[float]:
+    """Two yaw guesses (rad): the principal direction of the side-face points' horizontal
+    projection (one face seen) and that plus 45 deg (two faces seen, an L)."""
+    side = points[points[:, 2] < SIDE_FACE_FRACTION * size]
+    if side.shape[0] < 3:
+        side = points
+    xy = side[:, :2] - side[:, :2].mean(axis=0)
+    _, _, vt = np.linalg.svd(xy, full_matrices=False)
+    yaw = math.atan2(vt[0, 1], vt[0, 0])
+    return [wrap_quarter(yaw), wrap_quarter(yaw + math.pi / 4.0)]
+
+
+def fit_cube(points: np.ndarray, origin: np.ndarray, params: CubeParams) -> FitResult:
+    """(x, y, yaw) of the known cube resting on the floor that best explains the points
+    seen from ``origin`` (map frame, m); the better of two yaw starts is returned."""
+    pts = np.asarray(points, dtype=float)
+    origin = np.asarray(origin, dtype=float)
+    d = pts - origin
+    ranges = np.linalg.norm(d, axis=1)
+    rays = d / ranges[:, None]
+    half = params.size_m / 2.0
+    z_c = params.floor_z_m + half
+    centroid = pts.mean(axis=0)
+    view = centroid[:2] - origin[:2]
+    view /= max(np.linalg.norm(view), MIN_NORM)
+    start_xy = centroid[:2] + START_PUSH_FRACTION * half * view
+
+    def model(theta):
+        return box_range_residuals(theta, origin, rays, ranges, pts, z_c, half)
+
+    best: Optional[FitResult] = None
+    for yaw0 in _initial_yaws(pts, params.size_m):
+        fit = robust_fit(model, np.array([start_xy[0], start_xy[1], yaw0]), params.fit)
+        if best is None or fit.cost < best.cost:
+            best = fit
+    return best
+
+
+def estimate_cube(color: str, points: np.ndarray, pixel_count: int, origin: np.ndarray,
+                  params: CubeParams, rng: np.random.Generator):
+    """:class:`CubeDetection` from one colour's map-frame points (N, 3), or a
+    :class:`CubeRejection` naming the failed gate."""
+    n = points.shape[0]
+    if pixel_count < params.min_pixels:
+        return CubeRejection(color, "too few pixels", pixel_count)
+    if n < params.min_points:
+        return CubeRejection(color, "too few depth points", pixel_count)
+    z5, z95 = np.percentile(points[:, 2] - params.floor_z_m, EXTENT_PERCENTILES)
+    if z95 - z5 < params.min_vertical_extent_m:
+        return CubeRejection(color, "too flat for a cube face", pixel_count)
+    if z95 > params.size_m + params.max_top_margin_m:
+        return CubeRejection(color, "too high for a cube on the floor", pixel_count)
+    if n > params.max_points:
+        fit_pts = points[rng.choice(n, size=params.max_points, replace=False)]
+    else:
+        fit_pts = points
+    fit = fit_cube(fit_pts, origin, params)
+    centroid = points.mean(axis=0)
+    x, y, yaw = fit.theta
+    if (not np.all(np.isfinite(fit.theta))
+            or math.hypot(x - centroid[0], y - centroid[1]) > params.max_refine_shift_m):
+        return CubeRejection(color, "model fit diverged", pixel_count)
+    cov = fit.covariance[:2, :2] + params.covariance_floor_m ** 2 * np.eye(2)
+    return CubeDetection(color=color,
+                         position=np.array([x, y, params.floor_z_m + params.size_m / 2.0]),
+                         yaw=wrap_quarter(yaw), raw_centroid=centroid, covariance=cov,
+                         yaw_std=float(math.sqrt(max(fit.covariance[2, 2], 0.0))),
+                         n_points=int(n), pixel_count=int(pixel_count),
+                         residual_sigma_m=float(fit.sigma))
+
+
+def merge_color_blobs(blobs: List[Blob], blob_points: List[np.ndarray],
+                      params: CubeParams) -> Tuple[np.ndarray, int]:
+    """Points (M, 3) and pixel count of the largest blob of a colour plus the other blobs
+    whose points' centroid lies within ``merge_radius_m`` of it horizontally (a cube cut
+    in two by something in front of it)."""
+    anchor = None
+    pts, count = [], 0
+    for blob, p in zip(blobs, blob_points):
+        if p.shape[0] == 0:
+            continue
+        c = p[:, :2].mean(axis=0)
+        if anchor is None:
+            anchor = c
+        elif np.linalg.norm(c - anchor) > params.merge_radius_m:
+            continue
+        pts.append(p)
+        count += blob.pixel_count
+    if not pts:
+        return np.zeros((0, 3)), 0
+    return np.vstack(pts), count
