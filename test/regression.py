@@ -179,7 +179,93 @@ def _type_of(bag: str, topic: str) -> str:
     return read_topics(bag)[topic].type
 
 
-CASES = {SIM_BRIDGE_DRIVE: record_sim_bridge_golden}
+# ---------------------------------------------------------------------- the localization case
+LOCALIZATION_DRIVE = "localization_drive"
+LOCALIZATION_SEED = 5
+LOCALIZATION_DURATION = 20.0
+LOCALIZATION_INPUTS = ("/scan", "/joint_states", "/imu", "/semantic_map")
+LOCALIZATION_OUTPUTS = {  # floats within 1 mm / 1 mrad of the golden run (the issue's bound)
+    "/localization/pose": Tolerance({"": 1e-3}),
+}
+LOCALIZATION_TOPICS = LOCALIZATION_INPUTS + tuple(LOCALIZATION_OUTPUTS) + ("/clock", "/ground_truth/odom")
+PF_EXE = os.path.join(ROOT, "ros_ws", "install", "localization", "lib", "localization",
+                      "particle_filter_node")
+PLAYER = os.path.join(ROOT, "ros_ws", "install", "navgrasp_bag", "lib", "navgrasp_bag", "ros2_bag_play")
+
+
+def _start_filter() -> subprocess.Popen:
+    return subprocess.Popen([PF_EXE, "--ros-args", "-p", "use_sim_time:=true"], env=ros_env(),
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+def _stop(proc: subprocess.Popen) -> None:
+    proc.send_signal(signal.SIGINT)
+    try:
+        proc.wait(20)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()
+
+
+def record_localization_golden(out_dir: str) -> None:
+    """The particle filter on a scripted drive (a turn in place, an arc, a straight run)
+    with the bridge, the filter and the recorder in lockstep."""
+    if os.path.exists(out_dir):
+        shutil.rmtree(out_dir)
+    rec = subprocess.Popen([RECORDER, "--ros-args", "-p", f"output:={out_dir}", "-p", "lockstep:=true",
+                            "-p", "use_sim_time:=true",
+                            "-p", "topics:=[" + ",".join(LOCALIZATION_TOPICS) + "]"], env=ros_env())
+    pf = _start_filter()
+    drive = [(1.0, 5.0, 0.0, 0.5), (5.0, 10.0, 0.25, 0.3), (10.0, 16.0, 0.3, 0.0), (16.0, 19.0, 0.0, -0.6)]
+    try:
+        with ros_node() as (node, executor), bridge(
+                seed=LOCALIZATION_SEED, duration_s=LOCALIZATION_DURATION, camera_rate_hz=1.0,
+                lockstep_participants=[DRIVER, "recorder", "particle_filter"]) as proc:
+            run_lockstep(node, executor, proc, cmd_vel_driver(node, drive))
+    finally:
+        _stop(pf)
+        rec.send_signal(signal.SIGTERM)
+        rec.wait(30)
+
+
+def replayable(golden: str, outputs: Dict[str, list]) -> Dict[str, list]:
+    """The golden outputs a replay can reproduce: those stamped at or before the last
+    /clock the player sends. A sensor message is recorded on arrival, before the /clock
+    of its own instant, so the last instant's scan has the previous log time and no
+    replayed /clock ever reaches it."""
+    last = max(m.log_time_ns for m in read_messages(golden, list(LOCALIZATION_INPUTS)))
+    return {t: [m for m in msgs if m.header.stamp.sec * 10**9 + m.header.stamp.nanosec <= last]
+            for t, msgs in outputs.items()}
+
+
+def replay_localization(golden: str) -> Dict[str, list]:
+    """Play the golden sensor inputs into a fresh particle filter, as fast as it acks,
+    and collect its poses."""
+    from geometry_msgs.msg import PoseWithCovarianceStamped
+    poses: list = []
+    pf = _start_filter()
+    try:
+        with ros_node("regression_listener") as (node, executor):
+            node.create_subscription(PoseWithCovarianceStamped, "/localization/pose", poses.append, QOS)
+            play = subprocess.Popen([PLAYER, golden, "--topics", *LOCALIZATION_INPUTS,
+                                     "--lockstep-participants", "particle_filter"], env=ros_env(),
+                                    stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+            while play.poll() is None:
+                executor.spin_once(timeout_sec=0.05)
+            log = play.stdout.read()
+            if play.returncode != 0:
+                raise RuntimeError(f"player exited with {play.returncode}:\n{log[-2000:]}")
+            want = len(replayable(golden, load(golden, list(LOCALIZATION_OUTPUTS)))["/localization/pose"])
+            deadline = 50  # x 0.05 s for the last poses in flight
+            while len(poses) < want and deadline:
+                executor.spin_once(timeout_sec=0.05)
+                deadline -= 1
+    finally:
+        _stop(pf)
+    return {"/localization/pose": poses}
+
+
+CASES = {SIM_BRIDGE_DRIVE: record_sim_bridge_golden, LOCALIZATION_DRIVE: record_localization_golden}
 
 
 def main(argv: Optional[Sequence[str]] = None) -> None:

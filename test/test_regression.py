@@ -35,3 +35,20 @@ def test_a_difference_names_topic_message_field_and_amount():
     wrapped = rg.Tolerance({"": 0.01}, angles=("twist.angular",))
     assert not rg.compare("/a", 0, t1, t2, wrapped)
     assert rg.compare("/a", 0, t1, t2, rg.Tolerance({"": 0.01}))
+
+
+def test_localization_replay_matches_golden_twice():
+    """Replaying the golden sensor stream twice gives identical poses, within 1 mm of the
+    poses the filter published live when the bag was recorded."""
+    golden_bag = os.path.join(rg.GOLDEN_DIR, rg.LOCALIZATION_DRIVE)
+    golden = rg.load(golden_bag, rg.LOCALIZATION_OUTPUTS)
+    assert len(golden["/localization/pose"]) == int(rg.LOCALIZATION_DURATION * 20)
+    golden = rg.replayable(golden_bag, golden)
+    assert len(golden["/localization/pose"]) == int(rg.LOCALIZATION_DURATION * 20) - 1
+    first = rg.replay_localization(golden_bag)
+    diffs = rg.compare_streams(golden, first, rg.LOCALIZATION_OUTPUTS)
+    assert not diffs, "replay differs from the golden bag:\n" + "\n".join(diffs)
+    second = rg.replay_localization(golden_bag)
+    exact = {t: rg.Tolerance({"": 0.0}) for t in rg.LOCALIZATION_OUTPUTS}
+    diffs = rg.compare_streams(first, second, exact)
+    assert not diffs, "two replays of the same bag differ:\n" + "\n".join(diffs)

@@ -13,6 +13,7 @@ from __future__ import annotations
 from typing import Callable, Optional
 
 from builtin_interfaces.msg import Time
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
@@ -48,9 +49,13 @@ class LockstepParticipant:
         if ack_ahead_ns and on_instant is not None:
             raise ValueError("a participant with outputs (on_instant) cannot ack ahead")
         self._pending: list[Time] = []
-        self._ack_pub = node.create_publisher(Header, "/lockstep/ack", ACK_QOS)
+        # no QoS-event handlers: each is a waitable every executor wait walks
+        self._ack_pub = node.create_publisher(Header, "/lockstep/ack", ACK_QOS,
+                                              event_callbacks=PublisherEventCallbacks(
+                                                  use_default_callbacks=False))
         self._guard = node.create_guard_condition(self._finish)
-        node.create_subscription(Clock, "/clock", self._on_clock, CLOCK_QOS)
+        node.create_subscription(Clock, "/clock", self._on_clock, CLOCK_QOS,
+                                 event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
         self.last_stamp_ns = -1
         self._acked_until = -1
 

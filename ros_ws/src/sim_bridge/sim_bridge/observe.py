@@ -13,7 +13,7 @@ from collections import defaultdict
 from typing import Dict, List, Optional
 
 import rclpy
-from geometry_msgs.msg import PoseStamped
+from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from nav_msgs.msg import Odometry
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
@@ -25,7 +25,9 @@ from .lockstep_participant import LockstepParticipant
 
 WATCHED = {"/camera/color/image_raw": Image, "/camera/depth/image_raw": Image, "/scan": LaserScan,
            "/imu": Imu, "/joint_states": JointState, "/gripper/touch": Bool,
-           "/ground_truth/odom": Odometry, "/ground_truth/target_pose": PoseStamped}
+           "/ground_truth/odom": Odometry, "/ground_truth/target_pose": PoseStamped,
+           "/localization/pose": PoseWithCovarianceStamped}
+GT_KEEP = 200  # ground-truth poses kept by stamp, to score the latest estimate
 PROGRESS_EVERY_S = 5.0
 
 
@@ -37,6 +39,9 @@ class Observer(Node):
         self.frames: Dict[str, str] = {}
         self.odom: Optional[Odometry] = None
         self.first_odom: Optional[Odometry] = None
+        self.truth: Dict[int, tuple] = {}
+        self.loc_error: Optional[float] = None
+        self.loc_error_max = 0.0
         self.last_s = 0.0
         self.next_progress = PROGRESS_EVERY_S
         qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
@@ -52,6 +57,17 @@ class Observer(Node):
         if topic == "/ground_truth/odom":
             self.odom = msg
             self.first_odom = self.first_odom or msg
+            stamp = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+            self.truth[stamp] = (msg.pose.pose.position.x, msg.pose.pose.position.y)
+            if len(self.truth) > GT_KEEP:
+                del self.truth[min(self.truth)]
+        elif topic == "/localization/pose":  # evaluation: the estimate against the truth
+            stamp = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+            if stamp in self.truth:
+                x, y = self.truth[stamp]
+                p = msg.pose.pose.position
+                self.loc_error = math.hypot(p.x - x, p.y - y)
+                self.loc_error_max = max(self.loc_error_max, self.loc_error)
 
     def _on_instant(self, stamp_ns: int) -> None:
         self.last_s = stamp_ns / 1e9
@@ -72,7 +88,8 @@ class Observer(Node):
         if self.odom and self.first_odom:
             a, b = self.first_odom.pose.pose.position, self.odom.pose.pose.position
             moved = math.hypot(b.x - a.x, b.y - a.y)
-        return {"sim_time_s": self.last_s, "topics": rows, "robot_moved_m": moved}
+        return {"sim_time_s": self.last_s, "topics": rows, "robot_moved_m": moved,
+                "localization_error_m": self.loc_error, "localization_error_max_m": self.loc_error_max}
 
 
 def main(args: Optional[List[str]] = None) -> None:
@@ -92,7 +109,10 @@ def main(args: Optional[List[str]] = None) -> None:
         total = sum(r["messages"] for r in s["topics"].values())
         node.get_logger().info(f"SUMMARY: {s['sim_time_s']:.1f} s sim, {total} messages on "
                                f"{sum(1 for r in s['topics'].values() if r['messages'])}/{len(WATCHED)} "
-                               f"topics, robot moved {s['robot_moved_m']:.3f} m")
+                               f"topics, robot moved {s['robot_moved_m']:.3f} m"
+                               + ("" if s["localization_error_m"] is None else
+                                  f", localization error {100 * s['localization_error_m']:.1f} cm "
+                                  f"(max {100 * s['localization_error_max_m']:.1f} cm)"))
         if opts.summary:
             with open(opts.summary, "w", encoding="utf-8") as fh:
                 json.dump(s, fh, indent=2)

@@ -1,0 +1,47 @@
+# Defaults of particle_filter_node (descriptions: DESCRIPTIONS in
+# localization/particle_filter_node.py, or `ros2 param describe /particle_filter <name>`).
+# Measured accuracy with these values: ros_ws/src/localization/README.md.
+particle_filter:
+  ros__parameters:
+    n_particles: 500
+    seed: 0
+    initial_pose: [0.0, 0.0, 0.0]
+    initial_std: [0.1, 0.1, 0.05]
+    resample_ess_ratio: 0.5
+    regularization: 0.2
+    min_update_ess_ratio: 0.1
+    use_gyro: true
+    gyro_timeout_s: 0.1
+    max_input_gap_s: 1.0
+    late_tolerance_s: 0.5
+    wheel_joints: [FL, FR, BL, BR]
+    wheel_radius: 0.1
+    wheel_track: 0.45
+    lidar_offset: [0.0, 0.0]
+    icr_offset: 0.117
+    scan_height: 0.30
+    map_wait_s: 2.0
+    motion_trans_per_m: 0.10
+    motion_trans_per_rad: 0.02
+    motion_lateral_per_m: 0.02
+    motion_lateral_per_rad: 0.10
+    motion_rot_per_rad: 0.05
+    motion_rot_per_m: 0.02
+    motion_trans_floor: 0.002
+    motion_lateral_floor: 0.002
+    motion_rot_floor: 0.002
+    sigma_hit: 0.025
+    z_hit: 0.8
+    z_short: 0.1
+    z_max: 0.05
+    z_rand: 0.05
+    lambda_short: 1.0
+    p_moved: 0.5
+    beam_exponent: 1.0
+    lockstep: true
+    lockstep_join_settle_s: 0.5
+    reliable_inputs: true
+    particles_every_n_scans: 10
+    particles_max: 250
+    publish_transform: true
+    warn_throttle_s: 2.0

@@ -1,0 +1,213 @@
+"""The localizer: inputs in stamp order -> particle filter -> one estimate per scan.
+
+Pure (no ROS). The node hands over each message as it arrives (wheel rates, gyro rate,
+scan, each with its stamp in integer nanoseconds) and calls :meth:`Localizer.process_until`
+when it knows every input up to a time has arrived (in lockstep: each instant). Inputs
+are then handled strictly by stamp (ties: initial pose, gyro, wheels, scan), so a live run and a bag
+replay give the same answer whatever order the messages arrived in.
+
+Odometry is integrated between inputs with a zero-order hold: v from the wheels, the yaw
+rate from the gyro when ``use_gyro`` (and a gyro reading is fresh), else from the wheels.
+At each scan the odometry motion since the previous scan is applied to the particles
+(with noise), then the scan weighs them.
+"""
+from __future__ import annotations
+
+import heapq
+import itertools
+import math
+from dataclasses import dataclass, field
+from typing import List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from .beam_model import BeamModel
+from .motion import MotionNoise, arc_step, relative_motion
+from .particle_filter import Estimate, ParticleFilter
+from .world_map import WorldMap
+
+NS = 1_000_000_000  # nanoseconds per second
+INITIAL, GYRO, WHEELS, SCAN = 0, 1, 2, 3  # tie order of inputs sharing a stamp
+
+
+@dataclass
+class LocalizerConfig:
+    n_particles: int = 500
+    seed: int = 0
+    initial_pose: Tuple[float, float, float] = (0.0, 0.0, 0.0)  # map x, y (m), yaw (rad)
+    initial_std: Tuple[float, float, float] = (0.1, 0.1, 0.05)  # m, m, rad (seed report)
+    resample_ess_ratio: float = 0.5  # resample when N_eff < ratio * N
+    regularization: float = 0.0  # jitter after resampling, times the cloud's spread
+    min_update_ess_ratio: float = 0.0  # temper a scan's update to keep N_eff >= this * N
+    motion: MotionNoise = field(default_factory=MotionNoise)
+    beams: BeamModel = field(default_factory=BeamModel)
+    use_gyro: bool = True  # yaw rate from the gyro instead of the wheels
+    use_scans: bool = True  # False: dead reckoning (the benchmark's odometry baseline)
+    gyro_timeout_s: float = 0.1  # a gyro reading older than this falls back to the wheels
+    sensor_offset: Tuple[float, float] = (0.0, 0.0)  # lidar in base_link (m)
+    max_input_gap_s: float = 1.0  # a longer gap between inputs is held, not extrapolated
+    late_tolerance_s: float = 0.5  # an input this much older than the last one is dropped;
+    # older still is time going back (a bag loop, a sim reset): the filter resets
+    # Skid steer: the base turns about a point this far ahead of base_link (m), so it
+    # slides sideways at -icr_offset * omega while turning (measured, see the README).
+    icr_offset: float = 0.0
+
+
+@dataclass
+class PoseOutput:
+    stamp_ns: int
+    estimate: Estimate
+    updated: bool  # the scan weighed the particles (False: no map yet, or a bad scan)
+    resampled: bool
+
+
+class Localizer:
+    def __init__(self, cfg: LocalizerConfig, world: Optional[WorldMap] = None) -> None:
+        self.cfg = cfg
+        self.world = world
+        self.warnings: List[Tuple[str, str]] = []  # (kind, text), drained by the caller
+        self._rng = np.random.default_rng(cfg.seed)
+        self.pf = ParticleFilter(cfg.n_particles, self._rng, cfg.resample_ess_ratio,
+                                 cfg.regularization, cfg.min_update_ess_ratio)
+        self._queue: list = []
+        self._order = itertools.count()  # FIFO among equal (stamp, kind)
+        self.reset(np.array(cfg.initial_pose, dtype=float), np.diag(np.square(cfg.initial_std)))
+
+    # ------------------------------------------------------------------ state
+    def reset(self, mean: np.ndarray, cov: np.ndarray, stamp_ns: Optional[int] = None) -> None:
+        """(Re)initialise the particles around ``mean`` with covariance ``cov`` (3x3)."""
+        self.pf.init_gaussian(np.asarray(mean, dtype=float), np.asarray(cov, dtype=float))
+        self._odom = np.zeros(3)  # odometry pose, its own frame
+        self._odom_at_scan = np.zeros(3)
+        self._t_ns: Optional[int] = stamp_ns  # time the odometry is integrated up to
+        self._t_scan: Optional[int] = stamp_ns
+        self._v = 0.0
+        self._w_wheels = 0.0
+        self._w_gyro: Optional[float] = None
+        self._t_gyro = -1
+
+    def set_map(self, world: WorldMap) -> None:
+        self.world = world
+
+    def estimate(self) -> Estimate:
+        return self.pf.estimate()
+
+    # ------------------------------------------------------------------ inputs
+    def add_wheels(self, stamp_ns: int, v: float, omega: float) -> None:
+        """Body velocity from the wheel rates: v (m/s), omega (rad/s)."""
+        self._push(stamp_ns, WHEELS, (float(v), float(omega)))
+
+    def add_gyro(self, stamp_ns: int, yaw_rate: float) -> None:
+        self._push(stamp_ns, GYRO, float(yaw_rate))
+
+    def add_initial_pose(self, stamp_ns: int, mean: np.ndarray, cov: np.ndarray) -> None:
+        """Re-initialise at ``stamp_ns`` (in stamp order, like every other input)."""
+        self._push(stamp_ns, INITIAL, (np.asarray(mean, dtype=float), np.asarray(cov, dtype=float)))
+
+    def add_scan(self, stamp_ns: int, ranges: np.ndarray, angles: np.ndarray) -> None:
+        self._push(stamp_ns, SCAN, (np.asarray(ranges, dtype=float), np.asarray(angles, dtype=float)))
+
+    def _push(self, stamp_ns: int, kind: int, data) -> None:
+        heapq.heappush(self._queue, (int(stamp_ns), kind, next(self._order), data))
+
+    # ------------------------------------------------------------------ processing
+    def process_until(self, until_ns: Optional[int] = None) -> List[PoseOutput]:
+        """Handle every queued input stamped <= ``until_ns`` (all when None), in stamp
+        order; return the estimates made at scans."""
+        out: List[PoseOutput] = []
+        while self._queue and (until_ns is None or self._queue[0][0] <= until_ns):
+            stamp, kind, _, data = heapq.heappop(self._queue)
+            if kind == INITIAL:
+                self.reset(*data, stamp_ns=max(stamp, self._t_ns or stamp))
+                continue
+            if self._t_ns is not None and stamp < self._t_ns:
+                if self._t_ns - stamp <= self.cfg.late_tolerance_s * NS:
+                    self.warnings.append(("late", f"input stamped {(self._t_ns - stamp) / 1e6:.0f} ms "
+                                                  "before the last one handled: dropped"))
+                    continue
+                self.warnings.append(("time",
+                    f"time went back from {self._t_ns / NS:.3f} s to {stamp / NS:.3f} s "
+                    "(bag loop or sim reset): filter reset to the initial pose"))
+                self.reset(np.array(self.cfg.initial_pose, dtype=float),
+                           np.diag(np.square(self.cfg.initial_std)))
+            self._integrate_to(stamp)
+            if kind == GYRO:
+                self._w_gyro, self._t_gyro = data, stamp
+            elif kind == WHEELS:
+                self._v, self._w_wheels = data
+            else:
+                out.append(self._on_scan(stamp, *data))
+        return out
+
+    def _yaw_rate(self, now_ns: int) -> float:
+        fresh = self._w_gyro is not None and now_ns - self._t_gyro <= self.cfg.gyro_timeout_s * NS
+        return self._w_gyro if (self.cfg.use_gyro and fresh) else self._w_wheels
+
+    def _integrate_to(self, stamp_ns: int) -> None:
+        if self._t_ns is None:
+            self._t_ns = self._t_scan = stamp_ns
+            return
+        dt = (stamp_ns - self._t_ns) / NS
+        if dt > self.cfg.max_input_gap_s:
+            self.warnings.append(("gap", f"no input for {dt:.2f} s: motion over the gap not integrated"))
+        elif dt > 0.0:
+            w = self._yaw_rate(self._t_ns)
+            self._odom = arc_step(self._odom, self._v, w, dt, -self.cfg.icr_offset * w)
+        self._t_ns = stamp_ns
+
+    def _on_scan(self, stamp_ns: int, ranges: np.ndarray, angles: np.ndarray) -> PoseOutput:
+        dt = max((stamp_ns - (self._t_scan if self._t_scan is not None else stamp_ns)) / NS, 0.0)
+        delta = relative_motion(self._odom_at_scan, self._odom)
+        self._odom_at_scan = self._odom.copy()
+        self._t_scan = stamp_ns
+        self.pf.predict(delta, self.cfg.motion, dt)
+        updated = resampled = False
+        problem = check_scan(ranges, angles)
+        if problem:
+            self.warnings.append(("scan", f"scan at {stamp_ns / NS:.3f} s ignored: {problem}"))
+        elif self.cfg.use_scans and self.world is not None:
+            resampled = self.pf.update(ranges, angles, self.world, self.cfg.beams,
+                                       self.cfg.sensor_offset)
+            updated = True
+        return PoseOutput(stamp_ns, self.pf.estimate(), updated, resampled)
+
+
+def check_scan(ranges: np.ndarray, angles: np.ndarray) -> str:
+    """Why a scan cannot weigh the particles ('' when it can)."""
+    if ranges.ndim != 1 or ranges.size == 0:
+        return "no ranges"
+    if angles.shape != ranges.shape:
+        return f"{ranges.size} ranges but {angles.size} beam angles"
+    if not np.isfinite(angles).all():
+        return "beam angles are not finite"
+    if np.isnan(ranges).all():
+        return "every range is NaN"
+    if (ranges[~np.isnan(ranges)] < 0).any():
+        return "negative ranges"
+    return ""
+
+
+def wheel_velocity(rates: Sequence[float], wheel_radius: float, track: float) -> Tuple[float, float]:
+    """(v m/s, omega rad/s) from wheel rates (rad/s) in the order FL, FR, BL, BR."""
+    fl, fr, bl, br = rates
+    left, right = (fl + bl) / 2.0, (fr + br) / 2.0
+    return wheel_radius * (left + right) / 2.0, wheel_radius * (right - left) / track
+
+
+def yaw_of_quaternion(x: float, y: float, z: float, w: float) -> float:
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+def pose_covariance_3x3(cov6: Sequence[float]) -> np.ndarray:
+    """The x, y, yaw block of a row-major 6x6 ROS pose covariance."""
+    c = np.asarray(cov6, dtype=float).reshape(6, 6)
+    idx = [0, 1, 5]
+    return c[np.ix_(idx, idx)]
+
+
+def pose_covariance_6x6(cov3: np.ndarray) -> List[float]:
+    """A 3x3 x, y, yaw covariance into a row-major 6x6 (z, roll, pitch unknown: 0)."""
+    c = np.zeros((6, 6))
+    idx = [0, 1, 5]
+    c[np.ix_(idx, idx)] = cov3
+    return c.ravel().tolist()

@@ -1,0 +1,355 @@
+"""The 2-D world the LiDAR sees, and exact ray casting against it.
+
+Pure numpy. A :class:`WorldMap` is the room's inner wall faces (an axis-aligned
+rectangle) plus yawed rectangular prisms (:class:`Box`): every obstacle and table leg
+whose vertical extent covers the scan plane. :func:`expected_ranges` casts every beam
+of every particle against it, vectorised over particles x beams.
+
+Frames and units: ``map`` frame, metres, radians, REP 103 (x forward, y left, yaw
+counter-clockwise from +x).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, List, Mapping, Sequence, Tuple
+
+import numpy as np
+
+DEFAULT_SCAN_HEIGHT = 0.30  # m, LiDAR scan plane above the floor
+CULL_ANGLE_MARGIN = 1e-9  # rad, slack on the culling test against rounding
+_TWO_PI = 2.0 * math.pi
+
+
+@dataclass(frozen=True)
+class Box:
+    """Footprint of a vertical prism: centre (m), yaw (rad), half extents (m) along its
+    own x and y. ``movable`` marks objects that may be pushed away from the map pose."""
+    cx: float
+    cy: float
+    yaw: float
+    half_x: float
+    half_y: float
+    name: str = ""
+    movable: bool = False
+
+    def __post_init__(self) -> None:
+        for label in ("cx", "cy", "yaw", "half_x", "half_y"):
+            if not math.isfinite(getattr(self, label)):
+                raise ValueError(f"Box.{label} must be finite, got {getattr(self, label)!r}")
+        if self.half_x <= 0.0 or self.half_y <= 0.0:
+            raise ValueError(f"Box half extents must be positive, got "
+                             f"({self.half_x!r}, {self.half_y!r})")
+
+    @property
+    def radius(self) -> float:
+        """Radius (m) of the circle around the centre that contains the footprint."""
+        return math.hypot(self.half_x, self.half_y)
+
+
+@dataclass(frozen=True)
+class WorldMap:
+    """Inner wall faces (m) of the room and the boxes the scan plane cuts."""
+    x_min: float
+    x_max: float
+    y_min: float
+    y_max: float
+    boxes: Tuple[Box, ...] = ()
+    # Box parameters as arrays for the ray caster, filled in __post_init__.
+    _box_array: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        for label in ("x_min", "x_max", "y_min", "y_max"):
+            if not math.isfinite(getattr(self, label)):
+                raise ValueError(f"WorldMap.{label} must be finite, got {getattr(self, label)!r}")
+        if not self.x_min < self.x_max:
+            raise ValueError(f"WorldMap needs x_min < x_max, got {self.x_min} >= {self.x_max}")
+        if not self.y_min < self.y_max:
+            raise ValueError(f"WorldMap needs y_min < y_max, got {self.y_min} >= {self.y_max}")
+        boxes = tuple(self.boxes)
+        if not all(isinstance(b, Box) for b in boxes):
+            raise ValueError("WorldMap.boxes must hold Box instances")
+        object.__setattr__(self, "boxes", boxes)
+        # Columns: cx, cy, cos(yaw), sin(yaw), half_x, half_y, bounding radius.
+        arr = np.array([[b.cx, b.cy, math.cos(b.yaw), math.sin(b.yaw), b.half_x, b.half_y,
+                         b.radius] for b in boxes], dtype=float).reshape(len(boxes), 7)
+        arr.setflags(write=False)
+        object.__setattr__(self, "_box_array", arr)
+
+    @classmethod
+    def from_semantic_map(cls, doc: Mapping[str, Any],
+                          scan_height: float = DEFAULT_SCAN_HEIGHT) -> "WorldMap":
+        """The world a scan plane ``scan_height`` (m) above the floor cuts, from the
+        semantic map (initial_map.json, ``WorldSpec.semantic_map()``).
+
+        Walls from ``room.walls``; every obstacle resting on the floor whose height
+        (``size[2]``) reaches the scan plane (movable boxes); the four table legs when
+        they reach it (floor to ``height - top_thickness``); the table top when its slab
+        ``[height - top_thickness, height]`` covers the plane.
+
+        Raises ValueError naming the field when the document is malformed.
+        """
+        h = _finite(scan_height, "scan_height")
+        if h < 0.0:
+            raise ValueError(f"scan_height must be >= 0, got {h}")
+        if not isinstance(doc, Mapping):
+            raise ValueError(f"semantic_map: expected a JSON object, got {type(doc).__name__}")
+        walls = _get(_get(doc, "room", ""), "walls", "room")
+        bounds = {k: _number(_get(walls, k, "room.walls"), f"room.walls.{k}")
+                  for k in ("x_min", "x_max", "y_min", "y_max")}
+        if not bounds["x_min"] < bounds["x_max"]:
+            raise ValueError("room.walls.x_min must be < room.walls.x_max")
+        if not bounds["y_min"] < bounds["y_max"]:
+            raise ValueError("room.walls.y_min must be < room.walls.y_max")
+
+        boxes: List[Box] = []
+        obstacles = _get(doc, "obstacles", "")
+        if not isinstance(obstacles, list):
+            raise ValueError("obstacles: expected a list")
+        for i, obs in enumerate(obstacles):
+            where = f"obstacles[{i}]"
+            if not isinstance(obs, Mapping):
+                raise ValueError(f"{where}: expected an object")
+            x, y, yaw = _pose(_get(obs, "pose", where), f"{where}.pose")
+            size = _positive_list(_get(obs, "size", where), 3, f"{where}.size")
+            name = obs.get("name", f"obstacle{i}")
+            if not isinstance(name, str):
+                raise ValueError(f"{where}.name: expected a string")
+            if size[2] >= h:  # resting on the floor: z from 0 to size[2]
+                boxes.append(Box(x, y, yaw, size[0] / 2.0, size[1] / 2.0, name, movable=True))
+
+        table = _get(doc, "table", "")
+        if not isinstance(table, Mapping):
+            raise ValueError("table: expected an object")
+        tx, ty, tyaw = _pose(_get(table, "pose", "table"), "table.pose")
+        tsize = _positive_list(_get(table, "size", "table"), 2, "table.size")
+        height = _positive(_get(table, "height", "table"), "table.height")
+        top = _positive(_get(table, "top_thickness", "table"), "table.top_thickness")
+        if top >= height:
+            raise ValueError("table.top_thickness must be < table.height")
+        leg = _positive(_get(table, "leg_size", "table"), "table.leg_size")
+        legs = _get(table, "legs", "table")
+        if not isinstance(legs, list):
+            raise ValueError("table.legs: expected a list of [x, y]")
+        leg_top = height - top  # m, legs stand from the floor to the top's underside
+        for i, xy in enumerate(legs):
+            where = f"table.legs[{i}]"
+            if not isinstance(xy, (list, tuple)) or len(xy) != 2:
+                raise ValueError(f"{where}: expected [x, y]")
+            lx, ly = (_number(v, where) for v in xy)
+            if leg_top >= h:
+                boxes.append(Box(lx, ly, tyaw, leg / 2.0, leg / 2.0, f"table_leg{i}"))
+        if leg_top <= h <= height:
+            boxes.append(Box(tx, ty, tyaw, tsize[0] / 2.0, tsize[1] / 2.0, "table_top"))
+        return cls(bounds["x_min"], bounds["x_max"], bounds["y_min"], bounds["y_max"],
+                   tuple(boxes))
+
+    def walls_only(self) -> "WorldMap":
+        """The same room with no boxes."""
+        return WorldMap(self.x_min, self.x_max, self.y_min, self.y_max, ())
+
+    def static_only(self) -> "WorldMap":
+        """The room without the movable boxes (cubes): walls and table."""
+        return WorldMap(self.x_min, self.x_max, self.y_min, self.y_max,
+                        tuple(b for b in self.boxes if not b.movable))
+
+    def movable_only(self) -> "WorldMap":
+        """The room with only its movable boxes."""
+        return WorldMap(self.x_min, self.x_max, self.y_min, self.y_max,
+                        tuple(b for b in self.boxes if b.movable))
+
+    def split(self) -> Tuple["WorldMap", "WorldMap"]:
+        """(static_only(), movable_only()), built once per map."""
+        cached = self.__dict__.get("_split")
+        if cached is None:
+            cached = (self.static_only(), self.movable_only())
+            object.__setattr__(self, "_split", cached)
+        return cached
+
+
+# ---------------------------------------------------------------- semantic map parsing
+def _get(doc: Any, key: str, where: str) -> Any:
+    """``doc[key]``; ``where`` is the dotted path of ``doc`` ("" at the top)."""
+    path = f"{where}.{key}" if where else key
+    if not isinstance(doc, Mapping):
+        raise ValueError(f"{where or 'semantic_map'}: expected an object")
+    if key not in doc:
+        raise ValueError(f"{path}: missing")
+    return doc[key]
+
+
+def _finite(value: Any, where: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ValueError(f"{where}: expected a number, got {type(value).__name__}")
+    out = float(value)
+    if not math.isfinite(out):
+        raise ValueError(f"{where}: must be finite, got {out}")
+    return out
+
+
+_number = _finite
+
+
+def _positive(value: Any, where: str) -> float:
+    out = _finite(value, where)
+    if out <= 0.0:
+        raise ValueError(f"{where}: must be > 0, got {out}")
+    return out
+
+
+def _positive_list(value: Any, length: int, where: str) -> List[float]:
+    if not isinstance(value, (list, tuple)) or len(value) != length:
+        raise ValueError(f"{where}: expected a list of {length} numbers")
+    return [_positive(v, f"{where}[{i}]") for i, v in enumerate(value)]
+
+
+def _pose(value: Any, where: str) -> Tuple[float, float, float]:
+    if not isinstance(value, Mapping):
+        raise ValueError(f"{where}: expected an object with x, y, yaw")
+    return tuple(_finite(_get(value, k, where), f"{where}.{k}")  # type: ignore[return-value]
+                 for k in ("x", "y", "yaw"))
+
+
+# ---------------------------------------------------------------- ray casting
+def expected_ranges(world: WorldMap, poses: np.ndarray, beam_angles: np.ndarray,
+                    range_max: float, sensor_offset: Sequence[float] = (0.0, 0.0),
+                    cull: bool = True, split_movable: bool = False):
+    """Distance (m) along each beam from the sensor to the first wall or box surface.
+
+    ``poses``: (N, 3) base poses [x (m), y (m), yaw (rad)] in the map frame, or one (3,)
+    pose. ``beam_angles``: (B,) beam directions (rad) in base_link. ``sensor_offset``:
+    sensor position (m) in base_link. Returns (N, B) (or (B,) for one pose): the exact
+    distance, +inf where it exceeds ``range_max`` (m). A sensor inside a box, or outside
+    the room's inner wall faces, reads 0 on every beam that starts inside the solid.
+
+    ``cull`` skips (box, beam) pairs that no particle's ray can reach, from the cloud's
+    bounding circle and heading spread; results are the same as ``cull=False``.
+
+    ``split_movable``: return (ranges, static ranges), the second without the movable
+    boxes, for the same cost as one cast (walls and fixed boxes are cast once).
+    """
+    poses = np.asarray(poses, dtype=float)
+    single = poses.ndim == 1
+    poses = poses.reshape(-1, 3)
+    angles = np.asarray(beam_angles, dtype=float).reshape(-1)
+    n, b = poses.shape[0], angles.shape[0]
+    if n == 0 or b == 0:
+        out = np.full((n, b), np.inf)
+        return out[0] if single else out
+    yaw = poses[:, 2]
+    cyaw, syaw = np.cos(yaw), np.sin(yaw)
+    offx, offy = float(sensor_offset[0]), float(sensor_offset[1])
+    ox = poses[:, 0] + cyaw * offx - syaw * offy  # (N,) m
+    oy = poses[:, 1] + syaw * offx + cyaw * offy
+    ca, sa = np.cos(angles), np.sin(angles)
+    # Beam directions in the map frame, by angle addition: (N, B) unit vectors.
+    dx = np.multiply.outer(cyaw, ca)
+    dx -= np.multiply.outer(syaw, sa)
+    dy = np.multiply.outer(syaw, ca)
+    dy += np.multiply.outer(cyaw, sa)
+
+    ranges = _wall_ranges(world, ox, oy, dx, dy)
+    if not split_movable:
+        if world.boxes:
+            _box_ranges(world, ox, oy, cyaw, syaw, angles, dx, dy, ranges, range_max, cull)
+        ranges[ranges > range_max] = np.inf
+        return ranges[0] if single else ranges
+    static_world, movable_world = world.split()
+    if static_world.boxes:
+        _box_ranges(static_world, ox, oy, cyaw, syaw, angles, dx, dy, ranges, range_max, cull)
+    static = ranges.copy()
+    if movable_world.boxes:
+        _box_ranges(movable_world, ox, oy, cyaw, syaw, angles, dx, dy, ranges, range_max, cull)
+    for r in (ranges, static):
+        r[r > range_max] = np.inf
+    return (ranges[0], static[0]) if single else (ranges, static)
+
+
+def _wall_ranges(world: WorldMap, ox: np.ndarray, oy: np.ndarray, dx: np.ndarray,
+                 dy: np.ndarray) -> np.ndarray:
+    """(N, B) distance (m) to the inner wall faces; 0 for sensors outside the room."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        tx = (np.where(dx > 0.0, world.x_max, world.x_min) - ox[:, None]) / dx
+        ty = (np.where(dy > 0.0, world.y_max, world.y_min) - oy[:, None]) / dy
+    # A zero direction component divides to +-inf or NaN; such a face is never hit.
+    tx[dx == 0.0] = np.inf
+    ty[dy == 0.0] = np.inf
+    t = np.minimum(tx, ty)
+    outside = (ox < world.x_min) | (ox > world.x_max) | (oy < world.y_min) | (oy > world.y_max)
+    if outside.any():
+        t[outside] = 0.0
+    return t
+
+
+def _candidate_pairs(world: WorldMap, ox: np.ndarray, oy: np.ndarray, cyaw: np.ndarray,
+                     syaw: np.ndarray, angles: np.ndarray,
+                     range_max: float) -> Tuple[np.ndarray, np.ndarray]:
+    """(beam, box) index pairs that some particle's ray may hit within range_max.
+
+    Conservative: every sensor origin lies in a circle (centre m, radius r) and every
+    heading within ``spread`` of ``yaw_ref``. The directions from any point of that
+    circle to any point of a box's bounding circle (radius rb, centre at distance d) lie
+    within asin((r + rb) / d) of the centre line; a beam is kept when its heading
+    interval meets that cone. Pairs come sorted by beam.
+    """
+    arr = world._box_array
+    mx = 0.5 * (ox.min() + ox.max())
+    my = 0.5 * (oy.min() + oy.max())
+    r = float(np.sqrt(np.max((ox - mx) ** 2 + (oy - my) ** 2)))
+    yaw_ref = math.atan2(float(syaw.sum()), float(cyaw.sum()))
+    dev = np.arctan2(syaw * math.cos(yaw_ref) - cyaw * math.sin(yaw_ref),
+                     cyaw * math.cos(yaw_ref) + syaw * math.sin(yaw_ref))
+    spread = float(np.max(np.abs(dev)))  # rad
+    vx, vy = arr[:, 0] - mx, arr[:, 1] - my
+    d = np.hypot(vx, vy)  # (K,) m
+    reach = r + arr[:, 6]
+    in_range = d - reach <= range_max
+    with np.errstate(divide="ignore", invalid="ignore"):
+        half = np.where(d > reach, np.arcsin(np.minimum(reach / d, 1.0)), math.pi)
+    bearing = np.arctan2(vy, vx)  # (K,)
+    delta = np.subtract.outer(yaw_ref + angles, bearing)  # (B, K)
+    delta = np.abs(np.mod(delta + math.pi, _TWO_PI) - math.pi)
+    keep = (delta <= spread + half + CULL_ANGLE_MARGIN) & in_range
+    beam_idx, box_idx = np.nonzero(keep)
+    return beam_idx, box_idx
+
+
+def _box_ranges(world: WorldMap, ox: np.ndarray, oy: np.ndarray, cyaw: np.ndarray,
+                syaw: np.ndarray, angles: np.ndarray, dx: np.ndarray, dy: np.ndarray,
+                ranges: np.ndarray, range_max: float, cull: bool) -> None:
+    """Lower ``ranges`` (N, B, m) in place to the nearest box hit (slab test)."""
+    arr = world._box_array
+    if cull:
+        beam_idx, box_idx = _candidate_pairs(world, ox, oy, cyaw, syaw, angles, range_max)
+        if beam_idx.size == 0:
+            return
+    else:
+        k, b = arr.shape[0], angles.shape[0]
+        beam_idx = np.repeat(np.arange(b), k)
+        box_idx = np.tile(np.arange(k), b)
+    bx, by, bc, bs, hx, hy = (arr[box_idx, j] for j in range(6))
+    # Ray origin and direction in each box's frame: (N, P).
+    px = ox[:, None] - bx
+    py = oy[:, None] - by
+    lx = px * bc + py * bs
+    ly = py * bc - px * bs
+    rdx, rdy = dx[:, beam_idx], dy[:, beam_idx]
+    ux = rdx * bc + rdy * bs
+    uy = rdy * bc - rdx * bs
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv_x = 1.0 / ux
+        inv_y = 1.0 / uy
+        t1 = (-hx - lx) * inv_x
+        t2 = (hx - lx) * inv_x
+        t3 = (-hy - ly) * inv_y
+        t4 = (hy - ly) * inv_y
+        t_near = np.maximum(np.minimum(t1, t2), np.minimum(t3, t4))
+        t_far = np.minimum(np.maximum(t1, t2), np.maximum(t3, t4))
+        # NaN (a ray parallel to a face, starting exactly on it) compares False: no hit.
+        hit = (t_near <= t_far) & (t_far >= 0.0)
+    dist = np.where(hit, np.maximum(t_near, 0.0), np.inf)
+    # Reduce pairs of the same beam (pairs are sorted by beam), then merge.
+    starts = np.flatnonzero(np.r_[True, beam_idx[1:] != beam_idx[:-1]])
+    beams = beam_idx[starts]
+    nearest = np.minimum.reduceat(dist, starts, axis=1)
+    ranges[:, beams] = np.minimum(ranges[:, beams], nearest)

@@ -1,0 +1,460 @@
+#!/usr/bin/env python3
+"""Benchmark of localization: particle_filter_node against the sim bridge, in lockstep.
+
+For each seeded world the bridge runs in its own process, the particle filter node in
+another, and this script drives the robot along a scripted plan (test/waypoint_drive.py:
+a route past the cubes with turns in place and arcs, a push that moves a cube out of its
+mapped place, a route to the table). It compares every /localization/pose with
+/ground_truth/odom at the same stamp and prints, per world and over all worlds, position
+RMSE, p99 and max error, heading RMSE and max.
+
+In the same run, on the very inputs the node saw (/scan, /joint_states, /imu as
+received here), the filter core is also run offline as:
+  * replay   - the node's own configuration: must equal the live node to rounding
+               (stamp-ordered processing, seeded randomness);
+  * odometry - wheel odometry alone (dead reckoning, yaw rate from the wheels);
+  * gyro+odo - wheel speed with the gyro's yaw rate (dead reckoning);
+  * seed     - the seed report's model: walls only, Gaussian sigma 0.3 m, no obstacle
+               handling, resampling every scan, wheel yaw rate.
+The gain is the ratio of their errors to the node's.
+
+Recovery (``--recovery-worlds``, not pooled with the above): in extra worlds the pose is corrupted through
+/initialpose (0.5 m and 20 degrees off, wide covariance) after ``--corrupt-at`` s of
+driving; the time until the error is back under 5 cm (and stays there) is reported.
+
+CPU: (1) in the lockstep runs, the node's CPU seconds (from /proc) per sim second while
+the sim steps (start-up excluded; this includes acking 100 instants a second); (2) the
+target: a realtime run (bridge paced at 1x, node outside lockstep) measures the node's
+share of one core and its pose rate against the 20 Hz scan rate.
+
+Exit code 0 when every target is met, 1 otherwise. ``--plot`` writes the trajectory and
+error plot of the first world to ros_ws/src/localization/doc/trajectory.png.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from types import SimpleNamespace
+from typing import Dict, List
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "test"))
+
+import yaml  # noqa: E402
+from geometry_msgs.msg import PoseWithCovarianceStamped, TwistStamped  # noqa: E402
+from localization.core.beam_model import BeamModel  # noqa: E402
+from localization.core.localizer import (Localizer, LocalizerConfig, pose_covariance_6x6,  # noqa: E402
+                                         wheel_velocity, yaw_of_quaternion)
+from localization.core.motion import MotionNoise  # noqa: E402
+from localization.core.world_map import WorldMap  # noqa: E402
+from localization.particle_filter_node import MOTION_FIELDS, config_from_parameters  # noqa: E402
+from nav_msgs.msg import Odometry  # noqa: E402
+from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
+from ros_harness import bridge, ros_env, ros_node, run_lockstep  # noqa: E402
+from sensor_msgs.msg import Imu, JointState, LaserScan  # noqa: E402
+from sim_bridge.core.world_gen import generate_world  # noqa: E402
+from sim_bridge.lockstep_participant import ns_of, time_of  # noqa: E402
+from waypoint_drive import WaypointDriver, drive_duration, plan  # noqa: E402
+
+PF_EXE = ROOT / "ros_ws" / "install" / "localization" / "lib" / "localization" / "particle_filter_node"
+PF_CONFIG = ROOT / "ros_ws" / "src" / "localization" / "config" / "particle_filter.yaml"
+RESULTS_PATH = ROOT / "results" / "bench_localization.json"
+PLOT_PATH = ROOT / "ros_ws" / "src" / "localization" / "doc" / "trajectory.png"
+DRIVER = "bench_driver"
+QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+CLK_TCK = os.sysconf("SC_CLK_TCK")
+TARGETS = {"pos_rmse": 0.02, "pos_p99": 0.05, "pos_max": 0.10, "yaw_rmse_deg": 1.0}
+RECOVERY_TARGET_S = 10.0
+RECOVERY_TOL = 0.05  # m
+CORRUPTION = (0.5, math.radians(20.0))  # m (along the robot's left), rad
+CORRUPT_STD = (0.4, 0.4, math.radians(20.0))  # wide covariance of the corrupted /initialpose
+CPU_TARGET = 0.15  # of one core, per real-time second
+SCAN_RANGE_MAX = 5.0  # m, the bridge's LiDAR
+REPLAY_TOL = 1e-9  # m, rad
+DUMP_DIR = os.environ.get("NAVGRASP_BENCH_DUMP", "")  # set: keep each world's inputs (pickle) there
+
+
+def node_parameters() -> dict:
+    with open(PF_CONFIG, encoding="utf-8") as fh:
+        return yaml.safe_load(fh)["particle_filter"]["ros__parameters"]
+
+
+def seed_model_config(p: dict) -> LocalizerConfig:
+    """The seed report's Module 5: N(0, 0.1 m / 0.05 rad) start, 5 % / 10 % motion noise
+    with floors, walls-only Gaussian sigma 0.3 m on all beams, resampling at every scan."""
+    motion = MotionNoise(trans_per_m=0.05, trans_per_rad=0.0, lateral_per_m=0.0, lateral_per_rad=0.0,
+                         rot_per_rad=0.10, rot_per_m=0.0, trans_floor=0.005, lateral_floor=0.0,
+                         rot_floor=0.01)
+    beams = BeamModel.pure_gaussian(sigma_hit=0.3, range_max=SCAN_RANGE_MAX)
+    return LocalizerConfig(n_particles=500, seed=int(p["seed"]), initial_std=(0.1, 0.1, 0.05),
+                           resample_ess_ratio=1.0, motion=motion, beams=beams, use_gyro=False)
+
+
+def cpu_seconds(pid: int) -> float:
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / CLK_TCK
+
+
+# ---------------------------------------------------------------------- one world
+def run_world(seed: int, corrupt_at: float, params: dict) -> Dict[str, object]:
+    spec = generate_world(seed)
+    legs = plan(spec)
+    duration = drive_duration(spec, legs)
+    if corrupt_at > 0:
+        duration = max(duration, corrupt_at + RECOVERY_TARGET_S + 5.0)
+    pf = subprocess.Popen([str(PF_EXE), "--ros-args", "-p", "use_sim_time:=true"], env=ros_env(),
+                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    inputs: List[tuple] = []  # (kind, stamp_ns, payload) as received
+    truth: Dict[int, np.ndarray] = {}
+    live: List[tuple] = []
+    driver = WaypointDriver(legs)
+    corrupted: Dict[str, object] = {}
+    latest = [None]
+    cpu_mark: List[tuple] = []  # (node CPU s, sim ns) at the first instant
+    try:
+        with ros_node(DRIVER) as (node, executor), bridge(
+                seed=seed, duration_s=duration, lockstep_participants=[DRIVER, "particle_filter"],
+                camera_rate_hz=1.0, ground_truth_rate_hz=100.0, lockstep_timeout_s=30.0) as proc:
+            def on_gt(m: Odometry) -> None:
+                q = m.pose.pose.orientation
+                pose = np.array([m.pose.pose.position.x, m.pose.pose.position.y,
+                                 yaw_of_quaternion(q.x, q.y, q.z, q.w)])
+                truth[ns_of(m.header.stamp)] = pose
+                latest[0] = pose
+
+            node.create_subscription(Odometry, "/ground_truth/odom", on_gt, QOS)
+            node.create_subscription(PoseWithCovarianceStamped, "/localization/pose", lambda m: live.append(
+                (ns_of(m.header.stamp), m.pose.pose.position.x, m.pose.pose.position.y,
+                 yaw_of_quaternion(m.pose.pose.orientation.x, m.pose.pose.orientation.y,
+                                   m.pose.pose.orientation.z, m.pose.pose.orientation.w))), QOS)
+            node.create_subscription(LaserScan, "/scan", lambda m: inputs.append(
+                ("scan", ns_of(m.header.stamp), (np.asarray(m.ranges, dtype=float), _scan_meta(m)))), QOS)
+            node.create_subscription(JointState, "/joint_states", lambda m: inputs.append(
+                ("joints", ns_of(m.header.stamp), SimpleNamespace(name=list(m.name),
+                                                                  velocity=list(m.velocity)))), QOS)
+            node.create_subscription(Imu, "/imu", lambda m: inputs.append(
+                ("imu", ns_of(m.header.stamp), m.angular_velocity.z)), QOS)
+            cmd = node.create_publisher(TwistStamped, "/cmd_vel", QOS)
+            init = node.create_publisher(PoseWithCovarianceStamped, "/initialpose", QOS)
+
+            def on_instant(stamp_ns: int) -> None:
+                if not cpu_mark:
+                    cpu_mark.append((cpu_seconds(pf.pid), stamp_ns))  # steady state from here
+                if latest[0] is None:
+                    return
+                x, y, yaw = latest[0]
+                if corrupt_at > 0 and not corrupted and stamp_ns >= corrupt_at * 1e9:
+                    corrupted.update(_corrupt(init, stamp_ns, latest[0]))
+                v, w = driver.command(x, y, yaw)
+                msg = TwistStamped()
+                msg.header.stamp, msg.header.frame_id = time_of(stamp_ns), "base_link"
+                msg.twist.linear.x, msg.twist.angular.z = v, w
+                cmd.publish(msg)
+
+            wall0 = time.perf_counter()
+            run_lockstep(node, executor, proc, on_instant, timeout=600.0)
+            wall = time.perf_counter() - wall0
+            executor.spin_once(timeout_sec=0.2)
+            cpu = (cpu_seconds(pf.pid) - cpu_mark[0][0]) / max(duration - cpu_mark[0][1] / 1e9, 1e-9)
+    finally:
+        pf.send_signal(signal.SIGINT)
+        try:
+            log, _ = pf.communicate(timeout=20)
+        except subprocess.TimeoutExpired:
+            pf.kill()
+            log, _ = pf.communicate()
+    if pf.returncode not in (0, -signal.SIGINT):
+        raise RuntimeError(f"particle_filter_node exited with {pf.returncode}:\n{log[-3000:]}")
+    world = WorldMap.from_semantic_map(spec.semantic_map(), scan_height=params["scan_height"])
+    node_cfg = config_from_parameters(params)
+    runs = {"node": np.array(live)}
+    offline = {
+        "replay": (node_cfg, world, corrupted),
+        "odometry": (_dead_reckoning(node_cfg, use_gyro=False), world, {}),
+        "gyro+odo": (_dead_reckoning(node_cfg, use_gyro=True), world, {}),
+        "seed_model": (seed_model_config(params), world.walls_only(), {}),
+    }
+    for name, (cfg, wmap, corr) in offline.items():
+        runs[name] = _offline(cfg, wmap, inputs, params, corr)
+    out: Dict[str, object] = {"seed": seed, "sim_s": duration, "wall_s": wall, "legs": len(legs),
+                              "legs_done": driver.index, "cpu_per_sim_s": cpu}
+    for name, est in runs.items():
+        out[name] = errors(est, truth, after_ns=corrupted.get("stamp_ns"))
+    n = min(len(runs["node"]), len(runs["replay"]))
+    diff = runs["node"][:n] - runs["replay"][:n]
+    diff[:, 3] = np.arctan2(np.sin(diff[:, 3]), np.cos(diff[:, 3]))
+    # the node's yaw goes through a quaternion: equal to rounding (~1e-16), not bit for bit
+    out["replay_max_diff"] = float(np.abs(diff).max()) if n else math.inf
+    out["replay_count_equal"] = len(runs["node"]) == len(runs["replay"])
+    if corrupted:
+        out["recovery_s"] = recovery_time(runs["node"], truth, corrupted["stamp_ns"])
+        after = runs["node"][runs["node"][:, 0] > corrupted["stamp_ns"] + RECOVERY_TARGET_S * 1e9]
+        out["after_recovery"] = errors(after, truth) if len(after) else None
+    if DUMP_DIR:
+        import pickle
+        Path(DUMP_DIR).mkdir(parents=True, exist_ok=True)
+        with open(Path(DUMP_DIR) / f"seed_{seed}.pkl", "wb") as fh:
+            pickle.dump({"inputs": inputs,
+                         "truth": truth, "live": runs["node"], "corrupted": corrupted}, fh)
+    out["_series"] = {k: v for k, v in runs.items()}
+    out["_truth"] = truth
+    out["_spec"] = spec
+    return out
+
+
+def _scan_meta(msg):
+    """The fields of a LaserScan the offline runs use (picklable)."""
+    return SimpleNamespace(range_min=msg.range_min, range_max=msg.range_max, angle_min=msg.angle_min,
+                           angle_increment=msg.angle_increment)
+
+
+def realtime_cpu(seed: int, seconds: float, warmup: float = 3.0) -> Dict[str, float]:
+    """The node's CPU share (of one core) in a realtime run: the bridge paced to the wall
+    clock, the node outside lockstep handling every scan as it comes, while the base
+    drives a slow circle. Measured over ``seconds`` of wall time after ``warmup``."""
+    pf = subprocess.Popen([str(PF_EXE), "--ros-args", "-p", "use_sim_time:=true", "-p", "lockstep:=false"],
+                          env=ros_env(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    poses: List[int] = []
+    try:
+        with ros_node(DRIVER) as (node, executor), bridge(seed=seed, mode="realtime",
+                                                         camera_rate_hz=1.0) as proc:
+            node.create_subscription(PoseWithCovarianceStamped, "/localization/pose",
+                                     lambda m: poses.append(ns_of(m.header.stamp)), QOS)
+            cmd = node.create_publisher(TwistStamped, "/cmd_vel", QOS)
+            start = time.monotonic()
+            mark = None
+            while time.monotonic() - start < warmup + seconds:
+                msg = TwistStamped()
+                msg.header.frame_id = "base_link"
+                msg.twist.linear.x, msg.twist.angular.z = 0.2, 0.3
+                cmd.publish(msg)
+                end = time.monotonic() + 0.05
+                while time.monotonic() < end:
+                    executor.spin_once(timeout_sec=max(0.0, end - time.monotonic()))
+                if mark is None and time.monotonic() - start >= warmup:
+                    mark = (cpu_seconds(pf.pid), time.monotonic(), len(poses))
+                if not proc.alive():
+                    raise RuntimeError(f"bridge exited:\n{proc.log()[-2000:]}")
+            cpu, wall = cpu_seconds(pf.pid) - mark[0], time.monotonic() - mark[1]
+            rate = (len(poses) - mark[2]) / wall
+    finally:
+        pf.send_signal(signal.SIGINT)
+        try:
+            pf.wait(20)
+        except subprocess.TimeoutExpired:
+            pf.kill()
+            pf.wait()
+    return {"cpu_share": cpu / wall, "pose_rate_hz": rate}
+
+
+def _corrupt(pub, stamp_ns: int, true_pose: np.ndarray) -> Dict[str, object]:
+    """Publish /initialpose 0.5 m to the robot's left and 20 degrees off, stamped for the
+    next instant so the node applies it in stamp order."""
+    x, y, yaw = true_pose
+    d, a = CORRUPTION
+    bad = np.array([x - d * math.sin(yaw), y + d * math.cos(yaw), yaw + a])
+    at = stamp_ns + 10_000_000
+    msg = PoseWithCovarianceStamped()
+    msg.header.stamp, msg.header.frame_id = time_of(at), "map"
+    msg.pose.pose.position.x, msg.pose.pose.position.y = float(bad[0]), float(bad[1])
+    msg.pose.pose.orientation.z, msg.pose.pose.orientation.w = math.sin(bad[2] / 2), math.cos(bad[2] / 2)
+    msg.pose.covariance = pose_covariance_6x6(np.diag(np.square(CORRUPT_STD)))
+    pub.publish(msg)
+    return {"stamp_ns": at, "mean": bad, "cov": np.diag(np.square(CORRUPT_STD))}
+
+
+def _dead_reckoning(cfg: LocalizerConfig, use_gyro: bool) -> LocalizerConfig:
+    import dataclasses
+    return dataclasses.replace(cfg, use_scans=False, use_gyro=use_gyro, n_particles=1,
+                               initial_std=(0.0, 0.0, 0.0),
+                               motion=MotionNoise(**{f: 0.0 for f in MOTION_FIELDS}))
+
+
+def _offline(cfg: LocalizerConfig, world: WorldMap, inputs: List[tuple], p: dict,
+             corrupted: Dict[str, object]) -> np.ndarray:
+    loc = Localizer(cfg, world)
+    if corrupted:
+        loc.add_initial_pose(corrupted["stamp_ns"], corrupted["mean"], corrupted["cov"])
+    names = None
+    for kind, stamp, data in inputs:
+        if kind == "imu":
+            loc.add_gyro(stamp, data)
+        elif kind == "joints":
+            if names is None:
+                names = [list(data.name).index(n) for n in p["wheel_joints"]]
+            v, w = wheel_velocity([data.velocity[i] for i in names], p["wheel_radius"], p["wheel_track"])
+            loc.add_wheels(stamp, v, w)
+        else:
+            ranges, msg = data
+            ranges = ranges.copy()
+            ranges[ranges > msg.range_max] = np.inf
+            ranges[ranges < msg.range_min] = np.nan
+            loc.add_scan(stamp, ranges, msg.angle_min + msg.angle_increment * np.arange(ranges.size))
+    return np.array([(o.stamp_ns, *o.estimate.mean) for o in loc.process_until(None)])
+
+
+# ---------------------------------------------------------------------- figures
+def error_series(est: np.ndarray, truth: Dict[int, np.ndarray]):
+    rows = [(int(r[0]), r[1:]) for r in est if int(r[0]) in truth]
+    t = np.array([s for s, _ in rows]) / 1e9
+    e = np.array([p for _, p in rows])
+    g = np.array([truth[s] for s, _ in rows])
+    pos = np.hypot(e[:, 0] - g[:, 0], e[:, 1] - g[:, 1])
+    yaw = np.abs(np.arctan2(np.sin(e[:, 2] - g[:, 2]), np.cos(e[:, 2] - g[:, 2])))
+    return t, pos, yaw
+
+
+def errors(est: np.ndarray, truth: Dict[int, np.ndarray], after_ns=None) -> Dict[str, object]:
+    """Error figures over the estimates; with a corruption, only the estimates before it
+    (the recovery is judged on its own)."""
+    if after_ns is not None:
+        est = est[est[:, 0] < after_ns]
+    t, pos, yaw = error_series(est, truth)
+    return {"n": int(len(t)), "pos_sq_sum": float(np.sum(pos ** 2)), "yaw_sq_sum": float(np.sum(yaw ** 2)),
+            "pos_rmse": float(np.sqrt(np.mean(pos ** 2))), "pos_p99": float(np.percentile(pos, 99)),
+            "pos_max": float(pos.max()), "yaw_rmse_deg": math.degrees(float(np.sqrt(np.mean(yaw ** 2)))),
+            "yaw_max_deg": math.degrees(float(yaw.max())), "_pos": pos, "_yaw": yaw}
+
+
+def recovery_time(est: np.ndarray, truth: Dict[int, np.ndarray], at_ns: int) -> float:
+    """Sim seconds from the corruption until the error is under RECOVERY_TOL and stays
+    there to the end of the RECOVERY_TARGET_S window (inf: still over at its end)."""
+    window = (est[:, 0] >= at_ns) & (est[:, 0] <= at_ns + RECOVERY_TARGET_S * 1e9)
+    t, pos, _ = error_series(est[window], truth)
+    bad = np.nonzero(pos >= RECOVERY_TOL)[0]
+    if len(bad) == 0:
+        return 0.0
+    if bad[-1] == len(pos) - 1:
+        return math.inf
+    return float(t[bad[-1] + 1] - at_ns / 1e9)
+
+
+def pooled(results: List[dict], name: str) -> Dict[str, float]:
+    pos = np.concatenate([r[name]["_pos"] for r in results])
+    yaw = np.concatenate([r[name]["_yaw"] for r in results])
+    return {"n": int(len(pos)), "pos_rmse": float(np.sqrt(np.mean(pos ** 2))),
+            "pos_p99": float(np.percentile(pos, 99)), "pos_max": float(pos.max()),
+            "yaw_rmse_deg": math.degrees(float(np.sqrt(np.mean(yaw ** 2)))),
+            "yaw_max_deg": math.degrees(float(yaw.max()))}
+
+
+def row(label: str, f: Dict[str, float]) -> str:
+    return (f"  {label:<9} pos RMSE {100 * f['pos_rmse']:6.2f} cm  p99 {100 * f['pos_p99']:6.2f} cm  "
+            f"max {100 * f['pos_max']:6.2f} cm | yaw RMSE {f['yaw_rmse_deg']:5.2f} deg  "
+            f"max {f['yaw_max_deg']:6.2f} deg  (n={f['n']})")
+
+
+def plot(result: dict, path: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    spec, truth, series = result["_spec"], result["_truth"], result["_series"]
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(13, 5.5))
+    for cube in spec.cubes:
+        ax.add_patch(plt.Rectangle((cube.pose.x - 0.2, cube.pose.y - 0.2), 0.4, 0.4,
+                                   angle=math.degrees(cube.pose.yaw), rotation_point="center",
+                                   color="0.7", label="cube (mapped)" if cube is spec.cubes[0] else None))
+    t = np.array(sorted(truth))
+    g = np.array([truth[k] for k in t])
+    tb = spec.table
+    ax.add_patch(plt.Rectangle((tb.x - 0.75, tb.y - 0.4), 1.5, 0.8, angle=math.degrees(tb.yaw),
+                               rotation_point="center", color="tan", label="table"))
+    ax.plot(g[:, 0], g[:, 1], "k-", lw=2.5, label="ground truth")
+    styles = {"node": ("tab:blue", "particle filter"), "odometry": ("tab:orange", "wheel odometry"),
+              "seed_model": ("tab:red", "seed report model")}
+    for name, (color, label) in styles.items():
+        s = series[name]
+        ax.plot(s[:, 1], s[:, 2], color=color, lw=1.2, label=label)
+        tt, pos, _ = error_series(s, truth)
+        bx.plot(tt, 100 * pos, color=color, lw=1.0, label=label)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(f"seed {result['seed']}: trajectories in map")
+    ax.legend(fontsize=8)
+    bx.axhline(100 * TARGETS["pos_max"], color="0.5", ls="--", lw=0.8, label="max target 10 cm")
+    bx.set_yscale("log")
+    bx.set_xlabel("sim time (s)")
+    bx.set_ylabel("position error (cm)")
+    bx.set_title("position error over time")
+    bx.legend(fontsize=8)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=90)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--worlds", type=int, default=20)
+    ap.add_argument("--first-seed", type=int, default=100)
+    ap.add_argument("--recovery-worlds", type=int, default=3,
+                    help="extra worlds with a corruption (not pooled into the accuracy figures)")
+    ap.add_argument("--recovery-seed", type=int, default=200)
+    ap.add_argument("--corrupt-at", type=float, default=15.0, help="sim s into the drive")
+    ap.add_argument("--cpu-seconds", type=float, default=20.0, help="wall s of the realtime CPU run")
+    ap.add_argument("--plot", action="store_true", help=f"write {PLOT_PATH.relative_to(ROOT)}")
+    opts = ap.parse_args()
+    params = node_parameters()
+    results, recoveries = [], []
+    runs = [(opts.first_seed + k, 0.0) for k in range(opts.worlds)]
+    runs += [(opts.recovery_seed + k, opts.corrupt_at) for k in range(opts.recovery_worlds)]
+    for k, (seed, corrupt) in enumerate(runs):
+        r = run_world(seed, corrupt, params)
+        (recoveries if corrupt else results).append(r)
+        extra = f", recovered in {r['recovery_s']:.1f} s" if "recovery_s" in r else ""
+        print(f"[{k + 1}/{len(runs)}] seed {seed}: {r['sim_s']:.0f} sim s in {r['wall_s']:.0f} wall s, "
+              f"legs {r['legs_done']}/{r['legs']}, node CPU {100 * r['cpu_per_sim_s']:.1f} % of a core, "
+              f"replay max diff {r['replay_max_diff']:.1e}{extra}", flush=True)
+        for name in ("node", "odometry", "gyro+odo", "seed_model"):
+            print(row(name, r[name]), flush=True)
+        if r.get("after_recovery"):
+            print(row("node,after", r["after_recovery"]) + "  <- from the end of the recovery window on", flush=True)
+    print("\nall worlds (every estimate pooled):")
+    total = {name: pooled(results, name) for name in ("node", "replay", "odometry", "gyro+odo", "seed_model")}
+    for name in ("node", "odometry", "gyro+odo", "seed_model"):
+        print(row(name, total[name]))
+    node = total["node"]
+    for name in ("odometry", "seed_model"):
+        print(f"  gain over {name}: position RMSE x{total[name]['pos_rmse'] / node['pos_rmse']:.1f}, "
+              f"max x{total[name]['pos_max'] / node['pos_max']:.1f}, "
+              f"heading RMSE x{total[name]['yaw_rmse_deg'] / node['yaw_rmse_deg']:.1f}")
+    checks = {f"{k} <= {v}": node[k] <= v for k, v in TARGETS.items()}
+    replay_ok = all(r["replay_count_equal"] and r["replay_max_diff"] <= REPLAY_TOL for r in results + recoveries)
+    checks[f"offline replay equals the live node (within {REPLAY_TOL:g}: quaternion rounding)"] = replay_ok
+    rec = [r["recovery_s"] for r in recoveries]
+    if rec:
+        checks[f"recovery under {RECOVERY_TOL * 100:.0f} cm within {RECOVERY_TARGET_S:.0f} s"] = \
+            max(rec) <= RECOVERY_TARGET_S
+        print(f"  recovery after a 0.5 m / 20 deg corruption: {', '.join(f'{s:.1f}' for s in rec)} s")
+    cpu = max(r["cpu_per_sim_s"] for r in results + recoveries)
+    print(f"  node CPU in lockstep (per sim second, 100 acks/s included): max {100 * cpu:.1f} % of one core")
+    rt = realtime_cpu(opts.first_seed, opts.cpu_seconds)
+    print(f"  node CPU in realtime (bridge at 1x, no lockstep): {100 * rt['cpu_share']:.1f} % of one core, "
+          f"poses at {rt['pose_rate_hz']:.1f} Hz (scan rate 20 Hz)")
+    checks[f"realtime node CPU <= {100 * CPU_TARGET:.0f} % of a core"] = rt["cpu_share"] <= CPU_TARGET
+    checks["realtime node keeps up with the scan rate (>= 19 Hz)"] = rt["pose_rate_hz"] >= 19.0
+    total["realtime"] = rt
+    for name, ok in checks.items():
+        print(f"  {'PASS' if ok else 'FAIL'}  {name}")
+    if opts.plot:
+        plot(results[0], PLOT_PATH)
+        print(f"plot: {PLOT_PATH.relative_to(ROOT)}")
+    RESULTS_PATH.parent.mkdir(exist_ok=True)
+    RESULTS_PATH.write_text(json.dumps({
+        "total": total, "checks": checks,
+        "worlds": [{k: (v if not isinstance(v, dict) else {a: b for a, b in v.items() if not a.startswith("_")})
+                    for k, v in r.items() if not k.startswith("_")} for r in results + recoveries]}, indent=2))
+    return 0 if all(checks.values()) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
