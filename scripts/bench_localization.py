@@ -131,18 +131,19 @@ def run_world(seed: int, corrupt_at: float, params: dict) -> Dict[str, object]:
                 truth[ns_of(m.header.stamp)] = pose
                 latest[0] = pose
 
-            node.create_subscription(Odometry, "/ground_truth/odom", on_gt, QOS)
-            node.create_subscription(PoseWithCovarianceStamped, "/localization/pose", lambda m: live.append(
+            subs = [node.create_subscription(Odometry, "/ground_truth/odom", on_gt, QOS)]
+            live_sub = node.create_subscription(PoseWithCovarianceStamped, "/localization/pose", lambda m: live.append(
                 (ns_of(m.header.stamp), m.pose.pose.position.x, m.pose.pose.position.y,
                  yaw_of_quaternion(m.pose.pose.orientation.x, m.pose.pose.orientation.y,
                                    m.pose.pose.orientation.z, m.pose.pose.orientation.w))), QOS)
-            node.create_subscription(LaserScan, "/scan", lambda m: inputs.append(
-                ("scan", ns_of(m.header.stamp), (np.asarray(m.ranges, dtype=float), _scan_meta(m)))), QOS)
-            node.create_subscription(JointState, "/joint_states", lambda m: inputs.append(
+            subs.append(live_sub)
+            subs.append(node.create_subscription(LaserScan, "/scan", lambda m: inputs.append(
+                ("scan", ns_of(m.header.stamp), (np.asarray(m.ranges, dtype=float), _scan_meta(m)))), QOS))
+            subs.append(node.create_subscription(JointState, "/joint_states", lambda m: inputs.append(
                 ("joints", ns_of(m.header.stamp), SimpleNamespace(name=list(m.name),
-                                                                  velocity=list(m.velocity)))), QOS)
-            node.create_subscription(Imu, "/imu", lambda m: inputs.append(
-                ("imu", ns_of(m.header.stamp), m.angular_velocity.z)), QOS)
+                                                                  velocity=list(m.velocity)))), QOS))
+            subs.append(node.create_subscription(Imu, "/imu", lambda m: inputs.append(
+                ("imu", ns_of(m.header.stamp), m.angular_velocity.z)), QOS))
             cmd = node.create_publisher(TwistStamped, "/cmd_vel", QOS)
             init = node.create_publisher(PoseWithCovarianceStamped, "/initialpose", QOS)
 
@@ -161,7 +162,8 @@ def run_world(seed: int, corrupt_at: float, params: dict) -> Dict[str, object]:
                 cmd.publish(msg)
 
             wall0 = time.perf_counter()
-            run_lockstep(node, executor, proc, on_instant, timeout=600.0)
+            # matched first: every input, the truth and the filter's poses reach us
+            run_lockstep(node, executor, proc, on_instant, timeout=600.0, matched=subs)
             wall = time.perf_counter() - wall0
             executor.spin_once(timeout_sec=0.2)
             cpu = (cpu_seconds(pf.pid) - cpu_mark[0][0]) / max(duration - cpu_mark[0][1] / 1e9, 1e-9)

@@ -29,7 +29,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 
 from drive_scripts import MIXED, cmd_vel_driver  # noqa: E402
-from ros_harness import DRIVER, ROOT, bridge, ros_env, ros_node, run_lockstep  # noqa: E402
+from ros_harness import DRIVER, ROOT, bridge, ros_env, ros_node, run_lockstep, spin_until  # noqa: E402
 from navgrasp_bag.core.bagfile import read_messages  # noqa: E402
 from navgrasp_bag.recorder_node import message_class  # noqa: E402
 
@@ -246,7 +246,10 @@ def replay_localization(golden: str) -> Dict[str, list]:
     pf = _start_filter()
     try:
         with ros_node("regression_listener") as (node, executor):
-            node.create_subscription(PoseWithCovarianceStamped, "/localization/pose", poses.append, QOS)
+            sub = node.create_subscription(PoseWithCovarianceStamped, "/localization/pose", poses.append, QOS)
+            # the player starts once the filter acks; its poses must already reach us
+            spin_until(executor, lambda: sub.get_publisher_count() > 0, 30.0,
+                       what="the particle filter's pose publisher")
             play = subprocess.Popen([PLAYER, golden, "--topics", *LOCALIZATION_INPUTS,
                                      "--lockstep-participants", "particle_filter"], env=ros_env(),
                                     stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)

@@ -12,7 +12,7 @@ import subprocess
 import tempfile
 import time
 from contextlib import contextmanager
-from typing import Callable, Dict, List, Optional
+from typing import Callable, Dict, List, Optional, Sequence
 
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
@@ -26,6 +26,7 @@ BRIDGE_EXE = os.path.join(ROOT, "ros_ws", "install", "sim_bridge", "lib", "sim_b
                           "sim_bridge_node")
 RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 DRIVER = "test_driver"
+MATCH_SETTLE_S = 0.3  # wall s after a subscription matched, for its publisher to match it too
 
 
 def ros_env() -> Dict[str, str]:
@@ -140,8 +141,15 @@ def spin_for(executor: SingleThreadedExecutor, seconds: float) -> None:
 
 
 def run_lockstep(node: Node, executor: SingleThreadedExecutor, proc: BridgeProcess,
-                 on_instant: Callable[[int], None], timeout: float = 240.0) -> None:
-    """Take part in the bridge's lockstep until it exits (duration_s reached)."""
+                 on_instant: Callable[[int], None], timeout: float = 240.0,
+                 matched: Sequence = ()) -> None:
+    """Take part in the bridge's lockstep until it exits (duration_s reached). The bridge
+    steps once every participant is there, so subscriptions in ``matched`` are first
+    waited for until each has a publisher: none of their messages is missed."""
+    if matched:
+        spin_until(executor, lambda: all(s.get_publisher_count() > 0 for s in matched), 30.0, proc,
+                   "the subscriptions to match their publishers")
+        spin_for(executor, MATCH_SETTLE_S)  # the publishers' side of the match may lag a little
     LockstepParticipant(node, on_instant)
     spin_until(executor, lambda: not proc.alive(), timeout, proc, "the bridge to finish")
     assert proc.proc.returncode == 0, f"bridge exited with {proc.proc.returncode}\n{proc.log()[-3000:]}"

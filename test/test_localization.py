@@ -58,14 +58,15 @@ def graph():
     pf = FilterProcess()
     with ros_node("test_sensors") as (node, executor):
         poses = []
-        node.create_subscription(PoseWithCovarianceStamped, "/localization/pose", poses.append, RELIABLE)
+        pose_sub = node.create_subscription(PoseWithCovarianceStamped, "/localization/pose", poses.append,
+                                            RELIABLE)
         pubs = {"map": node.create_publisher(String, "/semantic_map", LATCHED),
                 "scan": node.create_publisher(LaserScan, "/scan", RELIABLE),
                 "joints": node.create_publisher(JointState, "/joint_states", RELIABLE),
                 "imu": node.create_publisher(Imu, "/imu", RELIABLE),
                 "init": node.create_publisher(PoseWithCovarianceStamped, "/initialpose", RELIABLE)}
-        spin_until(executor, lambda: all(p.get_subscription_count() for p in pubs.values()), 20.0,
-                   what="the particle filter's subscriptions")
+        spin_until(executor, lambda: all(p.get_subscription_count() for p in pubs.values())
+                   and pose_sub.get_publisher_count() > 0, 20.0, what="the particle filter's endpoints")
         yield pf, node, executor, pubs, poses
         code = pf.stop()
         assert code == 0, f"particle_filter_node exited with {code}\n{pf.log()[-3000:]}"

@@ -12,6 +12,7 @@ import importlib
 import os
 import re
 import signal
+import struct
 import time
 from typing import Dict, List, Optional
 
@@ -72,7 +73,11 @@ class Recorder(Node):
         self._subs: Dict[str, object] = {}
         self._join_seen: tuple = ()
         self._join_since = 0.0
-        if self.sim_time:
+        # sim time comes from /clock. When /clock is recorded, its raw recording callback
+        # reads the stamp before writing (one subscription, not two: each costs an
+        # executor wake per instant); otherwise a subscription of its own.
+        self._clock_recorded = self._records("/clock")
+        if self.sim_time and not self._clock_recorded:
             self.create_subscription(Clock, "/clock", self._on_clock,
                                      QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
         self._discover()
@@ -113,6 +118,17 @@ class Recorder(Node):
     def _on_clock(self, msg: Clock) -> None:
         self.clock_ns = max(self.clock_ns, ns_of(msg.clock))
 
+    def _record_clock(self, data: bytes) -> None:
+        """The raw /clock: take its stamp (CDR: 4-byte encapsulation header, then int32
+        sec and uint32 nanosec in the byte order the header names), then write it."""
+        sec, nanosec = struct.unpack_from("<iI" if data[1] == 1 else ">iI", data, 4)
+        self.clock_ns = max(self.clock_ns, sec * 1_000_000_000 + nanosec)
+        self.writer.write("/clock", data, self._now_ns())
+
+    def _records(self, topic: str) -> bool:
+        return ((not self.wanted or topic in self.wanted)
+                and not (self.exclude is not None and self.exclude.search(topic)))
+
     def _now_ns(self) -> int:
         now = self.clock_ns if self.sim_time else time.time_ns()
         self.last_ns = max(self.last_ns, now)
@@ -120,9 +136,7 @@ class Recorder(Node):
 
     def _discover(self) -> None:
         for topic, types in self.get_topic_names_and_types():
-            if topic in self._subs or (self.wanted and topic not in self.wanted):
-                continue
-            if self.exclude is not None and self.exclude.search(topic):
+            if topic in self._subs or not self._records(topic):
                 continue
             if len(types) != 1:
                 self.get_logger().warning(f"{topic} has several types {types}: not recorded")
@@ -151,9 +165,13 @@ class Recorder(Node):
                          durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
         type_hash = str(pubs[0].topic_type_hash) if hasattr(pubs[0], "topic_type_hash") else ""
         self.writer.add_topic(topic, type_name, offered, type_hash)
-        self._subs[topic] = self.create_subscription(
-            cls, topic, lambda data, t=topic: self.writer.write(t, data, self._now_ns()), qos, raw=True,
-            event_callbacks=QUIET)
+        if topic == "/clock" and self.sim_time:
+            record = self._record_clock
+        else:
+            def record(data, t=topic):
+                self.writer.write(t, data, self._now_ns())
+        self._subs[topic] = self.create_subscription(cls, topic, record, qos, raw=True,
+                                                     event_callbacks=QUIET)
         self.get_logger().info(f"subscribed to {topic} [{type_name}]")
 
     def close(self) -> None:
