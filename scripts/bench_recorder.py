@@ -64,7 +64,25 @@ def recorded_run(duration: float, seed: int) -> Dict[str, object]:
         rec.wait(60)
     counts = {t.name: t.count for t in read_topics(str(out)).values()}
     return {"bridge": bridge, "recorder_cpu_s": cpu, "recorder_wall_s": wall, "counts": counts,
-            "bag_bytes": sum(f.stat().st_size for f in out.iterdir())}
+            "bag_bytes": sum(f.stat().st_size for f in out.iterdir()), "bag": str(out)}
+
+
+def where_missing(bag: str, topic: str, rate_hz: float) -> str:
+    """Where a topic's recorded header stamps have holes: before the first, between, or
+    after the last (to tell a join race from an overflow)."""
+    import rclpy.serialization
+    from navgrasp_bag.core.bagfile import read_messages
+    from navgrasp_bag.recorder_node import message_class
+    stamps = []
+    for m in read_messages(bag, [topic]):
+        msg = rclpy.serialization.deserialize_message(m.data, message_class(m.type))
+        stamp = getattr(msg, "header", None)
+        stamp = stamp.stamp if stamp is not None else msg.clock
+        stamps.append(stamp.sec + stamp.nanosec * 1e-9)
+    if not stamps:
+        return "nothing recorded"
+    gaps = [f"{a:.3f}-{b:.3f} s" for a, b in zip(stamps, stamps[1:]) if b - a > 1.5 / rate_hz]
+    return f"first {stamps[0]:.3f} s, last {stamps[-1]:.3f} s, gaps: {', '.join(gaps) or 'none'}"
 
 
 def dropped(counts: Dict[str, int], duration: float) -> Dict[str, int]:
@@ -111,6 +129,10 @@ def main(argv: List[str] = None) -> int:
         print(f"{name:<32} {val:>10}  {target:<7} {verdict}")
     if n_dropped:
         print("dropped per run:", drops)
+        p = load_defaults("sim_bridge", "sim_bridge.yaml", "sim_bridge")
+        for r, d in zip(recorded, drops):
+            for topic in d:
+                print(f"  {topic} in {r['bag']}: {where_missing(r['bag'], topic, p[RATE_OF[topic]])}")
     RESULTS_PATH.parent.mkdir(parents=True, exist_ok=True)
     RESULTS_PATH.write_text(json.dumps({"args": vars(args), "rows": rows, "drops": drops,
                                         "counts": [r["counts"] for r in recorded]}, indent=2) + "\n")
