@@ -96,6 +96,28 @@ rosbag2_bagfile_information:
       type_description_hash: RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
     message_count: 1000
   - topic_metadata:
+      name: /localization/pose
+      type: geometry_msgs/msg/PoseWithCovarianceStamped
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: unknown
+        depth: 0
+        reliability: reliable
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_26432f9803e43727d3c8f668d1fdb3c630f548af631e2f4e31382371bfea3b6e
+    message_count: 400
+  - topic_metadata:
       name: /scan
       type: sensor_msgs/msg/LaserScan
       serialization_format: cdr
@@ -139,28 +161,6 @@ rosbag2_bagfile_information:
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
     message_count: 1
-  - topic_metadata:
-      name: /localization/pose
-      type: geometry_msgs/msg/PoseWithCovarianceStamped
-      serialization_format: cdr
-      offered_qos_profiles:
-      - history: unknown
-        depth: 0
-        reliability: reliable
-        durability: volatile
-        deadline:
-          sec: 9223372036
-          nsec: 854775807
-        lifespan:
-          sec: 9223372036
-          nsec: 854775807
-        liveliness: automatic
-        liveliness_lease_duration:
-          sec: 9223372036
-          nsec: 854775807
-        avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_26432f9803e43727d3c8f668d1fdb3c630f548af631e2f4e31382371bfea3b6e
-    message_count: 400
   compression_format: ''
   compression_mode: ''
   relative_file_paths:

@@ -5,10 +5,7 @@ Pure numpy. For each beam, with the particle's expected range ``e`` (from
 cast range) and the measured range ``z``:
 
 finite ``z``, a density (1/m) mixture
-    p(z) = z_hit  [(1 - p_moved) N(z; e, sigma_hit)         (a hit, sensor noise)
-                   + p_moved N(z; e_static, sigma_hit)]     (a movable object hit in the
-                                                             map has moved away: the beam
-                                                             reaches what lies behind it)
+    p(z) = z_hit  N(z; e, sigma_hit)                        (a hit, sensor noise)
          + z_short lambda exp(-lambda z) / (1 - exp(-lambda e)),  z < e
                                                             (an unmapped or moved
                                                              object in front)
@@ -23,9 +20,14 @@ a surface is expected is explained by z_max. Because the two kinds of beam are s
 in different units, only ratios between particles are meaningful: every beam's
 likelihood is divided by a constant common to all particles (the hit density's peak
 1 / (sigma_hit sqrt(2 pi)) for finite beams), which leaves the posterior unchanged.
-Beams measured NaN, negative or -inf are ignored. ``e_static`` is the expected range in
-the map without its movable objects (cubes); where a beam hits no movable object
-``e_static`` = ``e`` and the hit term is the plain Gaussian.
+Beams measured NaN, negative or -inf are ignored.
+
+Moved objects: ``e_static`` is the expected range in the map without its movable objects
+(cubes). On a beam whose first mapped surface is a cube (``e_static`` != ``e``) the beam's
+probability is ``[(1 - p_moved) p(z | e) + p_moved p(z | e_static)] / max(p_moved,
+1 - p_moved)``: the cube is there, or it has been pushed away and the beam reaches (or
+stops short of) what lies behind it; the division makes the better-weighted hypothesis
+score like a plain beam, so being near a mapped cube costs a particle nothing.
 
 Adjacent beams' errors are correlated (map error, pose-dependent slip), so the summed
 log-likelihood is multiplied by ``beam_exponent`` (a tempering in (0, 1]).
@@ -103,6 +105,13 @@ class BeamModel:
                    range_max=range_max, beam_exponent=beam_exponent)
 
     @property
+    def _moved_norm(self) -> float:
+        """Scale of the two-hypothesis hit term on beams that meet a movable object: the
+        better-weighted hypothesis scores like a plain hit, so being near a mapped cube
+        costs a particle nothing (with p_moved 0.5 the term is about the better fit)."""
+        return max(self.p_moved, 1.0 - self.p_moved)
+
+    @property
     def is_pure_gaussian(self) -> bool:
         return self.z_short == 0.0 and self.z_max == 0.0 and self.z_rand == 0.0
 
@@ -147,28 +156,33 @@ class BeamModel:
 
     def _finite_terms(self, e: np.ndarray, z: np.ndarray, es: Optional[np.ndarray]) -> np.ndarray:
         """(N,) summed log of the finite beams' densities, scaled by sigma sqrt(2 pi)."""
+        lik = self._finite_density(e, z)
+        if es is not None:
+            moved = es != e  # beams whose first mapped surface is a movable object
+            if moved.any():
+                both = (1.0 - self.p_moved) * lik + self.p_moved * self._finite_density(es, z)
+                lik = np.where(moved, both / self._moved_norm, lik)
+        return np.log(np.maximum(lik, _TINY)).sum(axis=1)
+
+    def _finite_density(self, e: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """(N, B) mixture density of finite readings ``z`` for expected ranges ``e``,
+        scaled by sigma sqrt(2 pi): hit + short + random."""
         scale = self.sigma_hit * _SQRT_2PI  # m, makes a perfect hit score z_hit
         err = (z - e) / self.sigma_hit  # inf expected -> -inf -> exp gives 0
         lik = self.z_hit * np.exp(-0.5 * err * err)
-        if es is not None:
-            err_s = (z - es) / self.sigma_hit
-            lik = (1.0 - self.p_moved) * lik + (self.p_moved * self.z_hit) * np.exp(-0.5 * err_s * err_s)
-        background = scale * self.z_rand / self.range_max
         if self.z_short > 0.0:
             lam = self.lambda_short
             with np.errstate(divide="ignore", invalid="ignore"):
                 norm = -np.expm1(-lam * e)  # P(short reading < e); 1 for e = inf
-                short = np.where(z < e, (scale * self.z_short * lam) * np.exp(-lam * z) / norm,
-                                 0.0)
-            lik += short
-        lik += background
-        return np.log(np.maximum(lik, _TINY)).sum(axis=1)
+                lik += np.where(z < e, (scale * self.z_short * lam) * np.exp(-lam * z) / norm, 0.0)
+        return lik + scale * self.z_rand / self.range_max
 
     def _no_return_terms(self, e: np.ndarray, es: Optional[np.ndarray]) -> np.ndarray:
         """(N,) summed log-probability of the no-return beams."""
         beyond = 0.5 * erfc((self.range_max - e) / (self.sigma_hit * _SQRT_2))
         if es is not None:
-            beyond = (1.0 - self.p_moved) * beyond + self.p_moved * 0.5 * erfc(
+            moved = (1.0 - self.p_moved) * beyond + self.p_moved * 0.5 * erfc(
                 (self.range_max - es) / (self.sigma_hit * _SQRT_2))
+            beyond = np.where(es != e, moved / self._moved_norm, beyond)
         p = self.z_max + self.z_hit * beyond
         return np.log(np.maximum(p, _TINY)).sum(axis=1)
