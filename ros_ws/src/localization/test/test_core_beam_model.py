@@ -175,3 +175,22 @@ def test_shape_mismatch_and_bad_parameters():
         BeamModel(z_hit=0.0, z_short=0.0, z_max=0.0, z_rand=0.0)
     with pytest.raises(ValueError, match="beam_exponent"):
         BeamModel(beam_exponent=0.0)
+
+
+def test_a_moved_cube_hypothesis_costs_nothing_near_a_mapped_cube():
+    """On a beam that meets a mapped cube, a reading at the cube and a reading of what
+    lies behind it (the cube was pushed away) both score at least like a plain hit."""
+    model = BeamModel(p_moved=0.5)
+    cube, behind = np.array([[2.0]]), np.array([[4.0]])
+    for z in (2.0, 4.0):
+        plain = model.log_likelihood(np.array([[z]]), np.array([z]))[0]
+        moved = model.log_likelihood(cube, np.array([z]), behind)[0]
+        assert moved >= plain - 1e-12
+    # a particle inside a mapped cube (every range 0): the pushed cube's readings, short of
+    # the walls behind, are explained by the moved hypothesis, not by chance
+    inside = np.zeros((1, 3))
+    walls = np.array([[3.0, 4.0, 4.5]])
+    z = np.array([0.25, 4.0, 4.5])
+    with_moved = model.log_likelihood(inside, z, walls)[0]
+    without = BeamModel(p_moved=0.0).log_likelihood(inside, z)[0]
+    assert with_moved > without + 5.0
