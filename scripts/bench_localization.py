@@ -49,29 +49,28 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "test"))
 
-import yaml  # noqa: E402
 from geometry_msgs.msg import PoseWithCovarianceStamped, TwistStamped  # noqa: E402
 from localization.core.beam_model import BeamModel  # noqa: E402
 from localization.core.localizer import (Localizer, LocalizerConfig, pose_covariance_6x6,  # noqa: E402
-                                         wheel_velocity, yaw_of_quaternion)
+                                         scan_arrays, wheel_velocity, yaw_of_quaternion)
 from localization.core.motion import MotionNoise  # noqa: E402
 from localization.core.world_map import WorldMap  # noqa: E402
 from localization.particle_filter_node import MOTION_FIELDS, config_from_parameters  # noqa: E402
 from nav_msgs.msg import Odometry  # noqa: E402
 from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
-from ros_harness import bridge, ros_env, ros_node, run_lockstep  # noqa: E402
+from bench_recorder import cpu_seconds  # noqa: E402
+from ros_harness import bridge, interrupt, ros_env, ros_node, run_lockstep  # noqa: E402
+from sim_bridge.params import load_defaults  # noqa: E402
 from sensor_msgs.msg import Imu, JointState, LaserScan  # noqa: E402
 from sim_bridge.core.world_gen import generate_world  # noqa: E402
 from sim_bridge.lockstep_participant import ns_of, time_of  # noqa: E402
 from waypoint_drive import WaypointDriver, drive_duration, plan  # noqa: E402
 
 PF_EXE = ROOT / "ros_ws" / "install" / "localization" / "lib" / "localization" / "particle_filter_node"
-PF_CONFIG = ROOT / "ros_ws" / "src" / "localization" / "config" / "particle_filter.yaml"
 RESULTS_PATH = ROOT / "results" / "bench_localization.json"
 PLOT_PATH = ROOT / "ros_ws" / "src" / "localization" / "doc" / "trajectory.png"
 DRIVER = "bench_driver"
 QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-CLK_TCK = os.sysconf("SC_CLK_TCK")
 TARGETS = {"pos_rmse": 0.02, "pos_p99": 0.05, "pos_max": 0.10, "yaw_rmse_deg": 1.0}
 RECOVERY_TARGET_S = 10.0
 RECOVERY_TOL = 0.05  # m
@@ -84,8 +83,8 @@ DUMP_DIR = os.environ.get("NAVGRASP_BENCH_DUMP", "")  # set: keep each world's i
 
 
 def node_parameters() -> dict:
-    with open(PF_CONFIG, encoding="utf-8") as fh:
-        return yaml.safe_load(fh)["particle_filter"]["ros__parameters"]
+    """The particle filter node's parameter defaults (its config/particle_filter.yaml)."""
+    return load_defaults("localization", "particle_filter.yaml", "particle_filter")
 
 
 def seed_model_config(p: dict) -> LocalizerConfig:
@@ -97,11 +96,6 @@ def seed_model_config(p: dict) -> LocalizerConfig:
     beams = BeamModel.pure_gaussian(sigma_hit=0.3, range_max=SCAN_RANGE_MAX)
     return LocalizerConfig(n_particles=500, seed=int(p["seed"]), initial_std=(0.1, 0.1, 0.05),
                            resample_ess_ratio=1.0, motion=motion, beams=beams, use_gyro=False)
-
-
-def cpu_seconds(pid: int) -> float:
-    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / CLK_TCK
 
 
 # ---------------------------------------------------------------------- one world
@@ -207,7 +201,7 @@ def run_world(seed: int, corrupt_at: float, params: dict) -> Dict[str, object]:
         with open(Path(DUMP_DIR) / f"seed_{seed}.pkl", "wb") as fh:
             pickle.dump({"inputs": inputs,
                          "truth": truth, "live": runs["node"], "corrupted": corrupted}, fh)
-    out["_series"] = {k: v for k, v in runs.items()}
+    out["_series"] = runs
     out["_truth"] = truth
     out["_spec"] = spec
     return out
@@ -249,12 +243,7 @@ def realtime_cpu(seed: int, seconds: float, warmup: float = 3.0) -> Dict[str, fl
             cpu, wall = cpu_seconds(pf.pid) - mark[0], time.monotonic() - mark[1]
             rate = (len(poses) - mark[2]) / wall
     finally:
-        pf.send_signal(signal.SIGINT)
-        try:
-            pf.wait(20)
-        except subprocess.TimeoutExpired:
-            pf.kill()
-            pf.wait()
+        interrupt(pf, 20.0)
     return {"cpu_share": cpu / wall, "pose_rate_hz": rate}
 
 
@@ -297,10 +286,8 @@ def _offline(cfg: LocalizerConfig, world: WorldMap, inputs: List[tuple], p: dict
             loc.add_wheels(stamp, v, w)
         else:
             ranges, msg = data
-            ranges = ranges.copy()
-            ranges[ranges > msg.range_max] = np.inf
-            ranges[ranges < msg.range_min] = np.nan
-            loc.add_scan(stamp, ranges, msg.angle_min + msg.angle_increment * np.arange(ranges.size))
+            loc.add_scan(stamp, *scan_arrays(ranges, msg.angle_min, msg.angle_increment,
+                                             msg.range_min, msg.range_max))
     return np.array([(o.stamp_ns, *o.estimate.mean) for o in loc.process_until(None)])
 
 
@@ -315,16 +302,22 @@ def error_series(est: np.ndarray, truth: Dict[int, np.ndarray]):
     return t, pos, yaw
 
 
+def figures(pos: np.ndarray, yaw: np.ndarray) -> Dict[str, float]:
+    """Position (m) and heading (rad) errors -> RMSE, p99, max (heading in degrees)."""
+    return {"n": int(len(pos)), "pos_rmse": float(np.sqrt(np.mean(pos ** 2))),
+            "pos_p99": float(np.percentile(pos, 99)), "pos_max": float(pos.max()),
+            "yaw_rmse_deg": math.degrees(float(np.sqrt(np.mean(yaw ** 2)))),
+            "yaw_max_deg": math.degrees(float(yaw.max()))}
+
+
 def errors(est: np.ndarray, truth: Dict[int, np.ndarray], after_ns=None) -> Dict[str, object]:
     """Error figures over the estimates; with a corruption, only the estimates before it
     (the recovery is judged on its own)."""
     if after_ns is not None:
         est = est[est[:, 0] < after_ns]
-    t, pos, yaw = error_series(est, truth)
-    return {"n": int(len(t)), "pos_sq_sum": float(np.sum(pos ** 2)), "yaw_sq_sum": float(np.sum(yaw ** 2)),
-            "pos_rmse": float(np.sqrt(np.mean(pos ** 2))), "pos_p99": float(np.percentile(pos, 99)),
-            "pos_max": float(pos.max()), "yaw_rmse_deg": math.degrees(float(np.sqrt(np.mean(yaw ** 2)))),
-            "yaw_max_deg": math.degrees(float(yaw.max())), "_pos": pos, "_yaw": yaw}
+    _, pos, yaw = error_series(est, truth)
+    return {**figures(pos, yaw), "pos_sq_sum": float(np.sum(pos ** 2)), "yaw_sq_sum": float(np.sum(yaw ** 2)),
+            "_pos": pos, "_yaw": yaw}
 
 
 def recovery_time(est: np.ndarray, truth: Dict[int, np.ndarray], at_ns: int) -> float:
@@ -341,12 +334,8 @@ def recovery_time(est: np.ndarray, truth: Dict[int, np.ndarray], at_ns: int) -> 
 
 
 def pooled(results: List[dict], name: str) -> Dict[str, float]:
-    pos = np.concatenate([r[name]["_pos"] for r in results])
-    yaw = np.concatenate([r[name]["_yaw"] for r in results])
-    return {"n": int(len(pos)), "pos_rmse": float(np.sqrt(np.mean(pos ** 2))),
-            "pos_p99": float(np.percentile(pos, 99)), "pos_max": float(pos.max()),
-            "yaw_rmse_deg": math.degrees(float(np.sqrt(np.mean(yaw ** 2)))),
-            "yaw_max_deg": math.degrees(float(yaw.max()))}
+    return figures(np.concatenate([r[name]["_pos"] for r in results]),
+                   np.concatenate([r[name]["_yaw"] for r in results]))
 
 
 def row(label: str, f: Dict[str, float]) -> str:

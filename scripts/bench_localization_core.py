@@ -33,12 +33,12 @@ from typing import Dict, List
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-import yaml
 from localization.core.motion import twist_delta
 from localization.core.particle_filter import ParticleFilter
 from localization.core.world_map import WorldMap, expected_ranges
 from localization.particle_filter_node import config_from_parameters
 from sim_bridge.core import world_gen
+from sim_bridge.params import load_defaults
 
 RESULTS_PATH = ROOT / "results" / "localization_core.json"
 TARGET_TOTAL_MS = 2.0  # median full step, 500 particles, 36 beams, 5 cubes + 4 legs
@@ -83,9 +83,7 @@ def percentiles(samples_ns: List[int]) -> Dict[str, float]:
 
 def node_config():
     """The particle filter node's default configuration, from its YAML."""
-    path = ROOT / "ros_ws" / "src" / "localization" / "config" / "particle_filter.yaml"
-    with open(path, encoding="utf-8") as fh:
-        return config_from_parameters(yaml.safe_load(fh)["particle_filter"]["ros__parameters"])
+    return config_from_parameters(load_defaults("localization", "particle_filter.yaml", "particle_filter"))
 
 
 def main(argv=None) -> int:

@@ -29,7 +29,9 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 
 from drive_scripts import MIXED, cmd_vel_driver  # noqa: E402
-from ros_harness import DRIVER, ROOT, bridge, ros_env, ros_node, run_lockstep, spin_until  # noqa: E402
+from ros_harness import (DRIVER, ROOT, bridge, interrupt, ros_env, ros_node, run_lockstep,  # noqa: E402
+                         spin_until)
+from sim_bridge.lockstep_participant import ns_of  # noqa: E402
 from navgrasp_bag.core.bagfile import read_messages  # noqa: E402
 from navgrasp_bag.recorder_node import message_class  # noqa: E402
 
@@ -198,15 +200,6 @@ def _start_filter() -> subprocess.Popen:
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
-def _stop(proc: subprocess.Popen) -> None:
-    proc.send_signal(signal.SIGINT)
-    try:
-        proc.wait(20)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        proc.wait()
-
-
 def record_localization_golden(out_dir: str) -> None:
     """The particle filter on a scripted drive (a turn in place, an arc, a straight run)
     with the bridge, the filter and the recorder in lockstep."""
@@ -223,7 +216,7 @@ def record_localization_golden(out_dir: str) -> None:
                 lockstep_participants=[DRIVER, "recorder", "particle_filter"]) as proc:
             run_lockstep(node, executor, proc, cmd_vel_driver(node, drive))
     finally:
-        _stop(pf)
+        interrupt(pf, 20.0)
         rec.send_signal(signal.SIGTERM)
         rec.wait(30)
 
@@ -234,7 +227,7 @@ def replayable(golden: str, outputs: Dict[str, list]) -> Dict[str, list]:
     of its own instant, so the last instant's scan has the previous log time and no
     replayed /clock ever reaches it."""
     last = max(m.log_time_ns for m in read_messages(golden, list(LOCALIZATION_INPUTS)))
-    return {t: [m for m in msgs if m.header.stamp.sec * 10**9 + m.header.stamp.nanosec <= last]
+    return {t: [m for m in msgs if ns_of(m.header.stamp) <= last]
             for t, msgs in outputs.items()}
 
 
@@ -264,7 +257,7 @@ def replay_localization(golden: str) -> Dict[str, list]:
                 executor.spin_once(timeout_sec=0.05)
                 deadline -= 1
     finally:
-        _stop(pf)
+        interrupt(pf, 20.0)
     return {"/localization/pose": poses}
 
 

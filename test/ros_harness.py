@@ -51,16 +51,28 @@ def _param(value) -> str:
     return repr(value)
 
 
-class BridgeProcess:
-    """The sim bridge in its own process; ``launcher`` replaces the executable (for
-    example ``[ros2, "run", "sim_bridge", "sim_bridge_node"]``), ``env`` adds variables."""
+def interrupt(proc: subprocess.Popen, timeout: float) -> int:
+    """SIGINT (a node's clean shutdown), then SIGKILL if it is not gone within
+    ``timeout`` s; the exit code."""
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+    return proc.returncode
 
-    def __init__(self, params: Dict[str, object], launcher: Optional[List[str]] = None,
+
+class NodeProcess:
+    """A node's executable in its own process, its output in a log file; ``params``
+    become ``--ros-args -p``; ``launcher`` replaces the executable (for example
+    ``[ros2, "run", "sim_bridge", "sim_bridge_node"]``), ``env`` adds variables."""
+
+    def __init__(self, exe: str, params: Dict[str, object], launcher: Optional[List[str]] = None,
                  env: Optional[Dict[str, str]] = None):
-        self.log_path = tempfile.mktemp(prefix="sim_bridge_", suffix=".log")
-        self.map_path = tempfile.mktemp(prefix="initial_map_", suffix=".json")
-        params = {"initial_map_path": self.map_path, **params}
-        args = list(launcher or [BRIDGE_EXE]) + ["--ros-args"]
+        self.log_path = tempfile.mktemp(prefix=os.path.basename(exe) + "_", suffix=".log")
+        args = list(launcher or [exe]) + ["--ros-args"]
         for k, v in params.items():
             args += ["-p", f"{k}:={_param(v)}"]
         self._log = open(self.log_path, "w")
@@ -78,16 +90,19 @@ class BridgeProcess:
     def wait(self, timeout: float) -> int:
         return self.proc.wait(timeout)
 
-    def stop(self) -> int:
-        if self.alive():
-            self.proc.send_signal(signal.SIGINT)
-            try:
-                self.proc.wait(10)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
+    def stop(self, timeout: float = 10.0) -> int:
+        code = interrupt(self.proc, timeout)
         self._log.close()
-        return self.proc.returncode
+        return code
+
+
+class BridgeProcess(NodeProcess):
+    """The sim bridge in its own process, its initial map in a temporary file."""
+
+    def __init__(self, params: Dict[str, object], launcher: Optional[List[str]] = None,
+                 env: Optional[Dict[str, str]] = None):
+        self.map_path = tempfile.mktemp(prefix="initial_map_", suffix=".json")
+        super().__init__(BRIDGE_EXE, {"initial_map_path": self.map_path, **params}, launcher, env)
 
 
 @contextmanager

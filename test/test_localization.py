@@ -5,8 +5,6 @@ map), so every input, good or bad, is chosen here.
 """
 import math
 import os
-import subprocess
-import tempfile
 
 import numpy as np
 import pytest
@@ -17,7 +15,7 @@ from std_msgs.msg import String
 
 from localization.core.localizer import pose_covariance_6x6, yaw_of_quaternion
 from localization.core.world_map import WorldMap, expected_ranges
-from ros_harness import RELIABLE, ROOT, ros_env, ros_node, spin_for, spin_until
+from ros_harness import RELIABLE, ROOT, NodeProcess, ros_node, spin_for, spin_until
 from sim_bridge.core.world_gen import generate_world
 from sim_bridge.lockstep_participant import time_of
 
@@ -30,32 +28,9 @@ INC = 2 * math.pi / BEAMS
 WHEELS = ["FL", "FR", "BL", "BR", "lift_joint"]
 
 
-class FilterProcess:
-    def __init__(self, *params: str):
-        self.log_path = tempfile.mktemp(prefix="particle_filter_", suffix=".log")
-        self._log = open(self.log_path, "w")
-        args = [PF_EXE, "--ros-args", "-p", "lockstep:=false", "-p", "warn_throttle_s:=0.0"]
-        for p in params:
-            args += ["-p", p]
-        self.proc = subprocess.Popen(args, env=ros_env(), stdout=self._log, stderr=subprocess.STDOUT)
-
-    def log(self) -> str:
-        self._log.flush()
-        with open(self.log_path) as fh:
-            return fh.read()
-
-    def stop(self) -> int:
-        self.proc.send_signal(2)
-        try:
-            code = self.proc.wait(15)
-        finally:
-            self._log.close()
-        return code
-
-
 @pytest.fixture
 def graph():
-    pf = FilterProcess()
+    pf = NodeProcess(PF_EXE, {"lockstep": False, "warn_throttle_s": 0.0})
     with ros_node("test_sensors") as (node, executor):
         poses = []
         pose_sub = node.create_subscription(PoseWithCovarianceStamped, "/localization/pose", poses.append,
@@ -68,7 +43,7 @@ def graph():
         spin_until(executor, lambda: all(p.get_subscription_count() for p in pubs.values())
                    and pose_sub.get_publisher_count() > 0, 20.0, what="the particle filter's endpoints")
         yield pf, node, executor, pubs, poses
-        code = pf.stop()
+        code = pf.stop(15.0)
         assert code == 0, f"particle_filter_node exited with {code}\n{pf.log()[-3000:]}"
 
 

@@ -16,7 +16,7 @@ from typing import List, Optional, Tuple
 
 import numpy as np
 
-from sim_bridge.core.world_gen import (CUBE_SIZE, ROBOT_HALF_LENGTH, WorldSpec, find_route,
+from sim_bridge.core.world_gen import (CUBE_SIZE, ROBOT_HALF_LENGTH, Pose2D, WorldSpec, find_route,
                                        occupancy_grid, staging_pose)
 
 CRUISE = 0.3  # m/s
@@ -76,7 +76,7 @@ def plan(spec: WorldSpec) -> List[Leg]:
         u = c / np.linalg.norm(c)
         contact = CUBE_SIZE / 2 + ROBOT_HALF_LENGTH
         pre = c - u * (contact + PUSH_RUN_UP)
-        route = find_route(spec, goal=_pose(pre))
+        route = find_route(spec, goal=Pose2D(float(pre[0]), float(pre[1]), 0.0))
         if route is None:
             continue
         end = c - u * contact + u * PUSH_DISTANCE
@@ -92,11 +92,6 @@ def plan(spec: WorldSpec) -> List[Leg]:
             legs += [Leg(x, y) for x, y in simplify(home, after)]
         return legs
     raise RuntimeError(f"seed {spec.seed}: no cube can be reached for a push")
-
-
-def _pose(xy):
-    from sim_bridge.core.world_gen import Pose2D
-    return Pose2D(float(xy[0]), float(xy[1]), 0.0)
 
 
 def plan_length(start: Tuple[float, float], legs: List[Leg]) -> float:
@@ -119,16 +114,16 @@ class WaypointDriver:
         while not self.done:
             leg = self.legs[self.index]
             dx, dy = leg.x - x, leg.y - y
+            ahead = dx * math.cos(yaw) + dy * math.sin(yaw)  # m along the heading
             if leg.mode == "reverse":
-                if dx * math.cos(yaw) + dy * math.sin(yaw) > -0.02:  # passed it, backwards
+                if ahead > -0.02:  # passed it, backwards
                     self.index += 1
                     continue
                 return leg.speed, 0.0  # straight back, heading held by the wheels
             dist = math.hypot(dx, dy)
-            behind = abs(math.atan2(math.sin(math.atan2(dy, dx) - yaw), math.cos(math.atan2(dy, dx) - yaw))) > math.pi / 2
             # a point right beside or behind the base cannot be reached by turning on the
             # spot (base_link circles the turning centre): count it as reached
-            if dist > REACHED and not (dist < NEAR and behind):
+            if dist > REACHED and not (dist < NEAR and ahead < 0.0):
                 break
             self.index += 1
         if self.done:

@@ -22,13 +22,13 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import (DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data)
 from sensor_msgs.msg import Imu, JointState, LaserScan
-from sim_bridge.lockstep_participant import LockstepParticipant, ns_of, time_of
+from sim_bridge.lockstep_participant import LockstepParticipant, SettledMatch, ns_of, time_of
 from sim_bridge.params import declare_parameters
 from std_msgs.msg import String
 
 from .core.beam_model import BeamModel
 from .core.localizer import (Localizer, LocalizerConfig, PoseOutput, pose_covariance_3x3,
-                             pose_covariance_6x6, wheel_velocity, yaw_of_quaternion)
+                             pose_covariance_6x6, scan_arrays, wheel_velocity, yaw_of_quaternion)
 from .core.motion import MotionNoise
 from .core.world_map import WorldMap
 
@@ -145,7 +145,7 @@ class ParticleFilterNode(Node):
                         sub(JointState, "/joint_states", self._on_joints, sensor_qos),
                         sub(LaserScan, "/scan", self._on_scan, sensor_qos)]
         self.lockstep: Optional[LockstepParticipant] = None
-        self._join_seen, self._join_since = None, 0.0
+        self._join_settle = SettledMatch(p["lockstep_join_settle_s"])
         self.get_logger().info(f"{p['n_particles']} particles around {list(p['initial_pose'])}; "
                                f"yaw rate from {'gyro' if p['use_gyro'] else 'wheels'}")
 
@@ -159,19 +159,10 @@ class ParticleFilterNode(Node):
         stepping once it sees our ack publisher, and no input may be missed. Called by
         the main loop (between spins) until it has joined."""
         counts = tuple(s.get_publisher_count() for s in self._inputs)
-        if min(counts) == 0:
+        if min(counts) == 0 or not self._join_settle.settled(counts):
             return
-        now = time.monotonic()
-        if counts != self._join_seen:
-            self._join_seen, self._join_since = counts, now
-            return
-        if now - self._join_since < self.p["lockstep_join_settle_s"]:
-            return
-        self.lockstep = LockstepParticipant(self, self._on_instant, name=NODE_NAME)
+        self.lockstep = LockstepParticipant(self, self._process, name=NODE_NAME)
         self.get_logger().info("joined lockstep")
-
-    def _on_instant(self, stamp_ns: int) -> None:
-        self._process(stamp_ns)
 
     # ------------------------------------------------------------------ inputs
     def _on_map(self, msg: String) -> None:
@@ -233,13 +224,10 @@ class ParticleFilterNode(Node):
         if problem:
             self._warn("scan", f"scan ignored: {problem}")
             return
-        ranges = np.asarray(msg.ranges, dtype=float)
-        angles = msg.angle_min + msg.angle_increment * np.arange(ranges.size)
-        ranges[ranges > msg.range_max] = np.inf  # REP 117: beyond range_max = no return
-        ranges[ranges < msg.range_min] = np.nan  # too close to trust
         stamp = ns_of(msg.header.stamp)
-        self.loc.add_scan(stamp, ranges, angles)
-        if self.lockstep is None and not self.p["lockstep"]:
+        self.loc.add_scan(stamp, *scan_arrays(msg.ranges, msg.angle_min, msg.angle_increment,
+                                              msg.range_min, msg.range_max))
+        if not self.p["lockstep"]:
             self._process(stamp)
 
     # ------------------------------------------------------------------ outputs

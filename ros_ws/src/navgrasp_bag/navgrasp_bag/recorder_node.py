@@ -24,7 +24,7 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
-from sim_bridge.lockstep_participant import LockstepParticipant, ns_of
+from sim_bridge.lockstep_participant import LockstepParticipant, SettledMatch, ns_of
 from sim_bridge.params import declare_parameters
 
 from .core.bagfile import BagWriter, QosProfile
@@ -71,13 +71,11 @@ class Recorder(Node):
         self.clock_ns = 0
         self.last_ns = 0
         self._subs: Dict[str, object] = {}
-        self._join_seen: tuple = ()
-        self._join_since = 0.0
+        self._join_settle = SettledMatch(JOIN_SETTLE_S)
         # sim time comes from /clock. When /clock is recorded, its raw recording callback
         # reads the stamp before writing (one subscription, not two: each costs an
         # executor wake per instant); otherwise a subscription of its own.
-        self._clock_recorded = self._records("/clock")
-        if self.sim_time and not self._clock_recorded:
+        if self.sim_time and not self._records("/clock"):
             self.create_subscription(Clock, "/clock", self._on_clock,
                                      QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
         self._discover()
@@ -103,11 +101,7 @@ class Recorder(Node):
             return  # an explicit topic list: wait until every listed topic is there
         # a remote node's endpoints are discovered one by one: wait until the set settles
         seen = tuple(sorted((t, s.get_publisher_count()) for t, s in self._subs.items() if s))
-        now = time.monotonic()
-        if seen != self._join_seen:
-            self._join_seen, self._join_since = seen, now
-            return
-        if now - self._join_since < JOIN_SETTLE_S:
+        if not self._join_settle.settled(seen):
             return
         self._joining.cancel()
         self.destroy_timer(self._joining)

@@ -10,7 +10,8 @@ before guard conditions, and the bridge publishes an instant's sensors before it
 """
 from __future__ import annotations
 
-from typing import Callable, Optional
+import time
+from typing import Callable, Hashable, Optional
 
 from builtin_interfaces.msg import Time
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
@@ -31,6 +32,25 @@ def ns_of(t: Time) -> int:
 def time_of(ns: int) -> Time:
     """Integer nanoseconds as builtin_interfaces/Time."""
     return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+class SettledMatch:
+    """Join-time check for a participant: a remote node's endpoints are discovered one
+    by one, and the bridge starts stepping as soon as it sees our ack publisher, so a
+    node joins only once what it has matched (``state``, e.g. publisher counts per
+    input) has stayed the same for ``settle_s`` wall seconds."""
+
+    def __init__(self, settle_s: float) -> None:
+        self.settle_s = settle_s
+        self._state: Optional[Hashable] = None
+        self._since = 0.0
+
+    def settled(self, state: Hashable) -> bool:
+        now = time.monotonic()
+        if state != self._state:
+            self._state, self._since = state, now
+            return False
+        return now - self._since >= self.settle_s
 
 
 class LockstepParticipant:

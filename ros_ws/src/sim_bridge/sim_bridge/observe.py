@@ -21,7 +21,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image, Imu, JointState, LaserScan
 from std_msgs.msg import Bool
 
-from .lockstep_participant import LockstepParticipant
+from .lockstep_participant import LockstepParticipant, ns_of
 
 WATCHED = {"/camera/color/image_raw": Image, "/camera/depth/image_raw": Image, "/scan": LaserScan,
            "/imu": Imu, "/joint_states": JointState, "/gripper/touch": Bool,
@@ -57,12 +57,11 @@ class Observer(Node):
         if topic == "/ground_truth/odom":
             self.odom = msg
             self.first_odom = self.first_odom or msg
-            stamp = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
-            self.truth[stamp] = (msg.pose.pose.position.x, msg.pose.pose.position.y)
+            self.truth[ns_of(msg.header.stamp)] = (msg.pose.pose.position.x, msg.pose.pose.position.y)
             if len(self.truth) > GT_KEEP:
                 del self.truth[min(self.truth)]
         elif topic == "/localization/pose":  # evaluation: the estimate against the truth
-            stamp = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+            stamp = ns_of(msg.header.stamp)
             if stamp in self.truth:
                 x, y = self.truth[stamp]
                 p = msg.pose.pose.position

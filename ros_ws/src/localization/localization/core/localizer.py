@@ -71,7 +71,7 @@ class Localizer:
                                  cfg.regularization, cfg.min_update_ess_ratio)
         self._queue: list = []
         self._order = itertools.count()  # FIFO among equal (stamp, kind)
-        self.reset(np.array(cfg.initial_pose, dtype=float), np.diag(np.square(cfg.initial_std)))
+        self._reset_to_initial()
 
     # ------------------------------------------------------------------ state
     def reset(self, mean: np.ndarray, cov: np.ndarray, stamp_ns: Optional[int] = None) -> None:
@@ -86,11 +86,11 @@ class Localizer:
         self._w_gyro: Optional[float] = None
         self._t_gyro = -1
 
+    def _reset_to_initial(self) -> None:
+        self.reset(np.array(self.cfg.initial_pose, dtype=float), np.diag(np.square(self.cfg.initial_std)))
+
     def set_map(self, world: WorldMap) -> None:
         self.world = world
-
-    def estimate(self) -> Estimate:
-        return self.pf.estimate()
 
     # ------------------------------------------------------------------ inputs
     def add_wheels(self, stamp_ns: int, v: float, omega: float) -> None:
@@ -128,8 +128,7 @@ class Localizer:
                 self.warnings.append(("time",
                     f"time went back from {self._t_ns / NS:.3f} s to {stamp / NS:.3f} s "
                     "(bag loop or sim reset): filter reset to the initial pose"))
-                self.reset(np.array(self.cfg.initial_pose, dtype=float),
-                           np.diag(np.square(self.cfg.initial_std)))
+                self._reset_to_initial()
             self._integrate_to(stamp)
             if kind == GYRO:
                 self._w_gyro, self._t_gyro = data, stamp
@@ -170,6 +169,16 @@ class Localizer:
                                        self.cfg.sensor_offset)
             updated = True
         return PoseOutput(stamp_ns, self.pf.estimate(), updated, resampled)
+
+
+def scan_arrays(ranges, angle_min: float, angle_increment: float, range_min: float,
+                range_max: float) -> Tuple[np.ndarray, np.ndarray]:
+    """A LaserScan's ranges and beam angles (rad) as arrays: beyond range_max is +inf (no
+    return, REP 117), below range_min NaN (too close to trust)."""
+    r = np.asarray(ranges, dtype=float).copy()
+    r[r > range_max] = np.inf
+    r[r < range_min] = np.nan
+    return r, angle_min + angle_increment * np.arange(r.size)
 
 
 def check_scan(ranges: np.ndarray, angles: np.ndarray) -> str:

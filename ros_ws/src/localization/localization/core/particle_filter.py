@@ -79,7 +79,6 @@ class ParticleFilter:
         if not (0.0 <= min_update_ess_ratio < 1.0):
             raise ValueError(f"min_update_ess_ratio must be in [0, 1), got {min_update_ess_ratio!r}")
         self.min_update_ess_ratio = float(min_update_ess_ratio)
-        self.last_tempering = 1.0  # the exponent the last update used
         self._particles = np.zeros((self._n, 3))
         self._weights = np.full(self._n, 1.0 / self._n)
 
@@ -167,7 +166,6 @@ class ParticleFilter:
         with np.errstate(divide="ignore"):
             log_prior = np.log(self._weights)
         beta = tempering(log_prior, log_lik, self.min_update_ess_ratio * self._n)
-        self.last_tempering = beta
         log_w = log_prior + beta * log_lik
         top = np.max(log_w)
         if not math.isfinite(top):
