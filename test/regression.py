@@ -261,7 +261,100 @@ def replay_localization(golden: str) -> Dict[str, list]:
     return {"/localization/pose": poses}
 
 
-CASES = {SIM_BRIDGE_DRIVE: record_sim_bridge_golden, LOCALIZATION_DRIVE: record_localization_golden}
+# ---------------------------------------------------------------------- the perception case
+PERCEPTION_VIEW = "perception_view"
+PERCEPTION_SEED = 9
+PERCEPTION_DURATION = 5.0
+PERCEPTION_CAMERA_HZ = 2.5  # a few MB of images: the bag stays small
+PERCEPTION_BACK_M = 2.0  # the robot starts this far behind the approach pose, facing the table
+PERCEPTION_DRIVE = [(0.5, 4.5, 0.3, 0.0)]  # (t0, t1, v, omega): 1.2 m towards the table
+PERCEPTION_INPUTS = ("/camera/color/image_raw", "/camera/depth/image_raw", "/camera/color/camera_info",
+                     "/robot_description", "/localization/pose")
+PERCEPTION_OUTPUTS = {  # the core is deterministic (seeded per frame): a replay is exact
+    "/perception/target_pose": Tolerance({"": 1e-9}),
+    "/perception/detections": Tolerance({"": 1e-9}),
+}
+PERCEPTION_TOPICS = PERCEPTION_INPUTS + tuple(PERCEPTION_OUTPUTS) + (
+    "/clock", "/ground_truth/target_pose", "/ground_truth/odom")
+PERCEPTION_EXE = os.path.join(ROOT, "ros_ws", "install", "perception", "lib", "perception",
+                              "perception_node")
+
+
+def perception_spawn() -> Tuple[float, float, float]:
+    """(x, y, yaw) PERCEPTION_BACK_M behind the world's approach pose, facing the table."""
+    from sim_bridge.core.world_gen import generate_world
+    a = generate_world(PERCEPTION_SEED).approach
+    return (a.x - PERCEPTION_BACK_M * math.cos(a.yaw), a.y - PERCEPTION_BACK_M * math.sin(a.yaw), a.yaw)
+
+
+def _start_perception(**params) -> subprocess.Popen:
+    args = [PERCEPTION_EXE, "--ros-args", "-p", "use_sim_time:=true"]
+    for k, v in params.items():
+        args += ["-p", f"{k}:={v}"]
+    return subprocess.Popen(args, env=ros_env(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+def record_perception_golden(out_dir: str) -> None:
+    """The robot drives towards the table (seed PERCEPTION_SEED) with the bridge, the
+    particle filter, perception and the recorder in lockstep."""
+    if os.path.exists(out_dir):
+        shutil.rmtree(out_dir)
+    x, y, yaw = perception_spawn()
+    rec = subprocess.Popen([RECORDER, "--ros-args", "-p", f"output:={out_dir}", "-p", "lockstep:=true",
+                            "-p", "use_sim_time:=true",
+                            "-p", "topics:=[" + ",".join(PERCEPTION_TOPICS) + "]"], env=ros_env())
+    pf = subprocess.Popen([PF_EXE, "--ros-args", "-p", "use_sim_time:=true",
+                           "-p", f"initial_pose:=[{x!r},{y!r},{yaw!r}]"], env=ros_env(),
+                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    perception = _start_perception()
+    try:
+        with ros_node() as (node, executor), bridge(
+                seed=PERCEPTION_SEED, duration_s=PERCEPTION_DURATION, camera_rate_hz=PERCEPTION_CAMERA_HZ,
+                spawn_x=x, spawn_y=y, spawn_yaw=yaw,
+                lockstep_participants=[DRIVER, "recorder", "particle_filter", "perception"]) as proc:
+            run_lockstep(node, executor, proc, cmd_vel_driver(node, PERCEPTION_DRIVE))
+    finally:
+        interrupt(perception, 20.0)
+        interrupt(pf, 20.0)
+        rec.send_signal(signal.SIGTERM)
+        rec.wait(30)
+
+
+def replay_perception(golden: str) -> Dict[str, list]:
+    """Play the golden camera, pose and robot description into a fresh perception node,
+    as fast as it acks, and collect its outputs."""
+    from geometry_msgs.msg import PoseStamped
+    from visualization_msgs.msg import MarkerArray
+    outputs: Dict[str, list] = {t: [] for t in PERCEPTION_OUTPUTS}
+    perception = _start_perception()
+    try:
+        with ros_node("regression_listener") as (node, executor):
+            subs = [node.create_subscription(PoseStamped, "/perception/target_pose",
+                                             outputs["/perception/target_pose"].append, QOS),
+                    node.create_subscription(MarkerArray, "/perception/detections",
+                                             outputs["/perception/detections"].append, QOS)]
+            spin_until(executor, lambda: all(s.get_publisher_count() for s in subs), 30.0,
+                       what="the perception node's publishers")
+            play = subprocess.Popen([PLAYER, golden, "--topics", *PERCEPTION_INPUTS,
+                                     "--lockstep-participants", "perception"], env=ros_env(),
+                                    stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+            while play.poll() is None:
+                executor.spin_once(timeout_sec=0.05)
+            log = play.stdout.read()
+            if play.returncode != 0:
+                raise RuntimeError(f"player exited with {play.returncode}:\n{log[-2000:]}")
+            want = len(load(golden, ["/perception/detections"])["/perception/detections"])
+            deadline = 50  # x 0.05 s for the last outputs in flight
+            while len(outputs["/perception/detections"]) < want and deadline:
+                executor.spin_once(timeout_sec=0.05)
+                deadline -= 1
+    finally:
+        interrupt(perception, 20.0)
+    return outputs
+
+
+CASES = {SIM_BRIDGE_DRIVE: record_sim_bridge_golden, LOCALIZATION_DRIVE: record_localization_golden,
+         PERCEPTION_VIEW: record_perception_golden}
 
 
 def main(argv: Optional[Sequence[str]] = None) -> None:

@@ -52,3 +52,20 @@ def test_localization_replay_matches_golden_twice():
     exact = {t: rg.Tolerance({"": 0.0}) for t in rg.LOCALIZATION_OUTPUTS}
     diffs = rg.compare_streams(first, second, exact)
     assert not diffs, "two replays of the same bag differ:\n" + "\n".join(diffs)
+
+
+def test_perception_replay_matches_golden_twice():
+    """Replaying the golden camera frames and poses twice into a fresh perception node
+    gives the golden outputs (exactly: the core seeds its generator per frame)."""
+    golden_bag = os.path.join(rg.GOLDEN_DIR, rg.PERCEPTION_VIEW)
+    golden = rg.load(golden_bag, rg.PERCEPTION_OUTPUTS)
+    frames = int(rg.PERCEPTION_DURATION * rg.PERCEPTION_CAMERA_HZ)
+    assert len(golden["/perception/detections"]) == frames
+    assert golden["/perception/target_pose"], "golden bag has no target"
+    first = rg.replay_perception(golden_bag)
+    diffs = rg.compare_streams(golden, first, rg.PERCEPTION_OUTPUTS)
+    assert not diffs, "replay differs from the golden bag:\n" + "\n".join(diffs)
+    second = rg.replay_perception(golden_bag)
+    exact = {t: rg.Tolerance({"": 0.0}) for t in rg.PERCEPTION_OUTPUTS}
+    diffs = rg.compare_streams(first, second, exact)
+    assert not diffs, "two replays of the same bag differ:\n" + "\n".join(diffs)

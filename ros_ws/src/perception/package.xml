@@ -3,11 +3,17 @@
 <package format="3">
   <name>perception</name>
   <version>0.1.0</version>
-  <description>RGB-D perception core: colour segmentation, back-projection, RANSAC table plane, target and cube poses, Kalman tracking (the node follows in issue 5).</description>
+  <description>RGB-D perception: colour segmentation, back-projection, RANSAC table plane, target and cube poses, Kalman tracking; node perception_node.</description>
   <maintainer email="dev@navgrasp.invalid">navgrasp developers</maintainer>
   <license>Apache-2.0</license>
 
-  <test_depend>sim_bridge</test_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>sim_bridge</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>visualization_msgs</exec_depend>
+  <exec_depend>python3-filterpy</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-opencv</exec_depend>
 

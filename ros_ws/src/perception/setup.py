@@ -1,3 +1,5 @@
+from glob import glob
+
 from setuptools import find_packages, setup
 
 PACKAGE = "perception"
@@ -9,6 +11,7 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
+        (f"share/{PACKAGE}/config", glob("config/*.yaml")),
     ],
     install_requires=["setuptools"],
     zip_safe=True,
@@ -16,4 +19,9 @@ setup(
     maintainer_email="dev@navgrasp.invalid",
     description="RGB-D perception: the red target, cubes and the table plane in the map",
     license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+            "perception_node = perception.perception_node:main",
+        ],
+    },
 )

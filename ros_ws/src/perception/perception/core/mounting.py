@@ -1,0 +1,93 @@
+"""Where the camera sits on the robot: ``T_base_optical`` from the URDF or from parameters.
+
+The camera is bolted to the chassis, so base_link -> camera optical frame is a chain of
+*fixed* joints. :func:`fixed_chain_transform` walks the URDF (``/robot_description``)
+from a frame up to ``base_link`` and composes the joint origins; it refuses a chain
+with a moving joint, where the mounting would depend on joint positions.
+"""
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from typing import Dict, Sequence, Tuple
+
+import numpy as np
+
+from .errors import InvalidInputError
+from .geometry import make_transform
+
+MAX_CHAIN = 64  # joints walked before a URDF is taken as cyclic
+
+
+def rpy_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """URDF rotation: R = Rz(yaw) @ Ry(pitch) @ Rx(roll) (fixed axes x, y, z)."""
+    cr, sr = math.cos(roll), math.sin(roll)
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+                     [-sp, cp * sr, cp * cr]])
+
+
+def transform_from_xyz_rpy(xyz: Sequence[float], rpy: Sequence[float]) -> np.ndarray:
+    """4x4 transform of a URDF origin (xyz m, rpy rad)."""
+    if len(xyz) != 3 or len(rpy) != 3:
+        raise InvalidInputError(f"xyz and rpy need 3 values each, got {list(xyz)} and {list(rpy)}")
+    if not all(math.isfinite(v) for v in (*xyz, *rpy)):
+        raise InvalidInputError(f"non-finite mounting xyz {list(xyz)} rpy {list(rpy)}")
+    return make_transform(rpy_matrix(*rpy), xyz)
+
+
+def _floats(text: str, what: str) -> Tuple[float, float, float]:
+    try:
+        vals = tuple(float(v) for v in text.split())
+    except ValueError as exc:
+        raise InvalidInputError(f"URDF: bad {what} '{text}'") from exc
+    if len(vals) != 3:
+        raise InvalidInputError(f"URDF: {what} '{text}' needs 3 numbers")
+    return vals
+
+
+def fixed_chain_transform(urdf: str, base: str, frame: str) -> np.ndarray:
+    """``T_base_frame`` from the URDF text; raises :class:`InvalidInputError` when the
+    text is not a URDF, ``frame`` is not connected to ``base``, or a joint on the way
+    is not fixed."""
+    try:
+        root = ET.fromstring(urdf)
+    except ET.ParseError as exc:
+        raise InvalidInputError(f"robot description is not valid XML: {exc}") from exc
+    if root.tag != "robot":
+        raise InvalidInputError(f"robot description root is <{root.tag}>, not <robot>")
+    parent_joint: Dict[str, ET.Element] = {}
+    for joint in root.iter("joint"):
+        child = joint.find("child")
+        if child is not None and child.get("link"):
+            parent_joint[child.get("link")] = joint
+    T = np.eye(4)
+    link = frame
+    for _ in range(MAX_CHAIN):
+        if link == base:
+            return T
+        joint = parent_joint.get(link)
+        if joint is None:
+            raise InvalidInputError(f"robot description: no joint leads to '{link}' "
+                                    f"(from '{frame}' up to '{base}')")
+        if joint.get("type") != "fixed":
+            raise InvalidInputError(f"robot description: joint '{joint.get('name')}' between "
+                                    f"'{base}' and '{frame}' is {joint.get('type')}, not fixed")
+        origin = joint.find("origin")
+        xyz = _floats(origin.get("xyz", "0 0 0"), "xyz") if origin is not None else (0, 0, 0)
+        rpy = _floats(origin.get("rpy", "0 0 0"), "rpy") if origin is not None else (0, 0, 0)
+        T = transform_from_xyz_rpy(xyz, rpy) @ T
+        link = joint.find("parent").get("link")
+    raise InvalidInputError(f"robot description: no way from '{frame}' to '{base}' "
+                            f"within {MAX_CHAIN} joints")
+
+
+def planar_pose_matrix(x: float, y: float, yaw: float) -> np.ndarray:
+    """``T_map_base`` of a robot on the floor at (x, y) m heading yaw rad."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    return make_transform(np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]), (x, y, 0.0))
+
+
+__all__ = ["fixed_chain_transform", "planar_pose_matrix", "rpy_matrix", "transform_from_xyz_rpy"]

@@ -1,0 +1,75 @@
+"""Camera mounting from the URDF's fixed joints, and the planar robot pose."""
+import math
+
+import numpy as np
+import pytest
+
+from perception.core.errors import InvalidInputError
+from perception.core.mounting import (fixed_chain_transform, planar_pose_matrix, rpy_matrix,
+                                      transform_from_xyz_rpy)
+
+URDF = """<robot name="r">
+  <link name="base_link"/><link name="mast"/><link name="cam"/><link name="wheel"/><link name="lift"/>
+  <joint name="mast_joint" type="fixed"><parent link="base_link"/><child link="mast"/>
+    <origin xyz="0.1 0 0.5" rpy="0 0 1.5707963267948966"/></joint>
+  <joint name="cam_joint" type="fixed"><parent link="mast"/><child link="cam"/>
+    <origin xyz="0.2 0 0.3" rpy="0 0 0"/></joint>
+  <joint name="wheel_joint" type="continuous"><parent link="base_link"/><child link="wheel"/></joint>
+  <joint name="lift_joint" type="prismatic"><parent link="cam"/><child link="lift"/></joint>
+</robot>"""
+
+
+def test_rpy_is_fixed_axis_xyz():
+    # roll then pitch then yaw about fixed axes: Rz @ Ry @ Rx
+    r, p, y = 0.3, -0.2, 1.1
+    def rx(a): return np.array([[1, 0, 0], [0, math.cos(a), -math.sin(a)], [0, math.sin(a), math.cos(a)]])
+    def ry(a): return np.array([[math.cos(a), 0, math.sin(a)], [0, 1, 0], [-math.sin(a), 0, math.cos(a)]])
+    def rz(a): return np.array([[math.cos(a), -math.sin(a), 0], [math.sin(a), math.cos(a), 0], [0, 0, 1]])
+    np.testing.assert_allclose(rpy_matrix(r, p, y), rz(y) @ ry(p) @ rx(r), atol=1e-12)
+
+
+def test_chain_composes_joint_origins_by_hand():
+    T = fixed_chain_transform(URDF, "base_link", "cam")
+    # mast is turned 90 deg: its +x (0.2 m to the camera) is base_link's +y
+    np.testing.assert_allclose(T[:3, 3], [0.1, 0.2, 0.8], atol=1e-12)
+    np.testing.assert_allclose(T[:3, 0], [0.0, 1.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(fixed_chain_transform(URDF, "base_link", "base_link"), np.eye(4))
+
+
+@pytest.mark.parametrize("frame, words", [("lift", "prismatic, not fixed"), ("wheel", "continuous"),
+                                          ("nowhere", "no joint leads to 'nowhere'")])
+def test_moving_or_missing_chain_is_refused(frame, words):
+    with pytest.raises(InvalidInputError, match=words):
+        fixed_chain_transform(URDF, "base_link", frame)
+
+
+@pytest.mark.parametrize("text, words", [("<robot", "not valid XML"), ("<model/>", "not <robot>"),
+                                         (URDF.replace('xyz="0.2 0 0.3"', 'xyz="0.2 0"'), "needs 3 numbers")])
+def test_bad_descriptions_are_refused(text, words):
+    with pytest.raises(InvalidInputError, match=words):
+        fixed_chain_transform(text, "base_link", "cam")
+
+
+def test_robot_urdf_matches_the_default_parameters():
+    """The YAML's camera_mount_xyz/rpy describe the sim bridge's URDF."""
+    import pathlib
+    import yaml
+    from sim_bridge.core.robot_model import CAMERA_OPTICAL_FRAME, build_urdf
+    cfg = pathlib.Path(__file__).resolve().parents[1] / "config" / "perception.yaml"
+    p = yaml.safe_load(cfg.read_text())["perception"]["ros__parameters"]
+    T_urdf = fixed_chain_transform(build_urdf(), "base_link", CAMERA_OPTICAL_FRAME)
+    T_par = transform_from_xyz_rpy(p["camera_mount_xyz"], p["camera_mount_rpy"])
+    np.testing.assert_allclose(T_par, T_urdf, atol=1e-5)
+    # optical z (viewing direction) points forward and 0.2 rad down
+    # (the URDF writes angles with 6 decimals: 1e-5)
+    np.testing.assert_allclose(T_urdf[:3, 2], [math.cos(0.2), 0.0, -math.sin(0.2)], atol=1e-5)
+
+
+def test_planar_pose():
+    T = planar_pose_matrix(1.0, -2.0, math.pi / 2)
+    np.testing.assert_allclose(T @ [1.0, 0.0, 0.5, 1.0], [1.0, -1.0, 0.5, 1.0], atol=1e-12)
+
+
+def test_non_finite_mounting_is_refused():
+    with pytest.raises(InvalidInputError):
+        transform_from_xyz_rpy([0, 0, float("nan")], [0, 0, 0])
