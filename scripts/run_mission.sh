@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The main job: set up on first use, start the sim bridge headless in lockstep for a seed
-# and a duration (sim seconds) with the particle filter, record every topic to MCAP
+# and a duration (sim seconds) with the particle filter and perception, record every topic to MCAP
 # (bags/run_<time>_seed<N>/), report what is published, print a one-line summary (with
-# the localization error against ground truth) and where the bag is.
+# the localization and target errors against ground truth) and where the bag is.
 #   scripts/run_mission.sh [--seed N] [--duration S]
 # Later issues grow this into the full mission (all nodes, recorded to MCAP).
 set -euo pipefail
@@ -25,32 +25,37 @@ RUN_DIR="$NAVGRASP_ROOT/bags/run_$(date -u +%Y%m%dT%H%M%SZ)_seed${SEED}"
 mkdir -p "$RUN_DIR"
 echo "[mission] seed $SEED, $DURATION s sim time, lockstep; output in ${RUN_DIR#$NAVGRASP_ROOT/}"
 
-# the observer, the recorder and the particle filter take part in lockstep, so the bridge
-# never outruns them
+# the observer, the recorder, the particle filter and perception take part in lockstep, so
+# the bridge never outruns them
 ros2_start RECORDER navgrasp_bag recorder_node --ros-args -p output:="$RUN_DIR" -p lockstep:=true \
   -p use_sim_time:=true > "$RUN_DIR/recorder.log" 2>&1
 ros2_start LOCALIZATION localization particle_filter_node --ros-args -p use_sim_time:=true \
   > "$RUN_DIR/particle_filter.log" 2>&1
+ros2_start PERCEPTION perception perception_node --ros-args -p use_sim_time:=true \
+  > "$RUN_DIR/perception.log" 2>&1
 python -m sim_bridge.observe --duration "$DURATION" --summary "$RUN_DIR/summary.json" &
 OBSERVER=$!
 ros2_start BRIDGE sim_bridge sim_bridge_node --ros-args -p seed:="$SEED" -p duration_s:="$DURATION" \
-  -p lockstep_participants:="[observer, recorder, particle_filter]" -p initial_map_path:="$RUN_DIR/initial_map.json" \
+  -p lockstep_participants:="[observer, recorder, particle_filter, perception]" -p initial_map_path:="$RUN_DIR/initial_map.json" \
   > "$RUN_DIR/sim_bridge.log" 2>&1
-stop_all() { kill -TERM "$BRIDGE" "$OBSERVER" "$LOCALIZATION" "$RECORDER" 2>/dev/null || true; wait 2>/dev/null || true; }
+stop_all() { kill -TERM "$BRIDGE" "$OBSERVER" "$LOCALIZATION" "$PERCEPTION" "$RECORDER" 2>/dev/null || true; wait 2>/dev/null || true; }
 trap 'echo "[mission] interrupted: stopping nodes, finishing the bag"; stop_all; exit 130' INT TERM
 set +e
 wait "$BRIDGE"; BRIDGE_RC=$?
 wait "$OBSERVER"; OBS_RC=$?
 kill -INT "$LOCALIZATION" 2>/dev/null; wait "$LOCALIZATION"; LOC_RC=$?
+kill -INT "$PERCEPTION" 2>/dev/null; wait "$PERCEPTION"; PER_RC=$?
 kill -TERM "$RECORDER" 2>/dev/null; wait "$RECORDER"; REC_RC=$?
 set -e
 trap - INT TERM
 grep -E "world seed|finished|FATAL|ERROR" "$RUN_DIR/sim_bridge.log" | sed 's/^/[sim_bridge] /' || true
 grep -E "bag finished|ERROR" "$RUN_DIR/recorder.log" | sed 's/^/[recorder] /' || true
 grep -E "WARN|ERROR|FATAL" "$RUN_DIR/particle_filter.log" | sed 's/^/[particle_filter] /' || true
-if [ "$BRIDGE_RC" -ne 0 ] || [ "$OBS_RC" -ne 0 ] || [ "$REC_RC" -ne 0 ] || [ "$LOC_RC" -ne 0 ]; then
+grep -E "target|WARN|ERROR|FATAL" "$RUN_DIR/perception.log" | sed 's/^/[perception] /' || true
+if [ "$BRIDGE_RC" -ne 0 ] || [ "$OBS_RC" -ne 0 ] || [ "$REC_RC" -ne 0 ] || [ "$LOC_RC" -ne 0 ] \
+   || [ "$PER_RC" -ne 0 ]; then
   echo "[mission] FAILED (bridge exit $BRIDGE_RC, observer $OBS_RC, particle filter $LOC_RC," \
-       "recorder $REC_RC); logs in $RUN_DIR" >&2
+       "perception $PER_RC, recorder $REC_RC); logs in $RUN_DIR" >&2
   exit 1
 fi
 echo "[mission] bag: ${RUN_DIR#$NAVGRASP_ROOT/} (ros2 bag info ${RUN_DIR#$NAVGRASP_ROOT/})"

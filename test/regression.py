@@ -231,34 +231,44 @@ def replayable(golden: str, outputs: Dict[str, list]) -> Dict[str, list]:
             for t, msgs in outputs.items()}
 
 
-def replay_localization(golden: str) -> Dict[str, list]:
-    """Play the golden sensor inputs into a fresh particle filter, as fast as it acks,
-    and collect its poses."""
-    from geometry_msgs.msg import PoseWithCovarianceStamped
-    poses: list = []
-    pf = _start_filter()
+def play_into(golden: str, node_proc: subprocess.Popen, participant: str, inputs: Sequence[str],
+              outputs: Dict[str, type], expected: int) -> Dict[str, list]:
+    """Play the golden bag's ``inputs`` into the node under test (already started as
+    ``node_proc``, lockstep participant ``participant``) as fast as it acks, and collect
+    its ``outputs`` until the first of them has ``expected`` messages (or 2.5 s after
+    the player ends). The node is stopped afterwards."""
+    got: Dict[str, list] = {t: [] for t in outputs}
+    first = next(iter(outputs))
     try:
         with ros_node("regression_listener") as (node, executor):
-            sub = node.create_subscription(PoseWithCovarianceStamped, "/localization/pose", poses.append, QOS)
-            # the player starts once the filter acks; its poses must already reach us
-            spin_until(executor, lambda: sub.get_publisher_count() > 0, 30.0,
-                       what="the particle filter's pose publisher")
-            play = subprocess.Popen([PLAYER, golden, "--topics", *LOCALIZATION_INPUTS,
-                                     "--lockstep-participants", "particle_filter"], env=ros_env(),
+            subs = [node.create_subscription(msg_type, topic, got[topic].append, QOS)
+                    for topic, msg_type in outputs.items()]
+            # the player starts once the node acks; its outputs must already reach us
+            spin_until(executor, lambda: all(s.get_publisher_count() for s in subs), 30.0,
+                       what=f"the {participant} node's publishers")
+            play = subprocess.Popen([PLAYER, golden, "--topics", *inputs,
+                                     "--lockstep-participants", participant], env=ros_env(),
                                     stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
             while play.poll() is None:
                 executor.spin_once(timeout_sec=0.05)
             log = play.stdout.read()
             if play.returncode != 0:
                 raise RuntimeError(f"player exited with {play.returncode}:\n{log[-2000:]}")
-            want = len(replayable(golden, load(golden, list(LOCALIZATION_OUTPUTS)))["/localization/pose"])
-            deadline = 50  # x 0.05 s for the last poses in flight
-            while len(poses) < want and deadline:
+            deadline = 50  # x 0.05 s for the last outputs in flight
+            while len(got[first]) < expected and deadline:
                 executor.spin_once(timeout_sec=0.05)
                 deadline -= 1
     finally:
-        interrupt(pf, 20.0)
-    return {"/localization/pose": poses}
+        interrupt(node_proc, 20.0)
+    return got
+
+
+def replay_localization(golden: str) -> Dict[str, list]:
+    """Play the golden sensor inputs into a fresh particle filter and collect its poses."""
+    from geometry_msgs.msg import PoseWithCovarianceStamped
+    want = len(replayable(golden, load(golden, list(LOCALIZATION_OUTPUTS)))["/localization/pose"])
+    return play_into(golden, _start_filter(), "particle_filter", LOCALIZATION_INPUTS,
+                     {"/localization/pose": PoseWithCovarianceStamped}, want)
 
 
 # ---------------------------------------------------------------------- the perception case
@@ -321,36 +331,13 @@ def record_perception_golden(out_dir: str) -> None:
 
 
 def replay_perception(golden: str) -> Dict[str, list]:
-    """Play the golden camera, pose and robot description into a fresh perception node,
-    as fast as it acks, and collect its outputs."""
+    """Play the golden camera, pose and robot description into a fresh perception node
+    and collect its outputs."""
     from geometry_msgs.msg import PoseStamped
     from visualization_msgs.msg import MarkerArray
-    outputs: Dict[str, list] = {t: [] for t in PERCEPTION_OUTPUTS}
-    perception = _start_perception()
-    try:
-        with ros_node("regression_listener") as (node, executor):
-            subs = [node.create_subscription(PoseStamped, "/perception/target_pose",
-                                             outputs["/perception/target_pose"].append, QOS),
-                    node.create_subscription(MarkerArray, "/perception/detections",
-                                             outputs["/perception/detections"].append, QOS)]
-            spin_until(executor, lambda: all(s.get_publisher_count() for s in subs), 30.0,
-                       what="the perception node's publishers")
-            play = subprocess.Popen([PLAYER, golden, "--topics", *PERCEPTION_INPUTS,
-                                     "--lockstep-participants", "perception"], env=ros_env(),
-                                    stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-            while play.poll() is None:
-                executor.spin_once(timeout_sec=0.05)
-            log = play.stdout.read()
-            if play.returncode != 0:
-                raise RuntimeError(f"player exited with {play.returncode}:\n{log[-2000:]}")
-            want = len(load(golden, ["/perception/detections"])["/perception/detections"])
-            deadline = 50  # x 0.05 s for the last outputs in flight
-            while len(outputs["/perception/detections"]) < want and deadline:
-                executor.spin_once(timeout_sec=0.05)
-                deadline -= 1
-    finally:
-        interrupt(perception, 20.0)
-    return outputs
+    want = len(load(golden, ["/perception/detections"])["/perception/detections"])
+    return play_into(golden, _start_perception(), "perception", PERCEPTION_INPUTS,
+                     {"/perception/detections": MarkerArray, "/perception/target_pose": PoseStamped}, want)
 
 
 CASES = {SIM_BRIDGE_DRIVE: record_sim_bridge_golden, LOCALIZATION_DRIVE: record_localization_golden,

@@ -80,7 +80,8 @@ class NodeProcess:
                                      stderr=subprocess.STDOUT)
 
     def log(self) -> str:
-        self._log.flush()
+        if not self._log.closed:
+            self._log.flush()
         with open(self.log_path) as fh:
             return fh.read()
 

@@ -18,6 +18,8 @@ def test_run_mission_records_a_bag_and_scores_localization():
     summary = json.load(open(os.path.join(run_dir, "summary.json")))
     assert summary["topics"]["/localization/pose"]["messages"] >= 4 * 20 - 2
     assert summary["localization_error_m"] is not None and summary["localization_error_max_m"] < 0.05
+    # perception handles every frame in lockstep (the last may still be in flight at the end)
+    assert summary["topics"]["/perception/detections"]["messages"] >= 4 * 10 - 1
     assert glob.glob(os.path.join(run_dir, "*_0.mcap")) and os.path.exists(os.path.join(run_dir, "metadata.yaml"))
-    for log in ("sim_bridge.log", "particle_filter.log", "recorder.log"):
+    for log in ("sim_bridge.log", "particle_filter.log", "perception.log", "recorder.log"):
         assert os.path.exists(os.path.join(run_dir, log)), log

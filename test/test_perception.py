@@ -82,11 +82,13 @@ def pose_msg(t_ns: int, x: float, y: float, yaw: float) -> PoseWithCovarianceSta
     return msg
 
 
-def send(pubs, t_ns, color, depth, pose, info=None):
+def send(pubs, t_ns, color, depth, pose, info=None, executor=None):
     if info is not None:
         info.header.stamp = time_of(t_ns)
         pubs["info"].publish(info)
     pubs["color"].publish(color)
+    if executor is not None:
+        spin_for(executor, 0.05)
     pubs["depth"].publish(depth)
     pubs["pose"].publish(pose_msg(t_ns, *pose))
 
@@ -94,34 +96,37 @@ def send(pubs, t_ns, color, depth, pose, info=None):
 def test_bad_input_warns_and_a_real_frame_still_gives_the_target(graph, rendered):
     proc, node, executor, pubs, got = graph
     rgb, depth, pose = rendered["rgb"], rendered["depth"], rendered["pose"]
+
+    def send_(*a):
+        send(*a, executor=executor)
     log = proc.log
 
-    send(pubs, 1 * S, *images(1 * S, rgb, depth), pose)  # no camera_info yet
-    spin_until(executor, lambda: "no camera_info yet: frame skipped" in log(), 10.0, what="no-info warning")
-
+    send_(pubs, 1 * S, *images(1 * S, rgb, depth), pose)  # without its camera_info: waits for it
     bad_info = CameraInfo(width=320, height=240, k=[0.0] * 9)
+    bad_info.header.stamp = time_of(1 * S)
     pubs["info"].publish(bad_info)
     spin_until(executor, lambda: "camera_info ignored" in log(), 10.0, what="bad camera_info warning")
 
     small = CameraInfo(width=160, height=120, k=list(rendered["info"].k))
-    send(pubs, 2 * S, *images(2 * S, rgb, depth), pose, small)  # intrinsics for another size
+    send_(pubs, 2 * S, *images(2 * S, rgb, depth), pose, small)  # intrinsics for another size
     spin_until(executor, lambda: "intrinsics are for 160x120, images are 320x240" in log(), 10.0,
                what="size-mismatch warning")
 
     info = rendered["info"]
     color, dep = images(3 * S, rgb, depth, color_encoding="mono8")
-    send(pubs, 3 * S, color, dep, pose, info)
+    send_(pubs, 3 * S, color, dep, pose, info)
     spin_until(executor, lambda: "colour image encoding 'mono8'" in log(), 10.0, what="encoding warning")
 
     color, dep = images(4 * S, rgb, depth)
     dep.data = dep.data[: len(dep.data) // 2]  # truncated
-    send(pubs, 4 * S, color, dep, pose, info)
+    send_(pubs, 4 * S, color, dep, pose, info)
     spin_until(executor, lambda: "32FC1 image 320x240 with step 1280 and 153600 bytes" in log(), 10.0,
                what="truncated-depth warning")
 
     nan_depth = np.full_like(depth, np.nan)
-    send(pubs, 5 * S, *images(5 * S, rgb, nan_depth), pose, info)
+    send_(pubs, 5 * S, *images(5 * S, rgb, nan_depth), pose, info)
     spin_until(executor, lambda: "no usable depth" in log(), 10.0, what="all-NaN warning")
+    assert "frame at 1.000 s dropped: camera_info never came" in log()  # when frame 2 was handled
     spin_for(executor, 0.3)
     assert not got["target"], "a target was reported from bad input"
     assert proc.alive(), log()[-2000:]
@@ -129,7 +134,7 @@ def test_bad_input_warns_and_a_real_frame_still_gives_the_target(graph, rendered
     # the node still works: a good frame gives the target, to about a centimetre
     pubs["urdf"].publish(String(data=rendered["urdf"]))
     spin_until(executor, lambda: "camera mounting from /robot_description" in log(), 10.0, what="the URDF")
-    send(pubs, 6 * S, *images(6 * S, rgb, depth), pose, info)
+    send_(pubs, 6 * S, *images(6 * S, rgb, depth), pose, info)
     spin_until(executor, lambda: got["target"], 10.0, what="a target pose")
     msg = got["target"][-1]
     assert msg.header.frame_id == "map" and ns_of(msg.header.stamp) == 6 * S
@@ -143,17 +148,20 @@ def test_bad_input_warns_and_a_real_frame_still_gives_the_target(graph, rendered
     assert {"target", "table", "labels"} <= names, names
 
     # time going back (a bag loop) forgets the scene
-    send(pubs, 1 * S, *images(1 * S, rgb, depth), pose, info)
+    send_(pubs, 1 * S, *images(1 * S, rgb, depth), pose, info)
     spin_until(executor, lambda: "time went back" in log(), 10.0, what="the reset warning")
 
 
 def test_debug_image_is_published_to_a_subscriber(graph, rendered):
     proc, node, executor, pubs, got = graph
     debug = []
+
+    def send_(*a):
+        send(*a, executor=executor)
     sub = node.create_subscription(Image, "/perception/debug_image", debug.append, RELIABLE)
     spin_until(executor, lambda: sub.get_publisher_count() > 0, 10.0, what="the debug image publisher")
     spin_for(executor, 0.3)
-    send(pubs, 1 * S, *images(1 * S, rendered["rgb"], rendered["depth"]), rendered["pose"], rendered["info"])
+    send_(pubs, 1 * S, *images(1 * S, rendered["rgb"], rendered["depth"]), rendered["pose"], rendered["info"])
     spin_until(executor, lambda: debug, 10.0, what="a debug image")
     img = debug[0]
     assert (img.width, img.height, img.encoding) == (320, 240, "rgb8")

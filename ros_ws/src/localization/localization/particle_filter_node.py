@@ -11,18 +11,15 @@ from __future__ import annotations
 
 import json
 import math
-import time
 from typing import List, Optional
 
 import numpy as np
-import rclpy
 from geometry_msgs.msg import Pose, PoseArray, PoseWithCovarianceStamped, TransformStamped
-from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import (DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data)
 from sensor_msgs.msg import Imu, JointState, LaserScan
 from sim_bridge.lockstep_participant import LockstepParticipant, SettledMatch, ns_of, time_of
+from sim_bridge.node_support import ThrottledWarnings, quiet_publisher, spin_node, warn_incompatible_qos
 from sim_bridge.params import declare_parameters
 from std_msgs.msg import String
 
@@ -88,7 +85,6 @@ NODE_NAME = "particle_filter"
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-JOIN_PERIOD_S = 0.05  # wall s between checks that the inputs are matched
 MOTION_FIELDS = ("trans_per_m", "trans_per_rad", "lateral_per_m", "lateral_per_rad", "rot_per_rad",
                  "rot_per_m", "trans_floor", "lateral_floor", "rot_floor")
 
@@ -119,15 +115,12 @@ class ParticleFilterNode(Node):
         self._wheel_index: Optional[List[int]] = None
         self._wheel_names: tuple = ()
         self._scans = 0
-        self._last_warn: dict = {}
+        self._warnings = ThrottledWarnings(self, p["warn_throttle_s"])
         self._first_input_ns: Optional[int] = None
 
-        # QoS events: each handler is a waitable that every executor wait walks (measured:
-        # the largest CPU cost of this node), so publishers have none and subscriptions
-        # only the incompatible-QoS warning
-        quiet = PublisherEventCallbacks(use_default_callbacks=False)
-        warn = SubscriptionEventCallbacks(incompatible_qos=self._on_incompatible_qos,
-                                          use_default_callbacks=False)
+        # QoS events: publishers have no handlers, subscriptions only the incompatible-QoS
+        # warning (each handler costs every executor wait)
+        quiet, warn = quiet_publisher(), warn_incompatible_qos(self)
         self.pub_pose = self.create_publisher(PoseWithCovarianceStamped, "/localization/pose", RELIABLE,
                                               event_callbacks=quiet)
         self.pub_particles = self.create_publisher(PoseArray, "/localization/particles", RELIABLE,
@@ -157,7 +150,7 @@ class ParticleFilterNode(Node):
     def try_join_lockstep(self) -> None:
         """Join only when every input is matched (and stays so): the bridge starts
         stepping once it sees our ack publisher, and no input may be missed. Called by
-        the main loop (between spins) until it has joined."""
+        the main loop (sim_bridge.node_support.spin_node) until it has joined."""
         counts = tuple(s.get_publisher_count() for s in self._inputs)
         if min(counts) == 0 or not self._join_settle.settled(counts):
             return
@@ -169,21 +162,21 @@ class ParticleFilterNode(Node):
         try:
             world = WorldMap.from_semantic_map(json.loads(msg.data), scan_height=self.p["scan_height"])
         except (ValueError, TypeError) as exc:  # json.JSONDecodeError is a ValueError
-            self._warn("map", f"semantic map ignored: {exc}")
+            self._warnings.warn("map", f"semantic map ignored: {exc}")
             return
         self.loc.set_map(world)
         self.get_logger().info(f"semantic map: {len(world.boxes)} obstacles in the scan plane")
 
     def _on_initial_pose(self, msg: PoseWithCovarianceStamped) -> None:
         if msg.header.frame_id not in ("", "map"):
-            self._warn("initialpose", f"/initialpose in frame '{msg.header.frame_id}' ignored: "
+            self._warnings.warn("initialpose", f"/initialpose in frame '{msg.header.frame_id}' ignored: "
                                       "only 'map' is known")
             return
         q, pos = msg.pose.pose.orientation, msg.pose.pose.position
         mean = np.array([pos.x, pos.y, yaw_of_quaternion(q.x, q.y, q.z, q.w)])
         cov = pose_covariance_3x3(msg.pose.covariance)
         if not (np.isfinite(mean).all() and np.isfinite(cov).all()) or np.linalg.eigvalsh(cov).min() < 0:
-            self._warn("initialpose", "/initialpose ignored: non-finite pose or covariance not "
+            self._warnings.warn("initialpose", "/initialpose ignored: non-finite pose or covariance not "
                                       "positive semi-definite")
             return
         stamp = ns_of(msg.header.stamp)
@@ -197,7 +190,7 @@ class ParticleFilterNode(Node):
     def _on_imu(self, msg: Imu) -> None:
         wz = msg.angular_velocity.z
         if not math.isfinite(wz):
-            self._warn("imu", "/imu with a non-finite gyro z ignored")
+            self._warnings.warn("imu", "/imu with a non-finite gyro z ignored")
             return
         self.loc.add_gyro(ns_of(msg.header.stamp), wz)
 
@@ -206,15 +199,15 @@ class ParticleFilterNode(Node):
             try:
                 self._wheel_index = [list(msg.name).index(n) for n in self.p["wheel_joints"]]
             except ValueError:
-                self._warn("joints", f"/joint_states lacks wheel joints {list(self.p['wheel_joints'])}")
+                self._warnings.warn("joints", f"/joint_states lacks wheel joints {list(self.p['wheel_joints'])}")
                 return
             self._wheel_names = tuple(msg.name)
         if len(msg.velocity) != len(msg.name):
-            self._warn("joints", "/joint_states without a velocity per joint ignored")
+            self._warnings.warn("joints", "/joint_states without a velocity per joint ignored")
             return
         rates = [msg.velocity[i] for i in self._wheel_index]
         if not all(math.isfinite(r) for r in rates):
-            self._warn("joints", "/joint_states with non-finite wheel velocities ignored")
+            self._warnings.warn("joints", "/joint_states with non-finite wheel velocities ignored")
             return
         v, w = wheel_velocity(rates, self.p["wheel_radius"], self.p["wheel_track"])
         self.loc.add_wheels(ns_of(msg.header.stamp), v, w)
@@ -222,7 +215,7 @@ class ParticleFilterNode(Node):
     def _on_scan(self, msg: LaserScan) -> None:
         problem = scan_layout_problem(msg)
         if problem:
-            self._warn("scan", f"scan ignored: {problem}")
+            self._warnings.warn("scan", f"scan ignored: {problem}")
             return
         stamp = ns_of(msg.header.stamp)
         self.loc.add_scan(stamp, *scan_arrays(msg.ranges, msg.angle_min, msg.angle_increment,
@@ -240,11 +233,11 @@ class ParticleFilterNode(Node):
                 self._first_input_ns = until_ns
             if until_ns - self._first_input_ns < self.p["map_wait_s"] * 1e9:
                 return
-            self._warn("nomap", f"no /semantic_map after {self.p['map_wait_s']} s: dead reckoning only")
+            self._warnings.warn("nomap", f"no /semantic_map after {self.p['map_wait_s']} s: dead reckoning only")
         for out in self.loc.process_until(until_ns):
             self._publish(out)
         for kind, text in self.loc.warnings:
-            self._warn(kind, text)
+            self._warnings.warn(kind, text)
         self.loc.warnings.clear()
 
     def _publish(self, out: PoseOutput) -> None:
@@ -277,16 +270,6 @@ class ParticleFilterNode(Node):
             arr.poses = poses
             self.pub_particles.publish(arr)
 
-    def _on_incompatible_qos(self, event) -> None:
-        self.get_logger().warning(f"a publisher offers QoS incompatible with ours "
-                                  f"(policy {event.last_policy_kind}): no data from it")
-
-    def _warn(self, key: str, text: str) -> None:
-        now = time.monotonic()
-        if now - self._last_warn.get(key, -math.inf) >= self.p["warn_throttle_s"]:
-            self._last_warn[key] = now
-            self.get_logger().warning(text)
-
 
 def scan_layout_problem(msg: LaserScan) -> str:
     """Why a LaserScan's beam layout is unusable ('' when it is fine)."""
@@ -310,22 +293,7 @@ def _fill_pose(pose: Pose, xyyaw) -> None:
 
 
 def main(args: Optional[List[str]] = None) -> None:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = ParticleFilterNode()
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        while rclpy.ok():  # the join check runs between spins: no wall timer in the node
-            executor.spin_once(timeout_sec=JOIN_PERIOD_S if node.joining else 0.5)
-            if node.joining:
-                node.try_join_lockstep()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    spin_node(ParticleFilterNode, args)
 
 
 if __name__ == "__main__":

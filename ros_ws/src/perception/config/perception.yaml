@@ -15,7 +15,7 @@ perception:
     table_height_range_m: [0.3, 1.5]
     plane_iterations: 500
     plane_inlier_threshold_m: 0.02
-    plane_max_tilt_deg: 15.0
+    plane_max_tilt_deg: 5.0
     seed: 0
     target_radius_m: 0.04
     target_height_m: 0.12
@@ -24,6 +24,7 @@ perception:
     target_min_on_table_ratio: 0.6
     cube_size_m: 0.4
     cube_min_pixels: 40
+    cube_max_range_m: 3.0
     min_target_confidence: 0.2
     target_process_noise_m: 0.002
     cube_process_noise_m: 0.005

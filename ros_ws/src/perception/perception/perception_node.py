@@ -14,18 +14,15 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import time
 from typing import Dict, List, Optional
 
 import numpy as np
-import rclpy
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
-from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import CameraInfo, Image
 from sim_bridge.lockstep_participant import LockstepParticipant, SettledMatch, ns_of, time_of
+from sim_bridge.node_support import ThrottledWarnings, quiet_publisher, spin_node, warn_incompatible_qos
 from sim_bridge.params import declare_parameters
 from std_msgs.msg import Header, String
 from visualization_msgs.msg import Marker, MarkerArray
@@ -65,6 +62,8 @@ DESCRIPTIONS = {
                                  "table plane's slab.",
     "cube_size_m": "Known edge length of the cubes (m).",
     "cube_min_pixels": "Gate: pixels a cube-coloured blob needs.",
+    "cube_max_range_m": "Cubes farther than this from the camera (m) are not reported: depth noise "
+                        "grows with range squared.",
     "min_target_confidence": "Target detections below this confidence (0..1) are not fused.",
     "target_process_noise_m": "Target track: std dev of its random walk per update (m).",
     "cube_process_noise_m": "Cube tracks: std dev of the random walk per update (m).",
@@ -89,7 +88,6 @@ LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 POSES = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-JOIN_PERIOD_S = 0.05  # wall s between checks that the inputs are matched
 OPTICAL_FRAME = "rgbd_camera_optical_frame"
 MOUNT_TOLERANCE = 2e-3  # parameters and URDF mounting agree within this (m, and rotation entries)
 COLOR_RGBA = {"red": (0.9, 0.05, 0.05), "blue": (0.1, 0.2, 0.9), "pink": (1.0, 0.4, 0.7),
@@ -114,7 +112,8 @@ def pipeline_params(p: dict) -> PipelineParams:
         target=dataclasses.replace(d.target, radius_m=p["target_radius_m"], height_m=p["target_height_m"],
                                    max_width_m=p["target_max_width_m"], max_tall_m=p["target_max_tall_m"],
                                    min_on_table_ratio=p["target_min_on_table_ratio"]),
-        cube=dataclasses.replace(d.cube, size_m=p["cube_size_m"], min_pixels=int(p["cube_min_pixels"])),
+        cube=dataclasses.replace(d.cube, size_m=p["cube_size_m"], min_pixels=int(p["cube_min_pixels"]),
+                                 max_range_m=p["cube_max_range_m"]),
         min_depth_m=p["min_depth_m"], max_depth_m=p["max_depth_m"],
         table_max_points=int(p["table_max_points"]),
         table_height_range_m=tuple(p["table_height_range_m"]))
@@ -184,14 +183,12 @@ class PerceptionNode(Node):
                                                                    p["camera_mount_rpy"])}
         self._urdf: Optional[str] = None
         self._urdf_mount: Dict[str, Optional[np.ndarray]] = {}  # frame -> T (None: not in the URDF)
-        self.intrinsics: Optional[CameraIntrinsics] = None
+        self._intrinsics: Optional[CameraIntrinsics] = None  # the last camera_info's, for the log
         self._frame_id = OPTICAL_FRAME
-        self._last_warn: Dict[str, float] = {}
+        self._warnings = ThrottledWarnings(self, p["warn_throttle_s"])
         self.frames_processed = 0
 
-        quiet = PublisherEventCallbacks(use_default_callbacks=False)
-        warn = SubscriptionEventCallbacks(incompatible_qos=self._on_incompatible_qos,
-                                          use_default_callbacks=False)
+        quiet, warn = quiet_publisher(), warn_incompatible_qos(self)
         self.pub_target = self.create_publisher(PoseStamped, "/perception/target_pose", RELIABLE,
                                                 event_callbacks=quiet)
         self.pub_markers = self.create_publisher(MarkerArray, "/perception/detections", RELIABLE,
@@ -254,7 +251,7 @@ class PerceptionNode(Node):
         if T is None:
             T = self._param_mount.get(frame_id)
         if T is None:
-            self._warn("mount", f"images in frame '{frame_id}': no mounting known for it "
+            self._warnings.warn("mount", f"images in frame '{frame_id}': no mounting known for it "
                                 f"(the parameters describe '{OPTICAL_FRAME}')")
         return T
 
@@ -262,19 +259,20 @@ class PerceptionNode(Node):
         try:
             intr = CameraIntrinsics.from_k(msg.k, msg.width, msg.height)
         except InvalidInputError as exc:
-            self._warn("info", f"camera_info ignored: {exc}")
+            self._warnings.warn("info", f"camera_info ignored: {exc}")
             return
-        if intr != self.intrinsics:
-            if self.intrinsics is None:
-                self.get_logger().info(f"camera {intr.width}x{intr.height}, fx {intr.fx:.1f} "
-                                       f"fy {intr.fy:.1f} cx {intr.cx:.1f} cy {intr.cy:.1f}")
-            self.intrinsics = intr
+        if intr != self._intrinsics:
+            self.get_logger().info(f"camera {intr.width}x{intr.height}, fx {intr.fx:.1f} "
+                                   f"fy {intr.fy:.1f} cx {intr.cx:.1f} cy {intr.cy:.1f}")
+            self._intrinsics = intr
+        self.sync.add_info(ns_of(msg.header.stamp), intr)
+        self._after_input()
 
     def _on_color(self, msg: Image) -> None:
         try:
             self.sync.add_color(ns_of(msg.header.stamp), (rgb_of(msg), msg.header.frame_id))
         except InvalidInputError as exc:
-            self._warn("color", f"colour image ignored: {exc}")
+            self._warnings.warn("color", f"colour image ignored: {exc}")
             return
         self._after_input()
 
@@ -282,18 +280,18 @@ class PerceptionNode(Node):
         try:
             self.sync.add_depth(ns_of(msg.header.stamp), depth_of(msg))
         except InvalidInputError as exc:
-            self._warn("depth", f"depth image ignored: {exc}")
+            self._warnings.warn("depth", f"depth image ignored: {exc}")
             return
         self._after_input()
 
     def _on_pose(self, msg: PoseWithCovarianceStamped) -> None:
         if msg.header.frame_id not in ("", "map"):
-            self._warn("pose", f"/localization/pose in frame '{msg.header.frame_id}' ignored: need 'map'")
+            self._warnings.warn("pose", f"/localization/pose in frame '{msg.header.frame_id}' ignored: need 'map'")
             return
         q, pos = msg.pose.pose.orientation, msg.pose.pose.position
         yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
         if not all(math.isfinite(v) for v in (pos.x, pos.y, yaw)):
-            self._warn("pose", "/localization/pose with non-finite values ignored")
+            self._warnings.warn("pose", "/localization/pose with non-finite values ignored")
             return
         self.sync.add_pose(ns_of(msg.header.stamp), pos.x, pos.y, yaw)
         self._after_input()
@@ -302,7 +300,7 @@ class PerceptionNode(Node):
         if self.sync.resets:
             self.sync.resets = 0
             self.scene = SceneMap(self.scene.params)
-            self._warn("reset", "time went back (bag loop?): frames, poses and scene map forgotten")
+            self._warnings.warn("reset", "time went back (bag loop?): frames, poses and scene map forgotten")
         if not self.p["lockstep"]:
             self._process()
 
@@ -311,25 +309,22 @@ class PerceptionNode(Node):
         for frame in self.sync.ready():
             self._handle(frame)
         for stamp, why in self.sync.dropped:
-            self._warn("drop", f"frame at {stamp * 1e-9:.3f} s dropped: {why}")
+            self._warnings.warn("drop", f"frame at {stamp * 1e-9:.3f} s dropped: {why}")
         self.sync.dropped.clear()
 
     def _handle(self, frame) -> None:
         rgb, frame_id = frame.color
-        if self.intrinsics is None:
-            self._warn("noinfo", "no camera_info yet: frame skipped")
-            return
         T_base_opt = self._mounting(frame_id or OPTICAL_FRAME)
         if T_base_opt is None:
             return
         T = planar_pose_matrix(*frame.pose) @ T_base_opt
         try:
-            result = process_frame(rgb, frame.depth, self.intrinsics, T, self.params)
+            result = process_frame(rgb, frame.depth, frame.info, T, self.params)
         except InvalidInputError as exc:
-            self._warn("frame", f"frame at {frame.stamp_ns * 1e-9:.3f} s skipped: {exc}")
+            self._warnings.warn("frame", f"frame at {frame.stamp_ns * 1e-9:.3f} s skipped: {exc}")
             return
         if result.reason:
-            self._warn("frame", f"frame at {frame.stamp_ns * 1e-9:.3f} s: {result.reason}")
+            self._warnings.warn("frame", f"frame at {frame.stamp_ns * 1e-9:.3f} s: {result.reason}")
         outcomes = self.scene.update(result)
         self.frames_processed += 1
         stamp = time_of(frame.stamp_ns)
@@ -389,34 +384,9 @@ class PerceptionNode(Node):
                    (TABLE_MARKER_SIDE_M, TABLE_MARKER_SIDE_M, 0.005), COLOR_RGBA["brown"])
         return MarkerArray(markers=out)
 
-    def _on_incompatible_qos(self, event) -> None:
-        self.get_logger().warning(f"a publisher offers QoS incompatible with ours "
-                                  f"(policy {event.last_policy_kind}): no data from it")
-
-    def _warn(self, key: str, text: str) -> None:
-        now = time.monotonic()
-        if now - self._last_warn.get(key, -math.inf) >= self.p["warn_throttle_s"]:
-            self._last_warn[key] = now
-            self.get_logger().warning(text)
-
 
 def main(args: Optional[List[str]] = None) -> None:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = PerceptionNode()
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        while rclpy.ok():  # the join check runs between spins: no wall timer in the node
-            executor.spin_once(timeout_sec=JOIN_PERIOD_S if node.joining else 0.5)
-            if node.joining:
-                node.try_join_lockstep()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    spin_node(PerceptionNode, args)
 
 
 if __name__ == "__main__":

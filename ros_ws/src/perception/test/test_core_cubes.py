@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from perception.core.cubes import (CubeDetection, CubeParams, CubeRejection, estimate_cube,
-                                   merge_color_blobs, wrap_quarter)
+                                   merge_color_blobs, touches_side_edge, wrap_quarter)
 from perception.core.segmentation import Blob
 
 S = 0.4  # m
@@ -70,5 +70,27 @@ def test_wrap_quarter_and_merging():
              for n in (100, 50, 20)]
     pts = [np.full((100, 3), (1.0, 1.0, 0.2)), np.full((50, 3), (1.3, 1.0, 0.2)),
            np.full((20, 3), (3.0, 1.0, 0.2))]
-    merged, count = merge_color_blobs(dummy, pts, CubeParams())
-    assert merged.shape == (150, 3) and count == 150
+    merged, count, used = merge_color_blobs(dummy, pts, CubeParams())
+    assert merged.shape == (150, 3) and count == 150 and used == dummy[:2]
+
+
+def test_edge_and_range_gates():
+    blob = Blob("blue", np.zeros((2, 2), bool), np.zeros((0, 1, 2), np.int32), 100, (0, 50, 30, 40), (0, 0))
+    assert touches_side_edge(blob, 320, 1)
+    blob.bbox = (290, 50, 30, 40)
+    assert touches_side_edge(blob, 320, 1)
+    blob.bbox = (100, 200, 30, 40)  # at the bottom edge: the known size still fixes the cube
+    assert not touches_side_edge(blob, 320, 1)
+    rng = np.random.default_rng(0)
+    yy, zz = np.meshgrid(np.linspace(-0.2, 0.2, 20), np.linspace(0.0, 0.4, 20))
+    face = np.column_stack([np.full(400, 4.0), yy.ravel(), zz.ravel()])  # the face towards x = 0
+    origin = np.array([0.0, 0.0, 1.0])
+    rej = estimate_cube("blue", face, 400, origin, CubeParams(), rng)
+    assert isinstance(rej, CubeRejection) and rej.reason == "farther than max_range_m"
+    rej = estimate_cube("blue", face - (2.0, 0, 0), 400, origin, CubeParams(), rng, cut_by_edge=True)
+    assert isinstance(rej, CubeRejection) and "edge" in rej.reason
+    det = estimate_cube("blue", face - (2.0, 0, 0), 400, origin, CubeParams(), rng)
+    assert isinstance(det, CubeDetection) and np.allclose(det.position[:2], (2.2, 0.0), atol=0.01)
+    line = np.column_stack([np.full(400, 2.0), np.linspace(-0.2, 0.2, 400), np.linspace(0.0, 0.4, 400)])
+    rej = estimate_cube("blue", line, 400, origin, CubeParams(), rng)  # a diagonal line pins nothing
+    assert isinstance(rej, CubeRejection) and "not pinned down" in rej.reason

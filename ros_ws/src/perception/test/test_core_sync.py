@@ -8,13 +8,17 @@ from perception.core.sync import FrameSync, SyncParams
 MS = 1_000_000
 
 
-def feed(sync, events):
+def feed(sync, events, with_info=True):
+    """Feed the events (each colour image also brings the camera_info of its stamp
+    unless ``with_info`` is False); the frames handed out as (stamp, colour, depth, pose)."""
     out = []
     for kind, stamp, value in events:
         if kind == "pose":
             sync.add_pose(stamp, *value)
         else:
             getattr(sync, f"add_{kind}")(stamp, value)
+            if kind == "color" and with_info:
+                sync.add_info(stamp, "K")
         out += [(f.stamp_ns, f.color, f.depth, f.pose) for f in sync.ready()]
     return out
 
@@ -80,6 +84,29 @@ def test_unpairable_frames_are_dropped_with_a_reason():
     s.dropped.clear()
     feed(s, [("color", 600 * MS, "c"), ("color", 700 * MS, "c"), ("color", 800 * MS, "c")])
     assert s.dropped == [(600 * MS, "depth image never came")]
+    s.dropped.clear()
+    feed(s, [("depth", 900 * MS, "d"), ("depth", 1000 * MS, "d")], with_info=False)
+    assert s.dropped == [(700 * MS, "depth image never came"), (800 * MS, "depth image never came")]
+    s.dropped.clear()
+    feed(s, [("depth", 1100 * MS, "d")], with_info=False)
+    assert s.dropped == [(900 * MS, "colour image and camera_info never came")]
+
+
+def test_incomplete_frames_older_than_a_handed_out_one_are_dropped():
+    s = FrameSync()
+    got = feed(s, [("pose", 100 * MS, (0, 0, 0)), ("pose", 200 * MS, (0, 0, 0)),
+                   ("color", 100 * MS, "c1"), ("color", 200 * MS, "c2"), ("depth", 200 * MS, "d2")])
+    assert [g[0] for g in got] == [200 * MS]
+    assert s.dropped == [(100 * MS, "depth image never came")]
+
+
+def test_a_frame_waits_for_the_camera_info_of_its_stamp():
+    s = FrameSync()
+    assert feed(s, [("pose", 100 * MS, (0, 0, 0)), ("color", 100 * MS, "c"), ("depth", 100 * MS, "d")],
+                with_info=False) == []
+    s.add_info(100 * MS, "K")
+    (frame,) = s.ready()
+    assert (frame.stamp_ns, frame.info) == (100 * MS, "K")
 
 
 def test_time_going_back_forgets_everything():
@@ -96,3 +123,15 @@ def test_old_poses_are_forgotten():
         s.add_pose(i * 100 * MS, i, 0, 0)
     assert s.pose_at(1000 * MS) == (None, "older than every pose kept")
     assert s.pose_at(3500 * MS)[0] == (35, 0, 0)
+
+
+def test_an_image_arriving_after_the_next_frames_info_is_no_time_jump():
+    """Measured in the node test: the 1 s colour image came after the 2 s camera_info."""
+    s = FrameSync()
+    s.add_depth(1000 * MS, "d1")
+    s.add_info(1000 * MS, "K")
+    s.add_pose(1000 * MS, 0, 0, 0)
+    s.add_info(2000 * MS, "K")
+    s.add_color(1000 * MS, "c1")
+    assert s.resets == 0
+    assert [f.stamp_ns for f in s.ready()] == [1000 * MS]

@@ -4,11 +4,13 @@ import math
 import numpy as np
 import pytest
 
+from perception.core.geometry import CameraIntrinsics
 from perception.core.plane import Plane
 from perception.core.target import (TargetDetection, TargetParams, TargetRejection,
                                     estimate_target, fit_cylinder)
 
 FX = FY = 207.8  # px
+INTR = CameraIntrinsics(FX, FY, 159.5, 119.5, 320, 240)
 R, H = 0.04, 0.12  # m
 TABLE_Z = 0.625  # m
 
@@ -63,7 +65,7 @@ def test_estimate_target_reports_centre_covariance_and_confidence():
     origin = np.array([0.0, 0.0, 1.0])
     centre = np.array([1.0, -0.1])
     pts = visible_cylinder(rng, centre, origin, sigma=0.01)
-    det = estimate_target(pts, pixels_of(pts, origin), 300, origin, table_plane(), FX, FY,
+    det = estimate_target(pts, pixels_of(pts, origin), 300, origin, table_plane(), INTR,
                           TargetParams(), np.random.default_rng(0))
     assert isinstance(det, TargetDetection)
     assert np.linalg.norm(det.position - [*centre, TABLE_Z + H / 2]) < 0.005
@@ -71,7 +73,7 @@ def test_estimate_target_reports_centre_covariance_and_confidence():
     assert det.covariance.shape == (3, 3) and np.all(np.linalg.eigvalsh(det.covariance) > 0)
     assert 0.5 < det.confidence <= 1.0
     assert abs(det.axis[2]) > 0.7  # a standing cylinder's long axis is vertical
-    raw = estimate_target(pts, pixels_of(pts, origin), 300, origin, table_plane(), FX, FY,
+    raw = estimate_target(pts, pixels_of(pts, origin), 300, origin, table_plane(), INTR,
                           TargetParams(), np.random.default_rng(0), refine=False)
     assert np.linalg.norm(raw.position[:2] - centre) > 0.015
 
@@ -82,15 +84,15 @@ def test_gates_reject_false_positives():
     plane, p = table_plane(), TargetParams()
     # a red cylinder floating 0.3 m above the table
     pts = visible_cylinder(rng, (1.0, 0.0), origin) + (0, 0, 0.3)
-    rej = estimate_target(pts, pixels_of(pts, origin), 300, origin, plane, FX, FY, p, rng)
+    rej = estimate_target(pts, pixels_of(pts, origin), 300, origin, plane, INTR, p, rng)
     assert isinstance(rej, TargetRejection) and "table plane" in rej.reason
     # a 0.4 m wide red patch standing on the table: too large
     big = np.column_stack([np.full(400, 1.5), rng.uniform(-0.2, 0.2, 400),
                            rng.uniform(TABLE_Z, TABLE_Z + H, 400)])
-    rej = estimate_target(big, pixels_of(big, origin), 400, origin, plane, FX, FY, p, rng)
+    rej = estimate_target(big, pixels_of(big, origin), 400, origin, plane, INTR, p, rng)
     assert isinstance(rej, TargetRejection) and "too large" in rej.reason
     # a speck: too few pixels
-    rej = estimate_target(pts[:3], pixels_of(pts[:3], origin), 3, origin, plane, FX, FY, p, rng)
+    rej = estimate_target(pts[:3], pixels_of(pts[:3], origin), 3, origin, plane, INTR, p, rng)
     assert isinstance(rej, TargetRejection) and "few" in rej.reason
 
 
@@ -98,8 +100,26 @@ def test_no_plane_falls_back_to_the_points_base():
     rng = np.random.default_rng(4)
     origin = np.array([0.0, 0.0, 1.0])
     pts = visible_cylinder(rng, (0.9, 0.05), origin, sigma=0.005)
-    det = estimate_target(pts, pixels_of(pts, origin), 300, origin, None, FX, FY,
+    det = estimate_target(pts, pixels_of(pts, origin), 300, origin, None, INTR,
                           TargetParams(), rng)
     assert isinstance(det, TargetDetection)
     assert math.hypot(det.position[0] - 0.9, det.position[1] - 0.05) < 0.01
     assert abs(det.position[2] - (TABLE_Z + H / 2)) < 0.02
+
+
+def test_silhouette_size_is_right_also_at_the_image_edge():
+    """The target's width from its pixels: in the centre and 35 deg off-axis, where a
+    pinhole spreads it over about 1.5 x the pixels (the gate once rejected it there)."""
+    from perception.core.target import _silhouette_size
+    rng_m = 2.4
+    for bearing in (0.0, math.radians(35.0)):
+        centre = rng_m * np.array([math.sin(bearing), 0.0, math.cos(bearing)])  # optical frame
+        th = np.linspace(0, 2 * math.pi, 400)
+        ys = np.linspace(-H / 2, H / 2, 20)
+        pts = np.array([[centre[0] + R * math.cos(t), centre[1] + y, centre[2] + R * math.sin(t)]
+                        for t in th for y in ys])
+        cols = np.round(INTR.fx * pts[:, 0] / pts[:, 2] + INTR.cx).astype(int)
+        rows = np.round(INTR.fy * pts[:, 1] / pts[:, 2] + INTR.cy).astype(int)
+        w, h = _silhouette_size(np.column_stack([rows, cols]), rng_m, INTR)
+        assert 2 * R < w < 2 * R + 2.5 * rng_m / FX, (bearing, w)  # within a pixel or so
+        assert H < h < H + 2.5 * rng_m / FY, (bearing, h)

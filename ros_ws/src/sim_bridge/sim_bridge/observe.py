@@ -20,13 +20,15 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image, Imu, JointState, LaserScan
 from std_msgs.msg import Bool
+from visualization_msgs.msg import MarkerArray
 
 from .lockstep_participant import LockstepParticipant, ns_of
 
 WATCHED = {"/camera/color/image_raw": Image, "/camera/depth/image_raw": Image, "/scan": LaserScan,
            "/imu": Imu, "/joint_states": JointState, "/gripper/touch": Bool,
            "/ground_truth/odom": Odometry, "/ground_truth/target_pose": PoseStamped,
-           "/localization/pose": PoseWithCovarianceStamped}
+           "/localization/pose": PoseWithCovarianceStamped, "/perception/target_pose": PoseStamped,
+           "/perception/detections": MarkerArray}
 GT_KEEP = 200  # ground-truth poses kept by stamp, to score the latest estimate
 PROGRESS_EVERY_S = 5.0
 
@@ -42,6 +44,8 @@ class Observer(Node):
         self.truth: Dict[int, tuple] = {}
         self.loc_error: Optional[float] = None
         self.loc_error_max = 0.0
+        self.target_truth: Optional[PoseStamped] = None
+        self.target_error: Optional[float] = None
         self.last_s = 0.0
         self.next_progress = PROGRESS_EVERY_S
         qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
@@ -67,6 +71,11 @@ class Observer(Node):
                 p = msg.pose.pose.position
                 self.loc_error = math.hypot(p.x - x, p.y - y)
                 self.loc_error_max = max(self.loc_error_max, self.loc_error)
+        elif topic == "/ground_truth/target_pose":
+            self.target_truth = msg
+        elif topic == "/perception/target_pose" and self.target_truth is not None:
+            a, b = msg.pose.position, self.target_truth.pose.position
+            self.target_error = math.dist((a.x, a.y, a.z), (b.x, b.y, b.z))
 
     def _on_instant(self, stamp_ns: int) -> None:
         self.last_s = stamp_ns / 1e9
@@ -88,7 +97,8 @@ class Observer(Node):
             a, b = self.first_odom.pose.pose.position, self.odom.pose.pose.position
             moved = math.hypot(b.x - a.x, b.y - a.y)
         return {"sim_time_s": self.last_s, "topics": rows, "robot_moved_m": moved,
-                "localization_error_m": self.loc_error, "localization_error_max_m": self.loc_error_max}
+                "localization_error_m": self.loc_error, "localization_error_max_m": self.loc_error_max,
+                "target_error_m": self.target_error}
 
 
 def main(args: Optional[List[str]] = None) -> None:
@@ -111,7 +121,9 @@ def main(args: Optional[List[str]] = None) -> None:
                                f"topics, robot moved {s['robot_moved_m']:.3f} m"
                                + ("" if s["localization_error_m"] is None else
                                   f", localization error {100 * s['localization_error_m']:.1f} cm "
-                                  f"(max {100 * s['localization_error_max_m']:.1f} cm)"))
+                                  f"(max {100 * s['localization_error_max_m']:.1f} cm)")
+                               + (", target not seen" if s["target_error_m"] is None else
+                                  f", target seen {100 * s['target_error_m']:.1f} cm from the truth"))
         if opts.summary:
             with open(opts.summary, "w", encoding="utf-8") as fh:
                 json.dump(s, fh, indent=2)

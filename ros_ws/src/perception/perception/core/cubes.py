@@ -33,13 +33,19 @@ class CubeParams:
     floor_z_m: float = 0.0  # the cubes rest on this height in map (m)
     min_pixels: int = 40  # blob pixels needed (px)
     min_points: int = 25  # points with valid depth needed
-    max_points: int = 200  # points used by the fit (random subset beyond)
+    max_points: int = 1000  # points used by the fit (random subset beyond); 200 measured
+    # 4.9 cm p95 / 12 cm fused max over the benchmark's cubes, 1000: 3.2 / 3.2 cm, same speed
     min_vertical_extent_m: float = 0.06  # 5-95 % z spread of the points (m); a cube face is tall
     max_top_margin_m: float = 0.15  # 95th percentile z at most size + this (m)
     merge_radius_m: float = 0.6  # blobs of one colour within this of the largest are merged (m)
+    max_range_m: float = 3.0  # cubes seen farther (camera to points' centroid, horizontally) are
+    # not reported: depth noise grows with range squared, and beyond 3 m the fit drifts (m)
+    edge_margin_px: int = 1  # a blob within this of the image's left or right edge is cut (px)
     max_refine_shift_m: float = 0.5  # fitted centre at most this far from the raw centroid (m)
     covariance_floor_m: float = 0.01  # std dev added in quadrature to x and y (m)
-    fit: FitParams = field(default_factory=lambda: FitParams(iterations=10, min_sigma=0.005))
+    max_position_std_m: float = 0.1  # a fit this uncertain in x or y (visible faces do not pin
+    # the cube down, e.g. only a sliver of its top above the table) is not reported (m)
+    fit: FitParams = field(default_factory=lambda: FitParams(iterations=20, min_sigma=0.005))
 
 
 @dataclass
@@ -176,14 +182,20 @@ def fit_cube(points: np.ndarray, origin: np.ndarray, params: CubeParams) -> FitR
 
 
 def estimate_cube(color: str, points: np.ndarray, pixel_count: int, origin: np.ndarray,
-                  params: CubeParams, rng: np.random.Generator):
+                  params: CubeParams, rng: np.random.Generator, cut_by_edge: bool = False):
     """:class:`CubeDetection` from one colour's map-frame points (N, 3), or a
-    :class:`CubeRejection` naming the failed gate."""
+    :class:`CubeRejection` naming the failed gate. ``cut_by_edge``: the blob touches the
+    image's left or right edge, so how far the cube extends sideways is unknown (a fit
+    of the known size may then slide along the face: up to 30 cm measured)."""
     n = points.shape[0]
     if pixel_count < params.min_pixels:
         return CubeRejection(color, "too few pixels", pixel_count)
     if n < params.min_points:
         return CubeRejection(color, "too few depth points", pixel_count)
+    if cut_by_edge:
+        return CubeRejection(color, "cut by the image's side edge", pixel_count)
+    if np.linalg.norm(points[:, :2].mean(axis=0) - np.asarray(origin)[:2]) > params.max_range_m:
+        return CubeRejection(color, "farther than max_range_m", pixel_count)
     z5, z95 = np.percentile(points[:, 2] - params.floor_z_m, EXTENT_PERCENTILES)
     if z95 - z5 < params.min_vertical_extent_m:
         return CubeRejection(color, "too flat for a cube face", pixel_count)
@@ -199,6 +211,8 @@ def estimate_cube(color: str, points: np.ndarray, pixel_count: int, origin: np.n
     if (not np.all(np.isfinite(fit.theta))
             or math.hypot(x - centroid[0], y - centroid[1]) > params.max_refine_shift_m):
         return CubeRejection(color, "model fit diverged", pixel_count)
+    if not np.sqrt(np.diag(fit.covariance[:2, :2])).max() <= params.max_position_std_m:
+        return CubeRejection(color, "position not pinned down by the visible faces", pixel_count)
     cov = fit.covariance[:2, :2] + params.covariance_floor_m ** 2 * np.eye(2)
     return CubeDetection(color=color,
                          position=np.array([x, y, params.floor_z_m + params.size_m / 2.0]),
@@ -208,13 +222,19 @@ def estimate_cube(color: str, points: np.ndarray, pixel_count: int, origin: np.n
                          residual_sigma_m=float(fit.sigma))
 
 
+def touches_side_edge(blob: Blob, width: int, margin_px: int) -> bool:
+    """True when the blob's box reaches within ``margin_px`` of the left or right edge."""
+    x, _, w, _ = blob.bbox
+    return x < margin_px or x + w > width - margin_px
+
+
 def merge_color_blobs(blobs: List[Blob], blob_points: List[np.ndarray],
-                      params: CubeParams) -> Tuple[np.ndarray, int]:
-    """Points (M, 3) and pixel count of the largest blob of a colour plus the other blobs
-    whose points' centroid lies within ``merge_radius_m`` of it horizontally (a cube cut
-    in two by something in front of it)."""
+                      params: CubeParams) -> Tuple[np.ndarray, int, List[Blob]]:
+    """Points (M, 3), pixel count and the blobs of the largest blob of a colour plus the
+    other blobs whose points' centroid lies within ``merge_radius_m`` of it horizontally
+    (a cube cut in two by something in front of it)."""
     anchor = None
-    pts, count = [], 0
+    pts, count, used = [], 0, []
     for blob, p in zip(blobs, blob_points):
         if p.shape[0] == 0:
             continue
@@ -225,6 +245,7 @@ def merge_color_blobs(blobs: List[Blob], blob_points: List[np.ndarray],
             continue
         pts.append(p)
         count += blob.pixel_count
+        used.append(blob)
     if not pts:
-        return np.zeros((0, 3)), 0
-    return np.vstack(pts), count
+        return np.zeros((0, 3)), 0, []
+    return np.vstack(pts), count, used

@@ -25,7 +25,8 @@ from typing import Dict, List, Optional
 import cv2
 import numpy as np
 
-from .cubes import CubeDetection, CubeParams, CubeRejection, estimate_cube, merge_color_blobs
+from .cubes import (CubeDetection, CubeParams, CubeRejection, estimate_cube, merge_color_blobs,
+                    touches_side_edge)
 from .errors import InvalidInputError
 from .geometry import (CameraIntrinsics, backproject_pixels, transform_points, valid_depth,
                        validate_transform)
@@ -155,7 +156,7 @@ def process_frame(rgb: np.ndarray, depth: np.ndarray, intrinsics: CameraIntrinsi
     for i, blob in enumerate(blobs.get(TARGET_COLOR, [])):
         pts, pix = _points_of([blob], usable, depth, intrinsics, T)
         cand = estimate_target(pts, pix, blob.pixel_count, origin, result.table,
-                               intrinsics.fx, intrinsics.fy, params.target, rng,
+                               intrinsics, params.target, rng,
                                refine=params.refine_target)
         cand.blob_index = i
         candidates.append(cand)
@@ -169,8 +170,9 @@ def process_frame(rgb: np.ndarray, depth: np.ndarray, intrinsics: CameraIntrinsi
         if not cblobs:
             continue
         per_blob = [_points_of([b], usable, depth, intrinsics, T)[0] for b in cblobs]
-        pts, count = merge_color_blobs(cblobs, per_blob, params.cube)
-        det = estimate_cube(color, pts, count, origin, params.cube, rng)
+        pts, count, used = merge_color_blobs(cblobs, per_blob, params.cube)
+        cut = any(touches_side_edge(b, intrinsics.width, params.cube.edge_margin_px) for b in used)
+        det = estimate_cube(color, pts, count, origin, params.cube, rng, cut_by_edge=cut)
         if isinstance(det, CubeDetection):
             result.cubes.append(det)
         else:
@@ -202,6 +204,7 @@ def annotate(rgb: np.ndarray, result: FrameResult) -> np.ndarray:
 
     def label(text: str, bbox, rgb_col):
         x, y = bbox[0], max(bbox[1] - _LABEL_OFFSET_PX, 8)
+        cv2.putText(img, text, (x, y), _FONT, _FONT_SCALE, (0, 0, 0), 3, cv2.LINE_AA)  # outline
         cv2.putText(img, text, (x, y), _FONT, _FONT_SCALE, rgb_col, 1, cv2.LINE_AA)
 
     red = result.blobs.get(TARGET_COLOR, [])

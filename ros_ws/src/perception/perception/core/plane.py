@@ -24,7 +24,8 @@ class PlaneParams:
     min_inlier_ratio: float = 0.2  # fraction of the points the best plane must explain
     min_points: int = 30  # fewer input points: no plane
     score_sample_size: int = 300  # points used to score hypotheses (all are used to refine)
-    max_tilt_deg: float = 15.0  # normal must be within this of `up` (deg); 180 disables
+    max_tilt_deg: float = 5.0  # normal must be within this of `up` (deg); 180 disables. The table
+    # is level: 15 let through fits 12 deg off (edge and side-face pixels), 5 keeps 1204 of 1207
     refine_rounds: int = 2  # least-squares refit / re-select rounds on the inliers
     seed: int = 0  # seeds the Generator the pipeline passes per frame
 

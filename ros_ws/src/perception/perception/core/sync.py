@@ -1,8 +1,9 @@
-"""Pairing colour and depth images by stamp and finding the robot's pose at each frame.
+"""Pairing colour, depth and camera_info by stamp and finding the robot's pose at each frame.
 
-:class:`FrameSync` takes colour images, depth images and poses (map -> base_link, from
-the localization) in whatever order they arrive and hands out complete frames in stamp
-order, each with the pose at its stamp: the pose of that stamp, or interpolated
+:class:`FrameSync` takes colour images, depth images, camera infos (as image_transport's
+camera subscriber, an image goes with the camera_info of its own stamp) and poses
+(map -> base_link, from the localization) in whatever order they arrive and hands out
+complete frames in stamp order, each with the pose at its stamp: the pose of that stamp, or interpolated
 between the two poses around it. A frame waits for a pose at or after its stamp, so
 live runs and bag replays pair the same frames with the same poses whatever the
 arrival order, given that each topic's own messages arrive in stamp order (as DDS
@@ -18,6 +19,8 @@ from typing import Any, Dict, List, Optional, Tuple
 
 
 LATE = "late: a newer frame was already handled"
+PARTS = ("color", "depth", "info")
+PART_NAMES = {"color": "colour image", "depth": "depth image", "info": "camera_info"}
 
 
 @dataclass(frozen=True)
@@ -33,11 +36,16 @@ class Frame:
     stamp_ns: int
     color: Any = None
     depth: Any = None
+    info: Any = None
     pose: Optional[Tuple[float, float, float]] = None  # (x m, y m, yaw rad) at the stamp
 
     @property
+    def missing(self) -> List[str]:
+        return [name for name in PARTS if getattr(self, name) is None]
+
+    @property
     def complete(self) -> bool:
-        return self.color is not None and self.depth is not None
+        return not self.missing
 
 
 @dataclass
@@ -48,7 +56,7 @@ class FrameSync:
         self._pose_stamps: List[int] = []
         self._poses: List[Tuple[float, float, float]] = []
         self._frames: Dict[int, Frame] = {}
-        self.newest_ns = -1
+        self._newest: Dict[str, int] = {}  # per input: its newest stamp
         self.handed_ns = -1  # stamp of the newest frame handed out
         self.dropped: List[Tuple[int, str]] = []  # (stamp ns, reason), for the caller to report
         self.resets = 0
@@ -60,8 +68,11 @@ class FrameSync:
     def add_depth(self, stamp_ns: int, image: Any) -> None:
         self._add_image(stamp_ns, "depth", image)
 
+    def add_info(self, stamp_ns: int, info: Any) -> None:
+        self._add_image(stamp_ns, "info", info)
+
     def add_pose(self, stamp_ns: int, x: float, y: float, yaw: float) -> None:
-        self._note_time(stamp_ns)
+        self._note_time(stamp_ns, "pose")
         i = bisect.bisect_left(self._pose_stamps, stamp_ns)
         if i < len(self._pose_stamps) and self._pose_stamps[i] == stamp_ns:
             self._poses[i] = (x, y, yaw)
@@ -73,7 +84,7 @@ class FrameSync:
         del self._pose_stamps[:keep_from], self._poses[:keep_from]
 
     def _add_image(self, stamp_ns: int, kind: str, image: Any) -> None:
-        self._note_time(stamp_ns)
+        self._note_time(stamp_ns, kind)
         if stamp_ns <= self.handed_ns:
             if (stamp_ns, LATE) not in self.dropped[-1:]:
                 self.dropped.append((stamp_ns, LATE))
@@ -84,21 +95,24 @@ class FrameSync:
             oldest = min(self._frames)
             old = self._frames.pop(oldest)
             self.dropped.append((oldest, "no pose in time" if old.complete else
-                                 f"{'depth' if old.color is not None else 'colour'} image never came"))
+                                 " and ".join(PART_NAMES[m] for m in old.missing) + " never came"))
 
-    def _note_time(self, stamp_ns: int) -> None:
-        """Track the newest stamp; an input far older than it means time went back (a
-        bag loop): everything is forgotten and this input starts afresh."""
-        if stamp_ns < self.newest_ns - int(self.params.late_tolerance_s * 1e9):
+    def _note_time(self, stamp_ns: int, kind: str) -> None:
+        """Track each input's newest stamp. One publisher's messages arrive in order, so
+        an input far older than the same input's newest means time went back (a bag
+        loop): everything is forgotten and this input starts afresh. (Across inputs a
+        large image may simply arrive after the next frame's camera_info.)"""
+        if stamp_ns < self._newest.get(kind, -1) - int(self.params.late_tolerance_s * 1e9):
             self.reset()
             self.resets += 1
-        self.newest_ns = max(self.newest_ns, stamp_ns)
+        self._newest[kind] = max(self._newest.get(kind, -1), stamp_ns)
 
     def reset(self) -> None:
         self._pose_stamps.clear()
         self._poses.clear()
         self._frames.clear()
-        self.newest_ns = self.handed_ns = -1
+        self._newest.clear()
+        self.handed_ns = -1
 
     # ------------------------------------------------------------------ outputs
     def pose_at(self, stamp_ns: int) -> Tuple[Optional[Tuple[float, float, float]], str]:
@@ -123,7 +137,8 @@ class FrameSync:
     def ready(self) -> List[Frame]:
         """Complete frames whose pose is known, oldest first (each handed out once).
         A complete frame waiting for a pose holds back the newer ones, so frames always
-        leave in stamp order."""
+        leave in stamp order; incomplete frames older than one handed out can never
+        leave and are dropped with what they lack."""
         out: List[Frame] = []
         for stamp in sorted(self._frames):
             frame = self._frames[stamp]
@@ -139,6 +154,9 @@ class FrameSync:
             frame.pose = pose
             self.handed_ns = stamp
             out.append(frame)
+        for stamp in sorted(k for k in self._frames if k < self.handed_ns):
+            old = self._frames.pop(stamp)
+            self.dropped.append((stamp, " and ".join(PART_NAMES[m] for m in old.missing) + " never came"))
         return out
 
 

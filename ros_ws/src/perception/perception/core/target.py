@@ -10,12 +10,14 @@ base of the cylinder is the table plane.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import List, Optional, Tuple
 
 import numpy as np
 
 from .fitting import FitParams, robust_fit
+from .geometry import CameraIntrinsics
 from .plane import Plane
 
 
@@ -170,16 +172,29 @@ def fit_cylinder(points: np.ndarray, origin: np.ndarray, z_base: float, params: 
     return robust_fit(model, theta0, params.fit)
 
 
-def _silhouette_size(pixels: np.ndarray, range_m: float, fx: float, fy: float):
-    """(width, height) m of the pixel set's bounding box at ``range_m``."""
+def _ray(intr: CameraIntrinsics, row: float, col: float) -> np.ndarray:
+    d = np.array([(col - intr.cx) / intr.fx, (row - intr.cy) / intr.fy, 1.0])
+    return d / np.linalg.norm(d)
+
+
+def _angle(a: np.ndarray, b: np.ndarray) -> float:
+    return math.acos(float(np.clip(a @ b, -1.0, 1.0)))
+
+
+def _silhouette_size(pixels: np.ndarray, range_m: float, intr: CameraIntrinsics):
+    """(width, height) m of the pixel set at ``range_m``: the angles its outer pixel
+    edges subtend (through its middle row and column) times the range. Angles, not
+    pixel counts over the focal length: towards the image's edges a pinhole spreads an
+    object over more pixels (1 / cos of the off-axis angle and more)."""
     rows, cols = pixels[:, 0], pixels[:, 1]
-    w = (cols.max() - cols.min() + 1) * range_m / fx
-    h = (rows.max() - rows.min() + 1) * range_m / fy
+    r_mid, c_mid = 0.5 * (rows.min() + rows.max()), 0.5 * (cols.min() + cols.max())
+    w = _angle(_ray(intr, r_mid, cols.min() - 0.5), _ray(intr, r_mid, cols.max() + 0.5)) * range_m
+    h = _angle(_ray(intr, rows.min() - 0.5, c_mid), _ray(intr, rows.max() + 0.5, c_mid)) * range_m
     return float(w), float(h)
 
 
 def estimate_target(points: np.ndarray, pixels: np.ndarray, pixel_count: int,
-                    origin: np.ndarray, plane: Optional[Plane], fx: float, fy: float,
+                    origin: np.ndarray, plane: Optional[Plane], intr: CameraIntrinsics,
                     params: TargetParams, rng: np.random.Generator, refine: bool = True):
     """Target from one red blob's map-frame points (N, 3) and their pixels (N, 2 row/col).
 
@@ -204,7 +219,7 @@ def estimate_target(points: np.ndarray, pixels: np.ndarray, pixel_count: int,
             return TargetRejection("too few depth points on the table", pixel_count)
     centroid = points.mean(axis=0)
     rng_m = float(np.median(np.linalg.norm(points - origin, axis=1)))
-    width, tall = _silhouette_size(pixels, rng_m, fx, fy)
+    width, tall = _silhouette_size(pixels, rng_m, intr)
     if width > params.max_width_m or tall > params.max_tall_m:
         return TargetRejection(f"too large ({width:.3f} x {tall:.3f} m)", pixel_count)
     if width < params.min_size_m or tall < params.min_size_m:
@@ -244,7 +259,7 @@ def estimate_target(points: np.ndarray, pixels: np.ndarray, pixel_count: int,
         sigma = float(np.std(np.linalg.norm(points - origin, axis=1)))
         cov = np.diag([sigma ** 2 / n + floor2] * 2 + [z_var])
         inlier_frac = 1.0
-    expected_px = fx * fy * (2.0 * params.radius_m * params.height_m) / rng_m ** 2
+    expected_px = intr.fx * intr.fy * (2.0 * params.radius_m * params.height_m) / rng_m ** 2
     confidence = inlier_frac * min(1.0, pixel_count / expected_px)
     return TargetDetection(position=position, raw_centroid=centroid, axis=axis, dimensions=dims,
                            covariance=cov, confidence=float(confidence), n_points=int(n),

@@ -1,0 +1,75 @@
+"""The edge every navgrasp node shares: its main loop, throttled warnings, QoS events.
+
+``spin_node(Factory)`` runs a node in a single-threaded executor until SIGINT or
+shutdown. A node with a ``joining`` property and a ``try_join_lockstep()`` method is
+offered the join between spins until it has joined (no wall timer in the node), the
+pattern of ``sim_bridge.lockstep_participant``'s participants.
+"""
+from __future__ import annotations
+
+import math
+import time
+from typing import Callable, Dict, List, Optional
+
+import rclpy
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+
+JOIN_PERIOD_S = 0.05  # wall s between join checks while a node is joining the lockstep
+IDLE_SPIN_S = 0.5  # wall s an idle spin waits for work
+
+
+class ThrottledWarnings:
+    """``warn(key, text)`` logs a warning, at most once per ``period_s`` wall seconds per key."""
+
+    def __init__(self, node: Node, period_s: float) -> None:
+        self._logger = node.get_logger()
+        self._period_s = period_s
+        self._last: Dict[str, float] = {}
+
+    def warn(self, key: str, text: str) -> None:
+        now = time.monotonic()
+        if now - self._last.get(key, -math.inf) >= self._period_s:
+            self._last[key] = now
+            self._logger.warning(text)
+
+
+def quiet_publisher() -> PublisherEventCallbacks:
+    """No QoS-event handlers: each is a waitable that every executor wait walks
+    (measured: the largest CPU cost of the particle filter node)."""
+    return PublisherEventCallbacks(use_default_callbacks=False)
+
+
+def warn_incompatible_qos(node: Node) -> SubscriptionEventCallbacks:
+    """Only the incompatible-QoS handler: a warning that names the policy."""
+    def on_incompatible(event) -> None:
+        node.get_logger().warning(f"a publisher offers QoS incompatible with ours "
+                                  f"(policy {event.last_policy_kind}): no data from it")
+    return SubscriptionEventCallbacks(incompatible_qos=on_incompatible, use_default_callbacks=False)
+
+
+def spin_node(factory: Callable[[], Node], args: Optional[List[str]] = None) -> None:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = factory()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while rclpy.ok():
+            joining = bool(getattr(node, "joining", False))
+            executor.spin_once(timeout_sec=JOIN_PERIOD_S if joining else IDLE_SPIN_S)
+            if joining:
+                node.try_join_lockstep()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except RuntimeError:
+        # SIGINT shuts the context down from rclpy's signal handler; a message being taken
+        # at that moment fails with a RuntimeError ("Unable to convert call argument"):
+        # that is the clean shutdown, anything while the context is up is a real error
+        if rclpy.ok():
+            raise
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
