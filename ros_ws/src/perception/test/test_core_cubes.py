@@ -91,6 +91,11 @@ def test_edge_and_range_gates():
     assert isinstance(rej, CubeRejection) and "edge" in rej.reason
     det = estimate_cube("blue", face - (2.0, 0, 0), 400, origin, CubeParams(), rng)
     assert isinstance(det, CubeDetection) and np.allclose(det.position[:2], (2.2, 0.0), atol=0.01)
+    top = face[face[:, 2] >= 0.3] - (2.0, 0, 0)  # the upper quarter, as over a table edge
+    rej = estimate_cube("blue", top, 100, origin, CubeParams(), rng)
+    assert isinstance(rej, CubeRejection) and rej.reason == "only its top is in sight"
+    det = estimate_cube("blue", top, 100, origin, CubeParams(), rng, cut_at_bottom=True)
+    assert not (isinstance(det, CubeRejection) and det.reason == "only its top is in sight")
     line = np.column_stack([np.full(400, 2.0), np.linspace(-0.2, 0.2, 400), np.linspace(0.0, 0.4, 400)])
     rej = estimate_cube("blue", line, 400, origin, CubeParams(), rng)  # a diagonal line pins nothing
     assert isinstance(rej, CubeRejection) and "not pinned down" in rej.reason

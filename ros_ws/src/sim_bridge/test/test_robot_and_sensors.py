@@ -51,7 +51,45 @@ def test_depth_linearisation_and_intrinsics():
     assert linearize_depth(np.array([buf]), near, far)[0] == pytest.approx(z, rel=1e-6)
     fx, fy, cx, cy = camera_intrinsics(CameraConfig())
     assert fy == pytest.approx(120 / math.tan(math.radians(30)))
-    assert (cx, cy) == (159.5, 119.5)
+    assert (cx, cy) == (160.0, 119.0)  # the renderer's sampling: see camera_intrinsics
+
+
+def test_principal_point_matches_the_renderer():
+    """Back-projected with camera_intrinsics, a noiseless rendered depth image puts the
+    floor at z = 0 without tilt (cy), and the cylinder's silhouette is centred on its
+    projected axis (cx)."""
+    import pybullet
+    from sim_bridge.core import robot_model as rm
+    sim = Simulation()
+    try:
+        spec = WorldSpec(seed=4, table=Pose2D(2.0, 0.0, math.pi / 2), target_offset=(0.0, 0.0), cubes=[])
+        sim.build(spec, spawn=Pose2D(0.6, 0.0, 0.0))
+        cfg = sim.cfg.camera
+        fx, fy, cx, cy = camera_intrinsics(cfg)
+        pos, quat = sim.link_pose(rm.CAMERA_LINK)
+        rot = np.array(sim.client.getMatrixFromQuaternion(quat)).reshape(3, 3)
+        view = sim.client.computeViewMatrix(pos.tolist(), (pos + rot[:, 0]).tolist(), rot[:, 2].tolist())
+        proj = sim.client.computeProjectionMatrixFOV(cfg.fov_deg, cfg.width / cfg.height, cfg.near, cfg.far)
+        _, _, _, buf, seg = sim.client.getCameraImage(cfg.width, cfg.height, view, proj,
+                                                      renderer=pybullet.ER_TINY_RENDERER)
+        depth = linearize_depth(np.asarray(buf).reshape(cfg.height, cfg.width), cfg.near, cfg.far)
+        seg = np.asarray(seg).reshape(cfg.height, cfg.width)
+        R_opt = np.column_stack([-rot[:, 1], -rot[:, 2], rot[:, 0]])  # optical x, y, z in world
+        rows, cols = np.nonzero(np.isfinite(depth) & (seg == sim.room_id))
+        z = depth[rows, cols].astype(float)
+        pts = np.stack([(cols - cx) / fx * z, (rows - cy) / fy * z, z], axis=1) @ R_opt.T + pos
+        floor = np.abs(pts[:, 2]) < 0.05
+        assert floor.sum() > 5000
+        slope = np.polyfit(rows[floor], pts[floor, 2], 1)[0]
+        assert abs(pts[floor, 2].mean()) < 0.002 and abs(slope) * 100 < 0.003  # m, m per 100 rows
+        target = np.asarray(sim.body_pose(sim.target_id)[0])
+        q = (target - pos) @ R_opt
+        u_axis = fx * q[0] / q[2] + cx
+        r, c = np.nonzero(seg == sim.target_id)
+        centre = np.mean([(c[r == row].min() + c[r == row].max()) / 2 for row in np.unique(r)])
+        assert abs(centre - u_axis) < 0.2, (centre, u_axis)
+    finally:
+        sim.close()
 
 
 @pytest.fixture(scope="module")

@@ -41,6 +41,8 @@ class CubeParams:
     max_range_m: float = 3.0  # cubes seen farther (camera to points' centroid, horizontally) are
     # not reported: depth noise grows with range squared, and beyond 3 m the fit drifts (m)
     edge_margin_px: int = 1  # a blob within this of the image's left or right edge is cut (px)
+    max_lowest_point_fraction: float = 0.5  # the lowest points (5th percentile) must be below this
+    # fraction of the size: a cube seen only over something (the table) slides (m/m)
     max_refine_shift_m: float = 0.5  # fitted centre at most this far from the raw centroid (m)
     covariance_floor_m: float = 0.01  # std dev added in quadrature to x and y (m)
     max_position_std_m: float = 0.1  # a fit this uncertain in x or y (visible faces do not pin
@@ -182,11 +184,14 @@ def fit_cube(points: np.ndarray, origin: np.ndarray, params: CubeParams) -> FitR
 
 
 def estimate_cube(color: str, points: np.ndarray, pixel_count: int, origin: np.ndarray,
-                  params: CubeParams, rng: np.random.Generator, cut_by_edge: bool = False):
+                  params: CubeParams, rng: np.random.Generator, cut_by_edge: bool = False,
+                  cut_at_bottom: bool = False):
     """:class:`CubeDetection` from one colour's map-frame points (N, 3), or a
     :class:`CubeRejection` naming the failed gate. ``cut_by_edge``: the blob touches the
     image's left or right edge, so how far the cube extends sideways is unknown (a fit
-    of the known size may then slide along the face: up to 30 cm measured)."""
+    of the known size may then slide along the face: up to 30 cm measured).
+    ``cut_at_bottom``: it touches the bottom edge, so its lower part is out of the image
+    rather than hidden, and the lowest-point gate does not apply."""
     n = points.shape[0]
     if pixel_count < params.min_pixels:
         return CubeRejection(color, "too few pixels", pixel_count)
@@ -201,6 +206,8 @@ def estimate_cube(color: str, points: np.ndarray, pixel_count: int, origin: np.n
         return CubeRejection(color, "too flat for a cube face", pixel_count)
     if z95 > params.size_m + params.max_top_margin_m:
         return CubeRejection(color, "too high for a cube on the floor", pixel_count)
+    if not cut_at_bottom and z5 > params.max_lowest_point_fraction * params.size_m:
+        return CubeRejection(color, "only its top is in sight", pixel_count)
     if n > params.max_points:
         fit_pts = points[rng.choice(n, size=params.max_points, replace=False)]
     else:
@@ -226,6 +233,11 @@ def touches_side_edge(blob: Blob, width: int, margin_px: int) -> bool:
     """True when the blob's box reaches within ``margin_px`` of the left or right edge."""
     x, _, w, _ = blob.bbox
     return x < margin_px or x + w > width - margin_px
+
+
+def touches_bottom_edge(blob: Blob, height: int, margin_px: int) -> bool:
+    _, y, _, h = blob.bbox
+    return y + h > height - margin_px
 
 
 def merge_color_blobs(blobs: List[Blob], blob_points: List[np.ndarray],

@@ -26,7 +26,7 @@ import cv2
 import numpy as np
 
 from .cubes import (CubeDetection, CubeParams, CubeRejection, estimate_cube, merge_color_blobs,
-                    touches_side_edge)
+                    touches_bottom_edge, touches_side_edge)
 from .errors import InvalidInputError
 from .geometry import (CameraIntrinsics, backproject_pixels, transform_points, valid_depth,
                        validate_transform)
@@ -171,8 +171,10 @@ def process_frame(rgb: np.ndarray, depth: np.ndarray, intrinsics: CameraIntrinsi
             continue
         per_blob = [_points_of([b], usable, depth, intrinsics, T)[0] for b in cblobs]
         pts, count, used = merge_color_blobs(cblobs, per_blob, params.cube)
-        cut = any(touches_side_edge(b, intrinsics.width, params.cube.edge_margin_px) for b in used)
-        det = estimate_cube(color, pts, count, origin, params.cube, rng, cut_by_edge=cut)
+        margin = params.cube.edge_margin_px
+        det = estimate_cube(color, pts, count, origin, params.cube, rng,
+                            cut_by_edge=any(touches_side_edge(b, intrinsics.width, margin) for b in used),
+                            cut_at_bottom=any(touches_bottom_edge(b, intrinsics.height, margin) for b in used))
         if isinstance(det, CubeDetection):
             result.cubes.append(det)
         else:

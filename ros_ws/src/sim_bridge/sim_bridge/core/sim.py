@@ -99,9 +99,17 @@ def yaw_quaternion(yaw: float) -> Tuple[float, float, float, float]:
 
 
 def camera_intrinsics(cfg: CameraConfig) -> Tuple[float, float, float, float]:
-    """(fx, fy, cx, cy) in pixels of the pinhole the renderer uses (ROS pixel-centre convention)."""
+    """(fx, fy, cx, cy) in pixels of the pinhole the renderer uses (ROS convention: pixel
+    centres at integer coordinates).
+
+    The symmetric frustum would put the principal point at ((W - 1) / 2, (H - 1) / 2),
+    but pybullet's TinyRenderer samples each pixel at its corner, not its centre: measured
+    on rendered frames, the cylinder's silhouette sits 0.52 px right of its projected axis
+    and the floor comes out 6 mm high and tilted with those values. Its image is that of a
+    pinhole at (W / 2, H / 2 - 1) (``test_robot_and_sensors.py`` checks both axes).
+    """
     fy = (cfg.height / 2.0) / math.tan(math.radians(cfg.fov_deg) / 2.0)
-    return fy, fy, (cfg.width - 1) / 2.0, (cfg.height - 1) / 2.0
+    return fy, fy, cfg.width / 2.0, cfg.height / 2.0 - 1.0
 
 
 def linearize_depth(buffer: np.ndarray, near: float, far: float) -> np.ndarray:
