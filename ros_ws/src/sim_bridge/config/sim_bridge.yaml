@@ -7,6 +7,7 @@ sim_bridge:
     lockstep_participants: []
     lockstep_timeout_s: 10.0
     duration_s: 0.0
+    exit_flush_timeout_s: 2.0
     realtime_factor: 1.0
     control_rate_hz: 100
     free_run_poll_hz: 20.0

@@ -18,6 +18,8 @@ from typing import Dict, List, Optional
 
 import numpy as np
 import rclpy
+from ament_index_python.packages import get_package_share_directory
+from rclpy.duration import Duration
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, TransformStamped, TwistStamped
 from nav_msgs.msg import Odometry
@@ -49,6 +51,8 @@ DESCRIPTIONS = {
     "lockstep_participants": "Node names that must ack each instant on /lockstep/ack.",
     "lockstep_timeout_s": "Wall seconds to wait for a participant's ack before failing loudly.",
     "duration_s": "Sim seconds to run, then exit cleanly; 0 runs until shutdown.",
+    "exit_flush_timeout_s": "At the end of duration_s, wait up to this long (wall s) for every "
+                            "reliable reader to acknowledge every sample, so none is lost at exit.",
     "realtime_factor": "In realtime mode, sim seconds per wall second.",
     "control_rate_hz": "Control instants per sim second; sensor rates must divide it.",
     "free_run_poll_hz": "Lockstep without participants: how often (sim Hz) incoming commands "
@@ -484,7 +488,21 @@ def run(node: SimBridgeNode, executor: SingleThreadedExecutor) -> None:
                 next_wall = time.monotonic()
 
 
+def flush(node: SimBridgeNode, timeout_s: float) -> None:
+    """Before exiting, wait until every reliable reader has acknowledged every sample:
+    a process that exits takes its unacknowledged samples with it (measured: the last
+    colour image of a run, lost to a contended recorder). With the bridge's Fast DDS
+    profile (heartbeats every 50 ms) this takes tens of milliseconds."""
+    deadline = time.monotonic() + timeout_s
+    late = [pub.topic_name for pub in node.publishers
+            if not pub.wait_for_all_acked(Duration(nanoseconds=max(0, int((deadline - time.monotonic()) * 1e9))))]
+    if late:
+        node.get_logger().warning(f"at exit, samples not acknowledged within {timeout_s} s on {late}")
+
+
 def main(args: Optional[List[str]] = None) -> None:
+    os.environ.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", os.path.join(
+        get_package_share_directory("sim_bridge"), "config", "fastdds_bridge.xml"))
     rclpy.init(args=args)
     node = None
     code = 0
@@ -493,6 +511,7 @@ def main(args: Optional[List[str]] = None) -> None:
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         run(node, executor)
+        flush(node, node.p["exit_flush_timeout_s"])
         node.get_logger().info(f"finished at t={node.now_ns / 1e9:.2f} s sim time")
     except LockstepTimeout as exc:
         if node is not None:
