@@ -23,6 +23,7 @@ from sim_bridge.node_support import ThrottledWarnings, quiet_publisher, spin_nod
 from sim_bridge.params import declare_parameters
 from std_msgs.msg import String
 
+from .cdr import CdrError, imu_gyro_z, joint_state
 from .core.beam_model import BeamModel
 from .core.localizer import (Localizer, LocalizerConfig, PoseOutput, pose_covariance_3x3,
                              pose_covariance_6x6, scan_arrays, wheel_velocity, yaw_of_quaternion)
@@ -113,7 +114,7 @@ class ParticleFilterNode(Node):
                 raise ValueError(f"parameter {name} needs {size} values, got {list(p[name])}")
         self.loc = Localizer(config_from_parameters(p))
         self._wheel_index: Optional[List[int]] = None
-        self._wheel_names: tuple = ()
+        self._wheel_names: List[bytes] = []
         self._scans = 0
         self._warnings = ThrottledWarnings(self, p["warn_throttle_s"])
         self._first_input_ns: Optional[int] = None
@@ -129,13 +130,15 @@ class ParticleFilterNode(Node):
                                             event_callbacks=quiet)
         sensor_qos = RELIABLE if p["reliable_inputs"] else qos_profile_sensor_data
 
-        def sub(msg_type, topic, callback, qos):
-            return self.create_subscription(msg_type, topic, callback, qos, event_callbacks=warn)
+        def sub(msg_type, topic, callback, qos, raw=False):
+            return self.create_subscription(msg_type, topic, callback, qos, event_callbacks=warn, raw=raw)
 
         sub(String, "/semantic_map", self._on_map, LATCHED)
         sub(PoseWithCovarianceStamped, "/initialpose", self._on_initial_pose, RELIABLE)
-        self._inputs = [sub(Imu, "/imu", self._on_imu, sensor_qos),
-                        sub(JointState, "/joint_states", self._on_joints, sensor_qos),
+        # /imu and /joint_states are most of the traffic: taken raw, the few fields read
+        # from the CDR bytes (localization.cdr)
+        self._inputs = [sub(Imu, "/imu", self._on_imu, sensor_qos, raw=True),
+                        sub(JointState, "/joint_states", self._on_joints, sensor_qos, raw=True),
                         sub(LaserScan, "/scan", self._on_scan, sensor_qos)]
         self.lockstep: Optional[LockstepParticipant] = None
         self._join_settle = SettledMatch(p["lockstep_join_settle_s"])
@@ -187,30 +190,40 @@ class ParticleFilterNode(Node):
         self.get_logger().info(f"re-initialising at x={mean[0]:.3f} y={mean[1]:.3f} "
                                f"yaw={mean[2]:.3f} (std {np.sqrt(np.diag(cov)).round(3).tolist()})")
 
-    def _on_imu(self, msg: Imu) -> None:
-        wz = msg.angular_velocity.z
+    def _on_imu(self, data: bytes) -> None:
+        try:
+            stamp, wz = imu_gyro_z(data)
+        except CdrError as exc:
+            self._warnings.warn("imu", f"/imu ignored: {exc}")
+            return
         if not math.isfinite(wz):
             self._warnings.warn("imu", "/imu with a non-finite gyro z ignored")
             return
-        self.loc.add_gyro(ns_of(msg.header.stamp), wz)
+        self.loc.add_gyro(stamp, wz)
 
-    def _on_joints(self, msg: JointState) -> None:
-        if tuple(msg.name) != self._wheel_names:
+    def _on_joints(self, data: bytes) -> None:
+        try:
+            stamp, names, velocity = joint_state(data)
+        except CdrError as exc:
+            self._warnings.warn("joints", f"/joint_states ignored: {exc}")
+            return
+        if names != self._wheel_names:
+            wanted = [n.encode() for n in self.p["wheel_joints"]]
             try:
-                self._wheel_index = [list(msg.name).index(n) for n in self.p["wheel_joints"]]
+                self._wheel_index = [names.index(n) for n in wanted]
             except ValueError:
                 self._warnings.warn("joints", f"/joint_states lacks wheel joints {list(self.p['wheel_joints'])}")
                 return
-            self._wheel_names = tuple(msg.name)
-        if len(msg.velocity) != len(msg.name):
+            self._wheel_names = names
+        if len(velocity) != len(names):
             self._warnings.warn("joints", "/joint_states without a velocity per joint ignored")
             return
-        rates = [msg.velocity[i] for i in self._wheel_index]
+        rates = [velocity[i] for i in self._wheel_index]
         if not all(math.isfinite(r) for r in rates):
             self._warnings.warn("joints", "/joint_states with non-finite wheel velocities ignored")
             return
         v, w = wheel_velocity(rates, self.p["wheel_radius"], self.p["wheel_track"])
-        self.loc.add_wheels(ns_of(msg.header.stamp), v, w)
+        self.loc.add_wheels(stamp, v, w)
 
     def _on_scan(self, msg: LaserScan) -> None:
         problem = scan_layout_problem(msg)

@@ -14,6 +14,7 @@ from typing import Callable, Dict, List, Optional
 import rclpy
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 
 JOIN_PERIOD_S = 0.05  # wall s between join checks while a node is joining the lockstep
@@ -50,11 +51,18 @@ def warn_incompatible_qos(node: Node) -> SubscriptionEventCallbacks:
 
 
 def spin_node(factory: Callable[[], Node], args: Optional[List[str]] = None) -> None:
+    """Run the node until SIGINT. A node that will take part in lockstep (``joining``)
+    gets rclpy's SingleThreadedExecutor: LockstepParticipant defers each instant through
+    a guard condition, which only that executor serves after the instant's messages.
+    Otherwise rclpy's EventsExecutor, which does not rebuild a wait set for every
+    message (measured on the particle filter in realtime: 21 % of a core with the
+    single-threaded executor, 12.8-14.9 % with this one)."""
     rclpy.init(args=args)
     node = None
     try:
         node = factory()
-        executor = SingleThreadedExecutor()
+        lockstep = bool(getattr(node, "joining", False))
+        executor = SingleThreadedExecutor() if lockstep else EventsExecutor()
         executor.add_node(node)
         while rclpy.ok():
             joining = bool(getattr(node, "joining", False))

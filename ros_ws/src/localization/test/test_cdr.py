@@ -1,0 +1,38 @@
+"""The raw CDR readers against rclpy's own serialization of the same messages."""
+import math
+
+import pytest
+from rclpy.serialization import serialize_message
+from sensor_msgs.msg import Imu, JointState
+
+from localization.cdr import CdrError, imu_gyro_z, joint_state
+from sim_bridge.lockstep_participant import time_of
+
+
+@pytest.mark.parametrize("frame", ["", "imu_link", "x" * 13])
+def test_imu_gyro_z(frame):
+    msg = Imu()
+    msg.header.stamp, msg.header.frame_id = time_of(12_345_678_901), frame
+    msg.angular_velocity.x, msg.angular_velocity.y, msg.angular_velocity.z = 0.1, -0.2, 0.375
+    msg.orientation_covariance[4] = 7.0
+    assert imu_gyro_z(serialize_message(msg)) == (12_345_678_901, 0.375)
+
+
+@pytest.mark.parametrize("names", [["FL", "FR", "BL", "BR", "lift_joint"], ["a"], []])
+def test_joint_state(names):
+    msg = JointState(name=names, position=[1.0] * len(names),
+                     velocity=[0.5 * i - 1 for i in range(len(names))], effort=[2.0] * len(names))
+    msg.header.stamp, msg.header.frame_id = time_of(3_000_000_007), "base"
+    stamp, got_names, vel = joint_state(serialize_message(msg))
+    assert stamp == 3_000_000_007 and [n.decode() for n in got_names] == names
+    assert list(vel) == [0.5 * i - 1 for i in range(len(names))]
+
+
+def test_truncated_or_foreign_bytes_raise():
+    data = serialize_message(Imu())
+    with pytest.raises(CdrError):
+        imu_gyro_z(data[:40])
+    with pytest.raises(CdrError):
+        imu_gyro_z(b"\x00\x07" + data[2:])
+    msg = JointState(name=["FL"], velocity=[math.nan])
+    assert math.isnan(joint_state(serialize_message(msg))[2][0])
