@@ -22,6 +22,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sim_bridge.lockstep_leader import LockstepLeader, LockstepTimeout
+from sim_bridge.node_support import use_leader_profile
 
 from .core.bagfile import read_messages, read_topics
 from .recorder_node import message_class
@@ -121,6 +122,7 @@ def parse_args(argv: Optional[List[str]]) -> tuple:
 def main(argv: Optional[List[str]] = None) -> None:
     import sys
     opts, ros_args = parse_args(sys.argv[1:] if argv is None else argv)
+    use_leader_profile()  # fast repair of a sample lost on the way (a leader's writers)
     rclpy.init(args=["player"] + ros_args)
     node = None
     code = 0

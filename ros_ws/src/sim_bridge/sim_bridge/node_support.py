@@ -8,10 +8,12 @@ pattern of ``sim_bridge.lockstep_participant``'s participants.
 from __future__ import annotations
 
 import math
+import os
 import time
 from typing import Callable, Dict, List, Optional
 
 import rclpy
+from ament_index_python.packages import get_package_share_directory
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
@@ -48,6 +50,13 @@ def warn_incompatible_qos(node: Node) -> SubscriptionEventCallbacks:
         node.get_logger().warning(f"a publisher offers QoS incompatible with ours "
                                   f"(policy {event.last_policy_kind}): no data from it")
     return SubscriptionEventCallbacks(incompatible_qos=on_incompatible, use_default_callbacks=False)
+
+
+def use_leader_profile() -> None:
+    """Before rclpy.init in a lockstep leader (bridge, player): load config/fastdds_leader.xml
+    (writer heartbeats every 50 ms), unless a Fast DDS profile is already chosen."""
+    os.environ.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", os.path.join(
+        get_package_share_directory("sim_bridge"), "config", "fastdds_leader.xml"))
 
 
 def spin_node(factory: Callable[[], Node], args: Optional[List[str]] = None) -> None:

@@ -18,7 +18,6 @@ from typing import Dict, List, Optional
 
 import numpy as np
 import rclpy
-from ament_index_python.packages import get_package_share_directory
 from rclpy.duration import Duration
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, TransformStamped, TwistStamped
@@ -42,6 +41,7 @@ from .core.sim import (CameraConfig, LidarConfig, NoiseConfig, SimConfig, Simula
 from .core.world_gen import (ROOM_HALF, ROOM_HEIGHT, TABLE_LEG_SIZE, TABLE_SIZE, TABLE_TOP_THICKNESS,
                               TARGET_HEIGHT, TARGET_RADIUS, Pose2D, generate_world)
 from .lockstep_leader import LockstepLeader, LockstepTimeout
+from .node_support import use_leader_profile
 from .lockstep_participant import time_of
 from .params import declare_parameters
 
@@ -501,8 +501,7 @@ def flush(node: SimBridgeNode, timeout_s: float) -> None:
 
 
 def main(args: Optional[List[str]] = None) -> None:
-    os.environ.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", os.path.join(
-        get_package_share_directory("sim_bridge"), "config", "fastdds_bridge.xml"))
+    use_leader_profile()
     rclpy.init(args=args)
     node = None
     code = 0
