@@ -40,6 +40,7 @@ ROOT = Path(__file__).resolve().parents[1]
 for pkg in ("perception", "sim_bridge"):
     sys.path.insert(0, str(ROOT / "ros_ws" / "src" / pkg))
 
+from bench_perception_core import T_map_optical  # noqa: E402  (camera optical frame -> map)
 from perception.core.geometry import CameraIntrinsics  # noqa: E402
 from perception.core.pipeline import annotate, process_frame  # noqa: E402
 from perception.core.tracking import CHI2_99, EmaTrack, SceneMap  # noqa: E402
@@ -88,15 +89,6 @@ class View:
     ms: float = 0.0
     cubes: List[Dict] = field(default_factory=list)
     plane: Optional[Dict] = None
-
-
-def camera_pose(sim: Simulation):
-    pos, quat = sim.link_pose(rm.CAMERA_LINK)
-    R_link = np.array(sim.client.getMatrixFromQuaternion(quat)).reshape(3, 3)
-    T = np.eye(4)
-    T[:3, :3] = np.column_stack([-R_link[:, 1], -R_link[:, 2], R_link[:, 0]])  # optical x, y, z
-    T[:3, 3] = pos
-    return T
 
 
 def robot_clear(sim: Simulation) -> bool:
@@ -161,7 +153,7 @@ def views_of_world(sim: Simulation, spec, rng: np.random.Generator, intr: Camera
             yaw = bearing + math.pi + off  # the target `off` rad from the image centre
             x, y = cam_xy - cam_fwd * np.array([math.cos(yaw), math.sin(yaw)])
             if place(sim, rng, x, y, yaw):
-                yield "around", camera_pose(sim)
+                yield "around", T_map_optical(sim)
                 break
     for _ in range(VIEWS_AWAY):
         for _ in range(POSE_TRIES):
@@ -169,7 +161,7 @@ def views_of_world(sim: Simulation, spec, rng: np.random.Generator, intr: Camera
             to_target = math.atan2(target[1] - y, target[0] - x)
             yaw = to_target + rng.uniform(half_hfov + 0.3, 2 * math.pi - half_hfov - 0.3)
             if place(sim, rng, x, y, yaw):
-                yield "away", camera_pose(sim)
+                yield "away", T_map_optical(sim)
                 break
     for _ in range(VIEWS_CUBE):
         cube = spec.cubes[int(rng.integers(len(spec.cubes)))]
@@ -177,7 +169,7 @@ def views_of_world(sim: Simulation, spec, rng: np.random.Generator, intr: Camera
             d, bearing = rng.uniform(1.0, 2.5), rng.uniform(-math.pi, math.pi)
             x, y = cube.pose.x + d * math.cos(bearing), cube.pose.y + d * math.sin(bearing)
             if place(sim, rng, x, y, bearing + math.pi + rng.uniform(-0.3, 0.3)):
-                yield "cube", camera_pose(sim)
+                yield "cube", T_map_optical(sim)
                 break
 
 

@@ -185,9 +185,7 @@ class PerceptionNode(Node):
         self._urdf: Optional[str] = None
         self._urdf_mount: Dict[str, Optional[np.ndarray]] = {}  # frame -> T (None: not in the URDF)
         self._intrinsics: Optional[CameraIntrinsics] = None  # the last camera_info's, for the log
-        self._frame_id = OPTICAL_FRAME
         self._warnings = ThrottledWarnings(self, p["warn_throttle_s"])
-        self.frames_processed = 0
 
         quiet, warn = quiet_publisher(), warn_incompatible_qos(self)
         self.pub_target = self.create_publisher(PoseStamped, "/perception/target_pose", RELIABLE,
@@ -330,7 +328,6 @@ class PerceptionNode(Node):
         if result.reason:
             self._warnings.warn("frame", f"frame at {frame.stamp_ns * 1e-9:.3f} s: {result.reason}")
         outcomes = self.scene.update(result)
-        self.frames_processed += 1
         stamp = time_of(frame.stamp_ns)
         target_outcome = outcomes.get("target")
         if target_outcome is not None and target_outcome is not UpdateOutcome.REJECTED:
