@@ -7,9 +7,8 @@ depth and pose by stamp; each complete frame goes through
 :func:`~perception.core.pipeline.process_frame` and is fused into the
 :class:`~perception.core.tracking.SceneMap`. Publishes /perception/target_pose when the
 target was seen in a frame, /perception/detections (markers of everything kept) after
-every frame, and /perception/debug_image only while someone subscribes. Frames are
-handled as soon as they are complete; in lockstep the node also checks before acking each
-instant (``sim_bridge.lockstep_participant``), so the simulation waits for it.
+every frame, and /perception/debug_image only while someone subscribes. In lockstep the
+node handles each instant's frames before acking it (``sim_bridge.lockstep_participant``).
 """
 from __future__ import annotations
 
@@ -300,11 +299,8 @@ class PerceptionNode(Node):
             self.sync.resets = 0
             self.scene = SceneMap(self.scene.params)
             self._warnings.warn("reset", "time went back (bag loop?): frames, poses and scene map forgotten")
-        # a frame is handled as soon as its colour, depth, camera_info and pose are in,
-        # in lockstep too: FrameSync hands frames out in stamp order, so the outputs are
-        # the same whenever that happens, and the last frame of a run or a replay does not
-        # wait for an instant that never comes
-        self._process()
+        if not self.p["lockstep"]:
+            self._process()
 
     # ------------------------------------------------------------------ processing
     def _process(self) -> None:
