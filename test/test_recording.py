@@ -180,7 +180,8 @@ def test_player_republishes_bytes_with_clock_and_remap(recorded):
         executor.spin_once(timeout_sec=0.2)
         assert play.returncode == 0, open(play.log_path).read()
     assert got == [raw for _, raw in expected]
-    assert clocks == [t for t, _ in expected]  # one instant per distinct log_time
+    # one instant per distinct log_time, then the closing instant 1 ns after the last
+    assert clocks == [t for t, _ in expected] + [expected[-1][0] + 1]
 
 
 def test_sigint_finishes_a_valid_bag(tmp_path):

@@ -8,6 +8,14 @@ At ``--rate R`` instants are paced to R x the recorded time line. With lockstep
 participants the player goes as fast as the consumers allow: after each instant it
 waits for every participant's ack, like the sim bridge, so a node under test sees the
 same inputs in the same order on every replay.
+
+At the end the player waits until every reader has acknowledged every sample
+(``--exit-flush-timeout``): an exiting process takes its unacknowledged samples with it
+(measured: the last camera frame of a replay lost in 3 of 70 replays). With lockstep
+participants it then publishes one closing instant, 1 ns after the last, so that what
+was repaired after the last /clock (DDS orders one writer's samples, not samples
+across topics) is still handled. A sample lost mid-replay is repaired within the
+leaders' 50 ms heartbeat and handled at a later instant.
 """
 from __future__ import annotations
 
@@ -22,7 +30,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sim_bridge.lockstep_leader import LockstepLeader, LockstepTimeout
-from sim_bridge.node_support import use_leader_profile
+from sim_bridge.node_support import use_leader_profile, wait_for_acks
 
 from .core.bagfile import read_messages, read_topics
 from .recorder_node import message_class
@@ -71,6 +79,7 @@ class Player(Node):
         self.lockstep = LockstepLeader(self, opts.lockstep_participants, self.clock_pub,
                                        LOCKSTEP_TIMEOUT_S)
         self.published = 0
+        self.last_ns: Optional[int] = None  # log_time of the last instant played
 
     def play(self, executor: SingleThreadedExecutor) -> None:
         lockstep = bool(self.lockstep.participants)
@@ -84,6 +93,7 @@ class Player(Node):
             if not rclpy.ok():
                 return
             start_log = log_ns if start_log is None else start_log
+            self.last_ns = log_ns
             if not lockstep:
                 due = start_wall + (log_ns - start_log) / 1e9 / self.opts.rate
                 while rclpy.ok() and time.monotonic() < due:
@@ -95,6 +105,17 @@ class Player(Node):
                 self.lockstep.publish_instant(log_ns)
             if lockstep:
                 self.lockstep.wait(executor)
+
+    def finish(self, executor: SingleThreadedExecutor) -> None:
+        """Wait until every reader has every sample, then (lockstep) publish the closing
+        instant and wait for its acks."""
+        timeout_s = self.opts.exit_flush_timeout
+        late = wait_for_acks([*self.pubs.values(), self.clock_pub], timeout_s)
+        if late:
+            self.get_logger().warning(f"at the end, samples not acknowledged within {timeout_s} s on {late}")
+        if self.last_ns is not None and self.lockstep.participants and self.opts.clock:
+            self.lockstep.publish_instant(self.last_ns + 1)
+            self.lockstep.wait(executor)
 
     def _wait_for_subscribers(self, executor, timeout_s: float = 2.0) -> None:
         """Give late subscribers a moment to match (discovery takes up to ~3 s)."""
@@ -111,11 +132,15 @@ def parse_args(argv: Optional[List[str]]) -> tuple:
     parser.add_argument("--remap", "-m", nargs="+", default=[], help="FROM:=TO topic remaps")
     parser.add_argument("--lockstep-participants", nargs="+", default=[],
                         help="wait for these nodes' acks after each instant (as fast as they allow)")
+    parser.add_argument("--exit-flush-timeout", type=float, default=2.0, metavar="S",
+                        help="before exiting, wait up to S s until every sample is acknowledged")
     parser.add_argument("--no-clock", dest="clock", action="store_false",
                         help="do not publish /clock from log_time")
     opts, ros_args = parser.parse_known_args(argv)
     if opts.rate <= 0:
         parser.error("--rate must be positive")
+    if opts.exit_flush_timeout < 0:
+        parser.error("--exit-flush-timeout must not be negative")
     return opts, ros_args
 
 
@@ -131,6 +156,7 @@ def main(argv: Optional[List[str]] = None) -> None:
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         node.play(executor)
+        node.finish(executor)
         node.get_logger().info(f"played {node.published} messages on {len(node.topics)} topics")
     except (FileNotFoundError, ValueError) as exc:
         print(f"ros2 bag play: {exc}", file=sys.stderr)

@@ -337,6 +337,7 @@ class PerceptionNode(Node):
                 self.get_logger().info(f"target {target_outcome.value} at "
                                        f"({x:.3f}, {y:.3f}, {z:.3f}) m")
         self.pub_markers.publish(self._markers(stamp))
+        self.get_logger().debug(f"frame at {frame.stamp_ns * 1e-9:.3f} s handled")
         if self.pub_debug.get_subscription_count() > 0:
             img = annotate(rgb, result)
             self.pub_debug.publish(Image(header=Header(stamp=stamp, frame_id=frame_id), height=img.shape[0],

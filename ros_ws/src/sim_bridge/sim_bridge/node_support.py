@@ -10,10 +10,11 @@ from __future__ import annotations
 import math
 import os
 import time
-from typing import Callable, Dict, List, Optional
+from typing import Callable, Dict, Iterable, List, Optional
 
 import rclpy
 from ament_index_python.packages import get_package_share_directory
+from rclpy.duration import Duration
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
@@ -50,6 +51,17 @@ def warn_incompatible_qos(node: Node) -> SubscriptionEventCallbacks:
         node.get_logger().warning(f"a publisher offers QoS incompatible with ours "
                                   f"(policy {event.last_policy_kind}): no data from it")
     return SubscriptionEventCallbacks(incompatible_qos=on_incompatible, use_default_callbacks=False)
+
+
+def wait_for_acks(publishers: Iterable, timeout_s: float) -> List[str]:
+    """Wait until every matched reliable reader has acknowledged every sample of these
+    publishers (at most ``timeout_s`` wall seconds in all); the topics still waiting.
+    A process that exits takes its unacknowledged samples with it, and a sample lost on
+    the way reaches its reader only after the writer's next heartbeat (50 ms with the
+    leaders' profile)."""
+    deadline = time.monotonic() + timeout_s
+    return [pub.topic_name for pub in publishers
+            if not pub.wait_for_all_acked(Duration(nanoseconds=max(0, int((deadline - time.monotonic()) * 1e9))))]
 
 
 def use_leader_profile() -> None:

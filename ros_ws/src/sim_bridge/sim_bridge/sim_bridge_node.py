@@ -18,7 +18,6 @@ from typing import Dict, List, Optional
 
 import numpy as np
 import rclpy
-from rclpy.duration import Duration
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, TransformStamped, TwistStamped
 from nav_msgs.msg import Odometry
@@ -41,7 +40,7 @@ from .core.sim import (CameraConfig, LidarConfig, NoiseConfig, SimConfig, Simula
 from .core.world_gen import (ROOM_HALF, ROOM_HEIGHT, TABLE_LEG_SIZE, TABLE_SIZE, TABLE_TOP_THICKNESS,
                               TARGET_HEIGHT, TARGET_RADIUS, Pose2D, generate_world)
 from .lockstep_leader import LockstepLeader, LockstepTimeout
-from .node_support import use_leader_profile
+from .node_support import use_leader_profile, wait_for_acks
 from .lockstep_participant import time_of
 from .params import declare_parameters
 
@@ -489,13 +488,10 @@ def run(node: SimBridgeNode, executor: SingleThreadedExecutor) -> None:
 
 
 def flush(node: SimBridgeNode, timeout_s: float) -> None:
-    """Before exiting, wait until every reliable reader has acknowledged every sample:
-    a process that exits takes its unacknowledged samples with it (measured: the last
-    colour image of a run, lost to a contended recorder). With the bridge's Fast DDS
-    profile (heartbeats every 50 ms) this takes tens of milliseconds."""
-    deadline = time.monotonic() + timeout_s
-    late = [pub.topic_name for pub in node.publishers
-            if not pub.wait_for_all_acked(Duration(nanoseconds=max(0, int((deadline - time.monotonic()) * 1e9))))]
+    """Before exiting, wait until every reliable reader has every sample (measured: the
+    last colour image of a run, lost to a contended recorder, when the bridge did not).
+    With the bridge's Fast DDS profile this takes tens of milliseconds."""
+    late = wait_for_acks(node.publishers, timeout_s)
     if late:
         node.get_logger().warning(f"at exit, samples not acknowledged within {timeout_s} s on {late}")
 
