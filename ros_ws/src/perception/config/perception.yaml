@@ -25,6 +25,7 @@ perception:
     cube_size_m: 0.4
     cube_min_pixels: 40
     cube_max_range_m: 3.0
+    cube_min_silhouette_iou: 0.7
     min_target_confidence: 0.2
     target_process_noise_m: 0.002
     cube_process_noise_m: 0.005

@@ -64,6 +64,9 @@ DESCRIPTIONS = {
     "cube_min_pixels": "Gate: pixels a cube-coloured blob needs.",
     "cube_max_range_m": "Cubes farther than this from the camera (m) are not reported: depth noise "
                         "grows with range squared.",
+    "cube_min_silhouette_iou": "Gate: the fitted cube drawn into the image must overlap its blob at "
+                               "least this well (intersection over union, 0..1); a cube partly hidden "
+                               "behind a nearer one does not.",
     "min_target_confidence": "Target detections below this confidence (0..1) are not fused.",
     "target_process_noise_m": "Target track: std dev of its random walk per update (m).",
     "cube_process_noise_m": "Cube tracks: std dev of the random walk per update (m).",
@@ -113,7 +116,8 @@ def pipeline_params(p: dict) -> PipelineParams:
                                    max_width_m=p["target_max_width_m"], max_tall_m=p["target_max_tall_m"],
                                    min_on_table_ratio=p["target_min_on_table_ratio"]),
         cube=dataclasses.replace(d.cube, size_m=p["cube_size_m"], min_pixels=int(p["cube_min_pixels"]),
-                                 max_range_m=p["cube_max_range_m"]),
+                                 max_range_m=p["cube_max_range_m"],
+                                 min_silhouette_iou=p["cube_min_silhouette_iou"]),
         min_depth_m=p["min_depth_m"], max_depth_m=p["max_depth_m"],
         table_max_points=int(p["table_max_points"]),
         table_height_range_m=tuple(p["table_height_range_m"]))

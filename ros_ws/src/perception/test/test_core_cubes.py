@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from perception.core.cubes import (CubeDetection, CubeParams, CubeRejection, estimate_cube,
-                                   merge_color_blobs, touches_side_edge, wrap_quarter)
+                                   merge_color_blobs, silhouette_iou, touches_side_edge, wrap_quarter)
+from perception.core.geometry import CameraIntrinsics
 from perception.core.segmentation import Blob
 
 S = 0.4  # m
@@ -99,3 +100,64 @@ def test_edge_and_range_gates():
     line = np.column_stack([np.full(400, 2.0), np.linspace(-0.2, 0.2, 400), np.linspace(0.0, 0.4, 400)])
     rej = estimate_cube("blue", line, 400, origin, CubeParams(), rng)  # a diagonal line pins nothing
     assert isinstance(rej, CubeRejection) and "not pinned down" in rej.reason
+
+
+INTR = CameraIntrinsics(207.8, 207.8, 160.0, 119.0, 320, 240)
+
+
+def camera_looking_along_x(height: float = 1.0) -> np.ndarray:
+    """T_map_optical of a level camera at (0, 0, height) looking along map x."""
+    T = np.eye(4)
+    T[:3, :3] = np.column_stack([[0, -1, 0], [0, 0, -1], [1, 0, 0]])  # optical x, y, z in map
+    T[:3, 3] = (0.0, 0.0, height)
+    return T
+
+
+def ray_cast_mask(T: np.ndarray, centre_xy, yaw: float) -> np.ndarray:
+    """Pixels whose ray hits the floor-standing cube (slab test, written here on purpose)."""
+    cols, rows = np.meshgrid(np.arange(INTR.width), np.arange(INTR.height))
+    d_opt = np.stack([(cols - INTR.cx) / INTR.fx, (rows - INTR.cy) / INTR.fy, np.ones(cols.shape)], -1)
+    d = d_opt.reshape(-1, 3) @ T[:3, :3].T
+    c, s = math.cos(yaw), math.sin(yaw)
+    R = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+    o = R.T @ (T[:3, 3] - np.array([centre_xy[0], centre_xy[1], S / 2]))
+    u = d @ R  # ray directions in the cube's frame
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ta, tb = (-S / 2 - o) / u, (S / 2 - o) / u
+    t_near = np.nanmax(np.minimum(ta, tb), axis=1)
+    t_far = np.nanmin(np.maximum(ta, tb), axis=1)
+    return ((t_near <= t_far) & (t_far > 0)).reshape(cols.shape)
+
+
+@pytest.mark.parametrize("yaw", [0.0, 0.5])
+def test_silhouette_iou_prefers_the_true_pose(yaw):
+    T = camera_looking_along_x()
+    centre = (2.5, 0.3)
+    mask = ray_cast_mask(T, centre, yaw)
+    assert mask.sum() > 500
+    params = CubeParams()
+    true = silhouette_iou(np.array([*centre, yaw]), mask, T, INTR, params)
+    assert true > 0.95
+    # the mirrored yaw (the wrong start of a noisy fit) and a 5 cm slide both overlap less
+    assert silhouette_iou(np.array([*centre, -yaw - 0.35]), mask, T, INTR, params) < true - 0.05
+    assert silhouette_iou(np.array([centre[0], centre[1] + 0.05, yaw]), mask, T, INTR, params) < true - 0.05
+    # a cube behind the camera is not drawn
+    assert silhouette_iou(np.array([-2.5, 0.0, yaw]), mask, T, INTR, params) == 0.0
+
+
+def test_silhouette_picks_the_yaw_start_and_gates():
+    rng = np.random.default_rng(3)
+    origin = np.array([0.0, 0.0, 1.0])
+    yaw, centre = 0.6, (2.0, 0.2)
+    pts = visible_cube(rng, centre, yaw, origin, sigma=0.02)
+    params = CubeParams()
+
+    def favour(target_yaw):
+        return lambda th: 1.0 - abs(wrap_quarter(th[2] - target_yaw))
+    det = estimate_cube("pink", pts, pts.shape[0], origin, params, np.random.default_rng(0),
+                        silhouette=favour(wrap_quarter(yaw)))
+    assert isinstance(det, CubeDetection)
+    assert abs(wrap_quarter(det.yaw - yaw)) < math.radians(5.0) and det.silhouette_iou > 0.9
+    rej = estimate_cube("pink", pts, pts.shape[0], origin, params, np.random.default_rng(0),
+                        silhouette=lambda th: 0.5)
+    assert isinstance(rej, CubeRejection) and "overlaps its blob only 0.50" in rej.reason

@@ -12,11 +12,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import List, Optional, Tuple
+from typing import Callable, List, Optional, Tuple
 
+import cv2
 import numpy as np
 
 from .fitting import FitParams, FitResult, robust_fit
+from .geometry import CameraIntrinsics, invert_transform, project_points, transform_points
 from .segmentation import Blob
 
 QUARTER_TURN = math.pi / 2.0  # rad
@@ -25,6 +27,8 @@ SIDE_FACE_FRACTION = 0.8  # points below this fraction of the size are side-face
 START_PUSH_FRACTION = 0.5  # start the fit this fraction of the half size behind the centroid
 EXTENT_PERCENTILES = (5.0, 95.0)  # vertical spread measured between these percentiles (%)
 MIN_NORM = 1e-9  # guard for normalising a zero-length view direction (m)
+MIN_CORNER_DEPTH_M = 0.05  # a fitted cube with a corner nearer the camera than this is not drawn (m)
+UNIT_CORNERS = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
 
 
 @dataclass(frozen=True)
@@ -44,6 +48,9 @@ class CubeParams:
     max_lowest_point_fraction: float = 0.5  # the lowest points (5th percentile) must be below this
     # fraction of the size: a cube seen only over something (the table) slides (m/m)
     max_refine_shift_m: float = 0.5  # fitted centre at most this far from the raw centroid (m)
+    min_silhouette_iou: float = 0.7  # the fitted cube drawn into the image must overlap the
+    # blob this well (intersection over union): a cube partly hidden behind something nearer,
+    # or fitted with the wrong yaw, does not (measured: 5.8 cm off, yaw 70 deg off)
     covariance_floor_m: float = 0.01  # std dev added in quadrature to x and y (m)
     max_position_std_m: float = 0.1  # a fit this uncertain in x or y (visible faces do not pin
     # the cube down, e.g. only a sliver of its top above the table) is not reported (m)
@@ -57,7 +64,9 @@ class CubeDetection:
     ``color``: colour name; ``position``: (3,) m, the cube's centre; ``yaw``: rad in
     [-pi/4, pi/4); ``raw_centroid``: (3,) m mean of the visible points; ``covariance``:
     (2, 2) m^2 of (x, y); ``yaw_std``: rad; ``n_points``; ``pixel_count``;
-    ``residual_sigma_m``: robust std dev of the range residuals (m).
+    ``residual_sigma_m``: robust std dev of the range residuals (m);
+    ``silhouette_iou``: overlap of the fitted cube with its blob in the image (NaN when
+    not measured).
     """
     color: str
     position: np.ndarray
@@ -68,6 +77,7 @@ class CubeDetection:
     n_points: int
     pixel_count: int
     residual_sigma_m: float
+    silhouette_iou: float = float("nan")
 
 
 @dataclass
@@ -157,9 +167,9 @@ def _initial_yaws(points: np.ndarray, size: float) -> List[float]:
     return [wrap_quarter(yaw), wrap_quarter(yaw + math.pi / 4.0)]
 
 
-def fit_cube(points: np.ndarray, origin: np.ndarray, params: CubeParams) -> FitResult:
-    """(x, y, yaw) of the known cube resting on the floor that best explains the points
-    seen from ``origin`` (map frame, m); the better of two yaw starts is returned."""
+def fit_cube(points: np.ndarray, origin: np.ndarray, params: CubeParams) -> List[FitResult]:
+    """(x, y, yaw) of the known cube resting on the floor that explains the points seen
+    from ``origin`` (map frame, m): one fit per yaw start, best range cost first."""
     pts = np.asarray(points, dtype=float)
     origin = np.asarray(origin, dtype=float)
     d = pts - origin
@@ -175,23 +185,49 @@ def fit_cube(points: np.ndarray, origin: np.ndarray, params: CubeParams) -> FitR
     def model(theta):
         return box_range_residuals(theta, origin, rays, ranges, pts, z_c, half)
 
-    best: Optional[FitResult] = None
-    for yaw0 in _initial_yaws(pts, params.size_m):
-        fit = robust_fit(model, np.array([start_xy[0], start_xy[1], yaw0]), params.fit)
-        if best is None or fit.cost < best.cost:
-            best = fit
-    return best
+    fits = [robust_fit(model, np.array([start_xy[0], start_xy[1], yaw0]), params.fit)
+            for yaw0 in _initial_yaws(pts, params.size_m)]
+    return sorted(fits, key=lambda f: f.cost)
+
+
+def cube_corners(theta: np.ndarray, params: CubeParams) -> np.ndarray:
+    """The 8 corners (8, 3) in map of the cube at (x, y, yaw) resting on the floor."""
+    x, y, yaw = (float(v) for v in theta[:3])
+    half = params.size_m / 2.0
+    c, s = math.cos(yaw), math.sin(yaw)
+    R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    return (half * UNIT_CORNERS) @ R.T + np.array([x, y, params.floor_z_m + half])
+
+
+def silhouette_iou(theta: np.ndarray, blob_mask: np.ndarray, T_map_camera: np.ndarray,
+                   intrinsics: CameraIntrinsics, params: CubeParams) -> float:
+    """Intersection over union of ``blob_mask`` (H, W bool) and the cube at ``theta``
+    drawn into the image (the convex hull of its projected corners); 0 when a corner is
+    behind the camera."""
+    corners = transform_points(invert_transform(T_map_camera), cube_corners(theta, params))
+    if corners[:, 2].min() < MIN_CORNER_DEPTH_M:
+        return 0.0
+    px = np.round(project_points(corners, intrinsics)).astype(np.int32)
+    drawn = np.zeros(blob_mask.shape, np.uint8)
+    cv2.fillConvexPoly(drawn, cv2.convexHull(px), 1)
+    drawn = drawn.astype(bool)
+    union = np.count_nonzero(drawn | blob_mask)
+    return np.count_nonzero(drawn & blob_mask) / union if union else 0.0
 
 
 def estimate_cube(color: str, points: np.ndarray, pixel_count: int, origin: np.ndarray,
                   params: CubeParams, rng: np.random.Generator, cut_by_edge: bool = False,
-                  cut_at_bottom: bool = False):
+                  cut_at_bottom: bool = False,
+                  silhouette: Optional[Callable[[np.ndarray], float]] = None):
     """:class:`CubeDetection` from one colour's map-frame points (N, 3), or a
     :class:`CubeRejection` naming the failed gate. ``cut_by_edge``: the blob touches the
     image's left or right edge, so how far the cube extends sideways is unknown (a fit
     of the known size may then slide along the face: up to 30 cm measured).
     ``cut_at_bottom``: it touches the bottom edge, so its lower part is out of the image
-    rather than hidden, and the lowest-point gate does not apply."""
+    rather than hidden, and the lowest-point gate does not apply. ``silhouette(theta)``:
+    how well the cube at ``theta`` covers the blob in the image (:func:`silhouette_iou`);
+    given, it picks between the yaw starts (whose range costs differ little when the
+    depth is noisy) and gates the result."""
     n = points.shape[0]
     if pixel_count < params.min_pixels:
         return CubeRejection(color, "too few pixels", pixel_count)
@@ -212,7 +248,15 @@ def estimate_cube(color: str, points: np.ndarray, pixel_count: int, origin: np.n
         fit_pts = points[rng.choice(n, size=params.max_points, replace=False)]
     else:
         fit_pts = points
-    fit = fit_cube(fit_pts, origin, params)
+    fits = fit_cube(fit_pts, origin, params)
+    fit, iou = fits[0], float("nan")
+    if silhouette is not None:
+        ious = [silhouette(f.theta) for f in fits]
+        best = int(np.argmax(ious))
+        if ious[best] < params.min_silhouette_iou:
+            return CubeRejection(color, f"fitted cube overlaps its blob only {ious[best]:.2f} "
+                                 "(partly hidden?)", pixel_count)
+        fit, iou = fits[best], ious[best]
     centroid = points.mean(axis=0)
     x, y, yaw = fit.theta
     if (not np.all(np.isfinite(fit.theta))
@@ -226,7 +270,7 @@ def estimate_cube(color: str, points: np.ndarray, pixel_count: int, origin: np.n
                          yaw=wrap_quarter(yaw), raw_centroid=centroid, covariance=cov,
                          yaw_std=float(math.sqrt(max(fit.covariance[2, 2], 0.0))),
                          n_points=int(n), pixel_count=int(pixel_count),
-                         residual_sigma_m=float(fit.sigma))
+                         residual_sigma_m=float(fit.sigma), silhouette_iou=float(iou))
 
 
 def touches_side_edge(blob: Blob, width: int, margin_px: int) -> bool:

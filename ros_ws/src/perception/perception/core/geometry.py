@@ -102,6 +102,14 @@ def transform_points(T: np.ndarray, points: np.ndarray) -> np.ndarray:
     return pts @ T[:3, :3].T + T[:3, 3]
 
 
+def project_points(points_cam: np.ndarray, intrinsics: CameraIntrinsics) -> np.ndarray:
+    """Optical-frame points (N, 3) -> pixel coordinates (N, 2) as (col, row); points must
+    lie in front of the camera (z > 0)."""
+    p = np.asarray(points_cam, dtype=float)
+    return np.stack([intrinsics.fx * p[:, 0] / p[:, 2] + intrinsics.cx,
+                     intrinsics.fy * p[:, 1] / p[:, 2] + intrinsics.cy], axis=1)
+
+
 def valid_depth(depth: np.ndarray, min_depth: float, max_depth: float) -> np.ndarray:
     """Boolean image: depth finite and within [min_depth, max_depth] (m)."""
     with np.errstate(invalid="ignore"):

@@ -26,7 +26,7 @@ import cv2
 import numpy as np
 
 from .cubes import (CubeDetection, CubeParams, CubeRejection, estimate_cube, merge_color_blobs,
-                    touches_bottom_edge, touches_side_edge)
+                    silhouette_iou, touches_bottom_edge, touches_side_edge)
 from .errors import InvalidInputError
 from .geometry import (CameraIntrinsics, backproject_pixels, transform_points, valid_depth,
                        validate_transform)
@@ -172,9 +172,12 @@ def process_frame(rgb: np.ndarray, depth: np.ndarray, intrinsics: CameraIntrinsi
         per_blob = [_points_of([b], usable, depth, intrinsics, T)[0] for b in cblobs]
         pts, count, used = merge_color_blobs(cblobs, per_blob, params.cube)
         margin = params.cube.edge_margin_px
+        mask = np.logical_or.reduce([b.mask for b in used]) if used else None
         det = estimate_cube(color, pts, count, origin, params.cube, rng,
                             cut_by_edge=any(touches_side_edge(b, intrinsics.width, margin) for b in used),
-                            cut_at_bottom=any(touches_bottom_edge(b, intrinsics.height, margin) for b in used))
+                            cut_at_bottom=any(touches_bottom_edge(b, intrinsics.height, margin) for b in used),
+                            silhouette=None if mask is None else
+                            (lambda theta, m=mask: silhouette_iou(theta, m, T, intrinsics, params.cube)))
         if isinstance(det, CubeDetection):
             result.cubes.append(det)
         else:
