@@ -20,11 +20,13 @@ import rclpy
 from rclpy.clock import Clock as RosClock, ClockType
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sim_bridge.lockstep_participant import LockstepParticipant, SettledMatch, ns_of
+from sim_bridge.node_support import IDLE_SPIN_S
 from sim_bridge.params import declare_parameters
 
 from .core.bagfile import BagWriter, QosProfile
@@ -187,7 +189,14 @@ def main(args: Optional[List[str]] = None) -> None:
     node = None
     try:
         node = Recorder()
-        rclpy.spin(node)
+        # rclpy's EventsExecutor: no wait set rebuilt for every message (the single-threaded
+        # executor's per-message overhead was most of the recorder's CPU); its spin() busy-
+        # loops, hence spin_once. The lockstep acks are sent from the /clock callback, so no
+        # guard condition needs the single-threaded executor's ordering.
+        executor = EventsExecutor()
+        executor.add_node(node)
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=IDLE_SPIN_S)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

@@ -73,7 +73,9 @@ class LockstepParticipant:
         self._ack_pub = node.create_publisher(Header, "/lockstep/ack", ACK_QOS,
                                               event_callbacks=PublisherEventCallbacks(
                                                   use_default_callbacks=False))
-        self._guard = node.create_guard_condition(self._finish)
+        # an acking-ahead node defers nothing: no guard condition (rclpy's EventsExecutor,
+        # which the recorder spins, does not serve guard conditions)
+        self._guard = None if ack_ahead_ns else node.create_guard_condition(self._finish)
         node.create_subscription(Clock, "/clock", self._on_clock, CLOCK_QOS,
                                  event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
         self.last_stamp_ns = -1
