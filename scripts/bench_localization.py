@@ -394,6 +394,8 @@ def main() -> int:
     ap.add_argument("--cpu-seconds", type=float, default=20.0, help="wall s of the realtime CPU run")
     ap.add_argument("--plot", action="store_true", help=f"write {PLOT_PATH.relative_to(ROOT)}")
     opts = ap.parse_args()
+    if opts.worlds < 1 or opts.recovery_worlds < 0:
+        ap.error("--worlds must be >= 1 (the accuracy figures pool them) and --recovery-worlds >= 0")
     params = node_parameters()
     results, recoveries = [], []
     runs = [(opts.first_seed + k, 0.0) for k in range(opts.worlds)]

@@ -30,6 +30,7 @@ particle_filter:
     motion_trans_floor: 0.002
     motion_lateral_floor: 0.002
     motion_rot_floor: 0.002
+    motion_slip_per_m: 1.0
     sigma_hit: 0.025
     z_hit: 0.8
     z_short: 0.1

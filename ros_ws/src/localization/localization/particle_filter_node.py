@@ -62,6 +62,8 @@ DESCRIPTIONS = {
     "motion_trans_floor": "Std dev of travel per second, also at rest (m/s).",
     "motion_lateral_floor": "Std dev of sideways slip per second, also at rest (m/s).",
     "motion_rot_floor": "Std dev of heading change per second, also at rest (rad/s).",
+    "motion_slip_per_m": "Std dev of travel and of sideways motion per metre of wheel slip (m/m); "
+                         "slip: |wheel - gyro yaw rate| x wheel_track / 2, integrated.",
     "sigma_hit": "Std dev of a beam's range around the expected range (m).",
     "z_hit": "Mixture weight: beam hits the mapped surface.",
     "z_short": "Mixture weight: beam stopped short by something unmapped (moved cube, target).",
@@ -87,7 +89,7 @@ LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 MOTION_FIELDS = ("trans_per_m", "trans_per_rad", "lateral_per_m", "lateral_per_rad", "rot_per_rad",
-                 "rot_per_m", "trans_floor", "lateral_floor", "rot_floor")
+                 "rot_per_m", "trans_floor", "lateral_floor", "rot_floor", "slip_per_m")
 
 
 def config_from_parameters(p: dict) -> LocalizerConfig:
@@ -101,7 +103,8 @@ def config_from_parameters(p: dict) -> LocalizerConfig:
                            min_update_ess_ratio=p["min_update_ess_ratio"], motion=motion, beams=beams,
                            use_gyro=p["use_gyro"], gyro_timeout_s=p["gyro_timeout_s"],
                            sensor_offset=tuple(p["lidar_offset"]), max_input_gap_s=p["max_input_gap_s"],
-                           icr_offset=p["icr_offset"], late_tolerance_s=p["late_tolerance_s"])
+                           icr_offset=p["icr_offset"], late_tolerance_s=p["late_tolerance_s"],
+                           wheel_track=p["wheel_track"])
 
 
 class ParticleFilterNode(Node):

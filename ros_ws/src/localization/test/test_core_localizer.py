@@ -14,7 +14,7 @@ BEAMS = np.arange(36) * (2 * math.pi / 36)
 ROOM = WorldMap(-5.0, 5.0, -5.0, 5.0)
 QUIET = MotionNoise(**{f: 0.0 for f in ("trans_per_m", "trans_per_rad", "lateral_per_m",
                                         "lateral_per_rad", "rot_per_rad", "rot_per_m",
-                                        "trans_floor", "lateral_floor", "rot_floor")})
+                                        "trans_floor", "lateral_floor", "rot_floor", "slip_per_m")})
 
 
 def dead_reckoning(**kw) -> LocalizerConfig:
@@ -59,6 +59,22 @@ def test_yaw_rate_comes_from_the_gyro_or_from_the_wheels():
     feed(wheels, inputs)
     assert gyro.process_until(None)[-1].estimate.mean[2] == pytest.approx(0.4, abs=1e-9)
     assert wheels.process_until(None)[-1].estimate.mean[2] == pytest.approx(0.5, abs=1e-9)
+
+
+@pytest.mark.parametrize("gyro,use_gyro,expected_m", [
+    (0.4, True, math.sqrt(20) * 0.1 * 0.225 * 0.05),  # 20 scan steps of |0.5 - 0.4| x 0.225 m x 0.05 s
+    (0.5, True, 0.0),  # gyro and wheels agree: no slip
+    (0.4, False, 0.0),  # no gyro in use: nothing to compare the wheels with
+])
+def test_wheel_slip_from_the_gyro_spreads_the_particles(gyro, use_gyro, expected_m):
+    noise = MotionNoise(**{**vars(QUIET), "slip_per_m": 1.0})
+    cfg = LocalizerConfig(n_particles=4000, initial_std=(0.0, 0.0, 0.0), motion=noise, use_scans=False,
+                          use_gyro=use_gyro, wheel_track=0.45)
+    loc = Localizer(cfg)
+    feed(loc, drive_inputs(v=0.0, w=0.5, seconds=1.0, gyro=gyro))
+    loc.process_until(None)
+    spread = loc.pf.particles[:, :2].std(axis=0)
+    np.testing.assert_allclose(spread, expected_m, rtol=0.06, atol=1e-12)
 
 
 def test_skid_steer_offset_slides_the_base_sideways_when_turning():

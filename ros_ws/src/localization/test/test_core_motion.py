@@ -121,6 +121,15 @@ def test_motion_noise_floors_scale_with_dt():
                                 noise.rot_floor * 0.1])
 
 
+def test_wheel_slip_widens_travel_and_sideways_noise_only():
+    noise = MotionNoise(slip_per_m=2.0)
+    delta, dt = np.array([0.05, 0.0, 0.02]), 0.05
+    np.testing.assert_allclose(noise.std(delta, dt, slip=0.01) - noise.std(delta, dt), [0.02, 0.02, 0.0])
+    np.testing.assert_array_equal(noise.std(delta, dt, slip=-1.0), noise.std(delta, dt))
+    a = sample_motion(np.zeros((20000, 3)), delta, noise, np.random.default_rng(3), dt, slip=0.01)
+    np.testing.assert_allclose(a.std(axis=0), noise.std(delta, dt, slip=0.01), rtol=0.05)
+
+
 def test_motion_noise_rejects_negative():
     with pytest.raises(ValueError, match="trans_per_m"):
         MotionNoise(trans_per_m=-0.1)

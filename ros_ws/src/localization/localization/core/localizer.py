@@ -8,8 +8,11 @@ replay give the same answer whatever order the messages arrived in.
 
 Odometry is integrated between inputs with a zero-order hold: v from the wheels, the yaw
 rate from the gyro when ``use_gyro`` (and a gyro reading is fresh), else from the wheels.
-At each scan the odometry motion since the previous scan is applied to the particles
-(with noise), then the scan weighs them.
+With the gyro, the wheel slip is integrated too: |omega_wheels - omega_gyro| x half the
+track (``wheel_track``), the least sliding of the wheels over the ground that explains
+the difference. At each scan the odometry motion since the previous scan is applied to
+the particles (with noise, more with slip: ``MotionNoise.slip_per_m``), then the scan
+weighs them.
 """
 from __future__ import annotations
 
@@ -51,6 +54,7 @@ class LocalizerConfig:
     # Skid steer: the base turns about a point this far ahead of base_link (m), so it
     # slides sideways at -icr_offset * omega while turning (measured, see the README).
     icr_offset: float = 0.0
+    wheel_track: float = 0.45  # m between left and right wheels: slip from the yaw rates
 
 
 @dataclass
@@ -79,6 +83,7 @@ class Localizer:
         self.pf.init_gaussian(np.asarray(mean, dtype=float), np.asarray(cov, dtype=float))
         self._odom = np.zeros(3)  # odometry pose, its own frame
         self._odom_at_scan = np.zeros(3)
+        self._slip = 0.0  # m of wheel slip since the last scan
         self._t_ns: Optional[int] = stamp_ns  # time the odometry is integrated up to
         self._t_scan: Optional[int] = stamp_ns
         self._v = 0.0
@@ -138,9 +143,9 @@ class Localizer:
                 out.append(self._on_scan(stamp, *data))
         return out
 
-    def _yaw_rate(self, now_ns: int) -> float:
+    def _gyro_in_use(self, now_ns: int) -> bool:
         fresh = self._w_gyro is not None and now_ns - self._t_gyro <= self.cfg.gyro_timeout_s * NS
-        return self._w_gyro if (self.cfg.use_gyro and fresh) else self._w_wheels
+        return self.cfg.use_gyro and fresh
 
     def _integrate_to(self, stamp_ns: int) -> None:
         if self._t_ns is None:
@@ -150,8 +155,11 @@ class Localizer:
         if dt > self.cfg.max_input_gap_s:
             self.warnings.append(("gap", f"no input for {dt:.2f} s: motion over the gap not integrated"))
         elif dt > 0.0:
-            w = self._yaw_rate(self._t_ns)
+            gyro = self._gyro_in_use(self._t_ns)
+            w = self._w_gyro if gyro else self._w_wheels
             self._odom = arc_step(self._odom, self._v, w, dt, -self.cfg.icr_offset * w)
+            if gyro:  # the wheels' disagreement with the gyro is slip
+                self._slip += abs(self._w_wheels - w) * 0.5 * self.cfg.wheel_track * dt
         self._t_ns = stamp_ns
 
     def _on_scan(self, stamp_ns: int, ranges: np.ndarray, angles: np.ndarray) -> PoseOutput:
@@ -159,7 +167,8 @@ class Localizer:
         delta = relative_motion(self._odom_at_scan, self._odom)
         self._odom_at_scan = self._odom.copy()
         self._t_scan = stamp_ns
-        self.pf.predict(delta, self.cfg.motion, dt)
+        self.pf.predict(delta, self.cfg.motion, dt, self._slip)
+        self._slip = 0.0
         updated = resampled = False
         problem = check_scan(ranges, angles)
         if problem:

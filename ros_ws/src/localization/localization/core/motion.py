@@ -99,6 +99,12 @@ class MotionNoise:
     floors 0.005 m/s and 0.01 rad/s. ``lateral_per_rad`` is the skid-steer base's
     sideways slide when it turns (0.1 - 0.25 m over a turn in place). The noises of
     consecutive calls are independent, so call predict at a steady rate (once per scan).
+
+    ``slip_per_m`` adds to sigma_dx and sigma_dy in proportion to the step's wheel slip
+    ``slip`` (m): how far the wheels' surface must have slid over the ground to explain
+    the gyro turning at another rate than the wheels say (|omega_wheels - omega_gyro| x
+    half the track, integrated). Pushing a cube while turning, the wheels slip 80 % with
+    no hint in the wheel rates themselves (measured in the benchmark).
     """
     trans_per_m: float = 0.05  # m of forward error per m driven
     trans_per_rad: float = 0.02  # m of forward error per rad turned
@@ -109,28 +115,32 @@ class MotionNoise:
     trans_floor: float = 0.005  # m/s, forward noise when standing still
     lateral_floor: float = 0.005  # m/s
     rot_floor: float = 0.01  # rad/s
+    slip_per_m: float = 0.0  # m of forward and of sideways error per m of wheel slip
 
     def __post_init__(self) -> None:
         for name, value in vars(self).items():
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"MotionNoise.{name} must be finite and >= 0, got {value!r}")
 
-    def std(self, delta: np.ndarray, dt: float) -> np.ndarray:
-        """(3,) std devs (m, m, rad) of the motion ``delta`` (3,) over ``dt`` s."""
+    def std(self, delta: np.ndarray, dt: float, slip: float = 0.0) -> np.ndarray:
+        """(3,) std devs (m, m, rad) of the motion ``delta`` (3,) over ``dt`` s with
+        ``slip`` m of wheel slip."""
         adx, adyaw = abs(float(delta[0])), abs(float(delta[2]))
         dt = max(float(dt), 0.0)
+        slipped = self.slip_per_m * max(float(slip), 0.0)
         return np.array([
-            self.trans_per_m * adx + self.trans_per_rad * adyaw + self.trans_floor * dt,
-            self.lateral_per_m * adx + self.lateral_per_rad * adyaw + self.lateral_floor * dt,
+            self.trans_per_m * adx + self.trans_per_rad * adyaw + self.trans_floor * dt + slipped,
+            self.lateral_per_m * adx + self.lateral_per_rad * adyaw + self.lateral_floor * dt + slipped,
             self.rot_per_rad * adyaw + self.rot_per_m * adx + self.rot_floor * dt,
         ])
 
 
 def sample_motion(poses: np.ndarray, delta: np.ndarray, noise: MotionNoise,
-                  rng: np.random.Generator, dt: float) -> np.ndarray:
-    """Poses (N, 3) after the robot-frame motion ``delta`` (3,) over ``dt`` s, each with
-    its own Gaussian draw of the motion (std from ``noise.std``), from ``rng``."""
+                  rng: np.random.Generator, dt: float, slip: float = 0.0) -> np.ndarray:
+    """Poses (N, 3) after the robot-frame motion ``delta`` (3,) over ``dt`` s (with
+    ``slip`` m of wheel slip), each with its own Gaussian draw of the motion (std from
+    ``noise.std``), from ``rng``."""
     p = np.asarray(poses, dtype=float).reshape(-1, 3)
     d = np.asarray(delta, dtype=float).reshape(3)
-    noisy = d + rng.standard_normal((p.shape[0], 3)) * noise.std(d, dt)
+    noisy = d + rng.standard_normal((p.shape[0], 3)) * noise.std(d, dt, slip)
     return compose(p, noisy)

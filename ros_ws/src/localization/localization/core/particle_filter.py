@@ -139,11 +139,12 @@ class ParticleFilter:
         self._weights = np.full(self._n, 1.0 / self._n)
 
     # ------------------------------------------------------------------ steps
-    def predict(self, delta: Sequence[float], noise: MotionNoise, dt: float) -> None:
+    def predict(self, delta: Sequence[float], noise: MotionNoise, dt: float, slip: float = 0.0) -> None:
         """Move every particle by the robot-frame odometry motion ``delta`` (3,)
-        [dx m, dy m, dyaw rad] over ``dt`` s, each with its own noise draw."""
+        [dx m, dy m, dyaw rad] over ``dt`` s (``slip`` m of wheel slip), each with its
+        own noise draw."""
         self._particles = sample_motion(self._particles, np.asarray(delta, dtype=float),
-                                        noise, self._rng, dt)
+                                        noise, self._rng, dt, slip)
 
     def update(self, measured: np.ndarray, beam_angles: np.ndarray, world: WorldMap,
                model: BeamModel, sensor_offset: Sequence[float] = (0.0, 0.0)) -> bool:
