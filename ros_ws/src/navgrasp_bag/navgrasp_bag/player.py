@@ -77,7 +77,7 @@ class Player(Node):
         self.clock_pub = self.create_publisher(
             Clock, "/clock", QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
         self.lockstep = LockstepLeader(self, opts.lockstep_participants, self.clock_pub,
-                                       LOCKSTEP_TIMEOUT_S)
+                                       LOCKSTEP_TIMEOUT_S, opts.settle)
         self.published = 0
         self.last_ns: Optional[int] = None  # log_time of the last instant played
 
@@ -132,6 +132,9 @@ def parse_args(argv: Optional[List[str]]) -> tuple:
     parser.add_argument("--remap", "-m", nargs="+", default=[], help="FROM:=TO topic remaps")
     parser.add_argument("--lockstep-participants", nargs="+", default=[],
                         help="wait for these nodes' acks after each instant (as fast as they allow)")
+    parser.add_argument("--settle", type=float, default=1.0, metavar="S",
+                        help="with lockstep participants: before the first instant, wait until "
+                             "the graph has not changed for S s (default 1)")
     parser.add_argument("--exit-flush-timeout", type=float, default=2.0, metavar="S",
                         help="before exiting, wait up to S s until every sample is acknowledged")
     parser.add_argument("--no-clock", dest="clock", action="store_false",
@@ -139,8 +142,8 @@ def parse_args(argv: Optional[List[str]]) -> tuple:
     opts, ros_args = parser.parse_known_args(argv)
     if opts.rate <= 0:
         parser.error("--rate must be positive")
-    if opts.exit_flush_timeout < 0:
-        parser.error("--exit-flush-timeout must not be negative")
+    if opts.exit_flush_timeout < 0 or opts.settle < 0:
+        parser.error("--exit-flush-timeout and --settle must not be negative")
     return opts, ros_args
 
 

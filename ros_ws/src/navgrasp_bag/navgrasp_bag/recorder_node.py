@@ -26,7 +26,6 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sim_bridge.lockstep_participant import LockstepParticipant, SettledMatch, ns_of
-from sim_bridge.node_support import IDLE_SPIN_S
 from sim_bridge.params import declare_parameters
 
 from .core.bagfile import BagWriter, QosProfile
@@ -44,6 +43,7 @@ DESCRIPTIONS = {
 }
 JOIN_PERIOD_S = 0.05  # wall s between checks that the sim's topics are matched
 JOIN_SETTLE_S = 0.5  # wall s the set of matched topics must stay the same before joining
+STOP_CHECK_S = 0.1  # wall s an idle spin waits: how late SIGINT/SIGTERM may be noticed
 # No default QoS-event handlers: each adds waitables that every executor wait walks
 # (measured: most of the recorder's CPU); the QoS is matched to the publishers anyway.
 QUIET = SubscriptionEventCallbacks(use_default_callbacks=False)
@@ -177,8 +177,13 @@ class Recorder(Node):
                                f"{sum(counts.values())} messages on {len(counts)} topics")
 
 
+_STOP = []  # set by SIGINT/SIGTERM; the main loop finishes the bag
+
+
 def _interrupt(signum, frame) -> None:
-    raise KeyboardInterrupt
+    # a flag, not an exception: raised inside a callback, rclpy's EventsExecutor would
+    # report the KeyboardInterrupt as a failed callback
+    _STOP.append(signum)
 
 
 def main(args: Optional[List[str]] = None) -> None:
@@ -195,8 +200,8 @@ def main(args: Optional[List[str]] = None) -> None:
         # guard condition needs the single-threaded executor's ordering.
         executor = EventsExecutor()
         executor.add_node(node)
-        while rclpy.ok():
-            executor.spin_once(timeout_sec=IDLE_SPIN_S)
+        while rclpy.ok() and not _STOP:
+            executor.spin_once(timeout_sec=STOP_CHECK_S)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

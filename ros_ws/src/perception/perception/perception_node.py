@@ -217,9 +217,12 @@ class PerceptionNode(Node):
         return bool(self.p["lockstep"]) and self.lockstep is None
 
     def try_join_lockstep(self) -> None:
-        """Join once the images and camera_info are matched (and stay so). The pose comes
-        from another participant: a frame waits for it, so it need not be matched yet."""
-        counts = tuple(s.get_publisher_count() for s in self._inputs[:3])
+        """Join once the images, camera_info and /localization/pose are matched (and stay
+        so): the bridge steps as soon as every participant acks, and a pose published
+        before its publisher was matched is lost for good (measured: on a loaded machine
+        the mission's first 17 of 40 frames were dropped, waiting for poses that never
+        came, when perception joined before the particle filter's publisher matched)."""
+        counts = tuple(s.get_publisher_count() for s in self._inputs)
         if min(counts) == 0 or not self._join_settle.settled(counts):
             return
         self.lockstep = LockstepParticipant(self, lambda _ns: self._process(), name=NODE_NAME)

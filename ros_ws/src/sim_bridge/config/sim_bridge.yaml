@@ -6,6 +6,7 @@ sim_bridge:
     mode: lockstep
     lockstep_participants: []
     lockstep_timeout_s: 10.0
+    lockstep_settle_s: 1.0
     duration_s: 0.0
     exit_flush_timeout_s: 2.0
     realtime_factor: 1.0

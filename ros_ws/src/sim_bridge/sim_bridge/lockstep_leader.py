@@ -31,11 +31,12 @@ class LockstepLeader:
     with an ack is handled before the ack completes the instant."""
 
     def __init__(self, node: Node, participants: Iterable[str], clock_publisher,
-                 timeout_s: float) -> None:
+                 timeout_s: float, settle_s: float = 0.0) -> None:
         self._node = node
         self.barrier = AckBarrier.of(participants)
         self._clock_pub = clock_publisher
         self.timeout_s = timeout_s
+        self.settle_s = settle_s
         node.create_subscription(Header, "/lockstep/ack", self._on_ack, ACK_QOS)
 
     @property
@@ -46,18 +47,44 @@ class LockstepLeader:
         self.barrier.ack(msg.frame_id, ns_of(msg.stamp))
 
     def wait_for_discovery(self, executor: Executor) -> None:
-        """Before the first instant: every participant publishes acks and hears /clock."""
+        """Before the first instant: every participant publishes acks and hears /clock,
+        and then the graph's topics and endpoint counts stay the same for ``settle_s``
+        wall seconds. A participant joins once its own inputs are matched, but nothing
+        makes its outputs matched by their consumers: what it publishes before that is
+        lost (measured on a loaded machine: the mission's observer and recorder missed
+        perception's first 9-12 of 40 outputs)."""
         names = set(self.barrier.participants)
+        if not names:
+            return
         deadline = time.monotonic() + self.timeout_s
-        while names:
+        while True:
             ackers = {i.node_name for i in self._node.get_publishers_info_by_topic("/lockstep/ack")}
             if names <= ackers and self._clock_pub.get_subscription_count() >= len(names):
-                self._node.get_logger().info(f"lockstep participants present: {sorted(names)}")
-                return
+                break
             if time.monotonic() > deadline:
                 raise LockstepTimeout(f"lockstep: participants {sorted(names - ackers)} not "
                                       f"discovered within {self.timeout_s} s")
             executor.spin_once(timeout_sec=0.05)
+        self._settle(executor, deadline)
+        self._node.get_logger().info(f"lockstep participants present: {sorted(names)}")
+
+    def _graph(self) -> tuple:
+        node = self._node
+        return tuple(sorted((name, tuple(types), node.count_publishers(name), node.count_subscribers(name))
+                            for name, types in node.get_topic_names_and_types()))
+
+    def _settle(self, executor: Executor, deadline: float) -> None:
+        """Spin until the graph has not changed for ``settle_s`` (at most until ``deadline``)."""
+        graph, since = self._graph(), time.monotonic()
+        while time.monotonic() - since < self.settle_s:
+            if time.monotonic() > deadline:
+                self._node.get_logger().warning(f"lockstep: the graph still changes after "
+                                                f"{self.timeout_s} s; starting anyway")
+                return
+            executor.spin_once(timeout_sec=0.05)
+            now = self._graph()
+            if now != graph:
+                graph, since = now, time.monotonic()
 
     def publish_instant(self, stamp_ns: int) -> None:
         """Publish /clock for an instant (after its data) and open the barrier for it."""

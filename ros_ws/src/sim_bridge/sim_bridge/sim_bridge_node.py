@@ -49,6 +49,8 @@ DESCRIPTIONS = {
     "mode": "'lockstep' (wait for every participant each control instant) or 'realtime'.",
     "lockstep_participants": "Node names that must ack each instant on /lockstep/ack.",
     "lockstep_timeout_s": "Wall seconds to wait for a participant's ack before failing loudly.",
+    "lockstep_settle_s": "Before the first instant, wall seconds the graph's topics and endpoint "
+                         "counts must stay unchanged (every output matched by its consumers).",
     "duration_s": "Sim seconds to run, then exit cleanly; 0 runs until shutdown.",
     "exit_flush_timeout_s": "At the end of duration_s, wait up to this long (wall s) for every "
                             "reliable reader to acknowledge every sample, so none is lost at exit.",
@@ -181,7 +183,7 @@ class SimBridgeNode(Node):
         self.create_subscription(Float64, "/gripper_controller/command", self._on_gripper,
                                  COMMAND_QOS)
         self.lockstep = LockstepLeader(self, self.p["lockstep_participants"], self.pub_clock,
-                                       self.p["lockstep_timeout_s"])
+                                       self.p["lockstep_timeout_s"], self.p["lockstep_settle_s"])
         self.create_service(Trigger, "/sim/reset", self._on_reset)
 
     def _reset_world(self, seed: int) -> None:
