@@ -30,7 +30,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sim_bridge.lockstep_leader import LockstepLeader, LockstepTimeout
-from sim_bridge.node_support import use_leader_profile, wait_for_acks
+from sim_bridge.node_support import flush_publishers, use_leader_profile
 
 from .core.bagfile import read_messages, read_topics
 from .recorder_node import message_class
@@ -109,10 +109,7 @@ class Player(Node):
     def finish(self, executor: SingleThreadedExecutor) -> None:
         """Wait until every reader has every sample, then (lockstep) publish the closing
         instant and wait for its acks."""
-        timeout_s = self.opts.exit_flush_timeout
-        late = wait_for_acks([*self.pubs.values(), self.clock_pub], timeout_s)
-        if late:
-            self.get_logger().warning(f"at the end, samples not acknowledged within {timeout_s} s on {late}")
+        flush_publishers(self, [*self.pubs.values(), self.clock_pub], self.opts.exit_flush_timeout)
         if self.last_ns is not None and self.lockstep.participants and self.opts.clock:
             self.lockstep.publish_instant(self.last_ns + 1)
             self.lockstep.wait(executor)

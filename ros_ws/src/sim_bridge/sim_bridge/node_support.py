@@ -53,15 +53,18 @@ def warn_incompatible_qos(node: Node) -> SubscriptionEventCallbacks:
     return SubscriptionEventCallbacks(incompatible_qos=on_incompatible, use_default_callbacks=False)
 
 
-def wait_for_acks(publishers: Iterable, timeout_s: float) -> List[str]:
+def flush_publishers(node: Node, publishers: Iterable, timeout_s: float) -> None:
     """Wait until every matched reliable reader has acknowledged every sample of these
-    publishers (at most ``timeout_s`` wall seconds in all); the topics still waiting.
-    A process that exits takes its unacknowledged samples with it, and a sample lost on
-    the way reaches its reader only after the writer's next heartbeat (50 ms with the
-    leaders' profile)."""
+    publishers (at most ``timeout_s`` wall seconds in all), warning with the topics still
+    waiting. A process that exits takes its unacknowledged samples with it (measured: the
+    bridge's last colour image, lost to a contended recorder; a replay's last camera
+    frame), and a sample lost on the way reaches its reader only after the writer's next
+    heartbeat (50 ms with the leaders' profile: the flush takes tens of milliseconds)."""
     deadline = time.monotonic() + timeout_s
-    return [pub.topic_name for pub in publishers
+    late = [pub.topic_name for pub in publishers
             if not pub.wait_for_all_acked(Duration(nanoseconds=max(0, int((deadline - time.monotonic()) * 1e9))))]
+    if late:
+        node.get_logger().warning(f"samples not acknowledged within {timeout_s} s on {late}")
 
 
 def use_leader_profile() -> None:

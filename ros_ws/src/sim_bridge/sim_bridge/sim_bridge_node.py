@@ -40,7 +40,7 @@ from .core.sim import (CameraConfig, LidarConfig, NoiseConfig, SimConfig, Simula
 from .core.world_gen import (ROOM_HALF, ROOM_HEIGHT, TABLE_LEG_SIZE, TABLE_SIZE, TABLE_TOP_THICKNESS,
                               TARGET_HEIGHT, TARGET_RADIUS, Pose2D, generate_world)
 from .lockstep_leader import LockstepLeader, LockstepTimeout
-from .node_support import use_leader_profile, wait_for_acks
+from .node_support import flush_publishers, use_leader_profile
 from .lockstep_participant import time_of
 from .params import declare_parameters
 
@@ -489,15 +489,6 @@ def run(node: SimBridgeNode, executor: SingleThreadedExecutor) -> None:
                 next_wall = time.monotonic()
 
 
-def flush(node: SimBridgeNode, timeout_s: float) -> None:
-    """Before exiting, wait until every reliable reader has every sample (measured: the
-    last colour image of a run, lost to a contended recorder, when the bridge did not).
-    With the bridge's Fast DDS profile this takes tens of milliseconds."""
-    late = wait_for_acks(node.publishers, timeout_s)
-    if late:
-        node.get_logger().warning(f"at exit, samples not acknowledged within {timeout_s} s on {late}")
-
-
 def main(args: Optional[List[str]] = None) -> None:
     use_leader_profile()
     rclpy.init(args=args)
@@ -508,7 +499,7 @@ def main(args: Optional[List[str]] = None) -> None:
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         run(node, executor)
-        flush(node, node.p["exit_flush_timeout_s"])
+        flush_publishers(node, node.publishers, node.p["exit_flush_timeout_s"])
         node.get_logger().info(f"finished at t={node.now_ns / 1e9:.2f} s sim time")
     except LockstepTimeout as exc:
         if node is not None:
