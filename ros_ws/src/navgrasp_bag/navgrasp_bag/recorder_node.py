@@ -202,7 +202,7 @@ def main(args: Optional[List[str]] = None) -> None:
         executor.add_node(node)
         while rclpy.ok() and not _STOP:
             executor.spin_once(timeout_sec=STOP_CHECK_S)
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except ExternalShutdownException:
         pass
     finally:
         if node is not None:
