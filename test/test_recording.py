@@ -200,11 +200,15 @@ def test_sigint_finishes_a_valid_bag(tmp_path):
     assert frames == list(range(20))
 
 
-def test_recorder_in_lockstep_keeps_every_sim_message(tmp_path):
-    """The recorder acks ahead of the clock: the bridge must still never outrun it."""
+@pytest.mark.parametrize("exclude", ["", "^/clock$"], ids=["all", "without_clock"])
+def test_recorder_in_lockstep_keeps_every_sim_message(tmp_path, exclude):
+    """The recorder acks ahead of the clock: the bridge must still never outrun it. Its
+    acks are paced by the /clock it records or, with /clock excluded, by a subscription
+    of its own."""
     from ros_harness import bridge
     out = tmp_path / "sim"
-    rec = start("ros2_bag_record", "-a", "-o", str(out), "--lockstep", "--use-sim-time")
+    rec = start("ros2_bag_record", "-a", "-o", str(out), "--lockstep", "--use-sim-time",
+                *(["-x", exclude] if exclude else []))
     duration = 3.0
     with bridge(seed=5, duration_s=duration, lockstep_participants=["recorder"]) as proc:
         proc.wait(120)
@@ -215,7 +219,12 @@ def test_recorder_in_lockstep_keeps_every_sim_message(tmp_path):
     counts = {t.name: t.count for t in read_topics(str(out)).values()}
     want = {"/clock": 100, "/imu": 100, "/joint_states": 50, "/scan": 20, "/camera/color/image_raw": 10,
             "/camera/depth/image_raw": 10, "/ground_truth/odom": 50}
+    if exclude:
+        assert "/clock" not in counts
+        want.pop("/clock")
     assert {t: counts.get(t) for t in want} == {t: int(r * duration) for t, r in want.items()}
+    if exclude:
+        return
     clocks = [m.log_time_ns for m in read_messages(str(out), ["/clock"])]
     from sim_bridge.core.lockstep import control_instant_step
     instants = [control_instant_step(k, 240, 100) * 1_000_000_000 // 240 for k in range(1, len(clocks) + 1)]
@@ -223,3 +232,13 @@ def test_recorder_in_lockstep_keeps_every_sim_message(tmp_path):
     # logged at its own stamp or, when it is taken first, at the instant before
     assert clocks == sorted(clocks)
     assert all(prev <= t <= now for t, now, prev in zip(clocks, instants, [0] + instants))
+
+
+def test_lockstep_without_lead_is_refused(tmp_path):
+    """An acking-ahead recorder needs a positive lead: 0 is a clear error, not a hang."""
+    rec = start("recorder_node", "--ros-args", "-p", f"output:={tmp_path / 'no_lead'}",
+                "-p", "lockstep:=true", "-p", "lockstep_lead_s:=0.0")
+    rc = rec.wait(30)
+    log = open(rec.log_path).read()
+    assert rc != 0 and "lockstep_lead_s must be > 0 (got 0.0)" in log, log
+    assert not (tmp_path / "no_lead").exists()  # refused before any file is made

@@ -8,4 +8,4 @@ recorder:
     chunk_size: 1048576
     queue_depth: 1000
     lockstep: false
-    lockstep_lead_s: 0.1
+    lockstep_lead_s: 0.3

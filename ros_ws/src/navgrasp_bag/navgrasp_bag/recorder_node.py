@@ -64,6 +64,9 @@ class Recorder(Node):
         super().__init__("recorder")
         p = declare_parameters(self, "navgrasp_bag", "recorder.yaml", DESCRIPTIONS)
         self.p = p
+        if p["lockstep"] and p["lockstep_lead_s"] <= 0:
+            raise ValueError(f"lockstep_lead_s must be > 0 (got {p['lockstep_lead_s']}): the "
+                             "recorder acks ahead, it never holds an instant back")
         out = p["output"] or os.path.join("bags", time.strftime("rosbag2_%Y_%m_%d-%H_%M_%S",
                                                                  time.gmtime()))
         self.writer = BagWriter(out, chunk_size=int(p["chunk_size"]))
@@ -74,12 +77,14 @@ class Recorder(Node):
         self.last_ns = 0
         self._subs: Dict[str, object] = {}
         self._join_settle = SettledMatch(JOIN_SETTLE_S)
-        # sim time comes from /clock. When /clock is recorded, its raw recording callback
-        # reads the stamp before writing (one subscription, not two: each costs an
-        # executor wake per instant); otherwise a subscription of its own.
-        if self.sim_time and not self._records("/clock"):
+        self._lockstep: Optional[LockstepParticipant] = None
+        # /clock stamps the messages (sim time) and paces the lockstep acks. One subscription
+        # serves both: the raw recording callback when /clock is recorded, otherwise one of
+        # its own. Each more would be one more reader for the bridge to serve every instant.
+        if (self.sim_time or p["lockstep"]) and not self._records("/clock"):
             self.create_subscription(Clock, "/clock", self._on_clock,
-                                     QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+                                     QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE),
+                                     event_callbacks=QUIET)
         self._discover()
         # wall-clock timers: with use_sim_time a ROS timer would wait for the first /clock,
         # which the bridge only sends once we have joined
@@ -107,19 +112,25 @@ class Recorder(Node):
             return
         self._joining.cancel()
         self.destroy_timer(self._joining)
-        LockstepParticipant(self, name="recorder",
-                            ack_ahead_ns=int(self.p["lockstep_lead_s"] * 1e9))
+        self._lockstep = LockstepParticipant(self, name="recorder", subscribe_clock=False,
+                                             ack_ahead_ns=int(self.p["lockstep_lead_s"] * 1e9))
         self.get_logger().info(f"joined lockstep with {len(live)} topics subscribed")
 
     def _on_clock(self, msg: Clock) -> None:
-        self.clock_ns = max(self.clock_ns, ns_of(msg.clock))
+        self._take_clock(ns_of(msg.clock))
 
     def _record_clock(self, data: bytes) -> None:
         """The raw /clock: take its stamp (CDR: 4-byte encapsulation header, then int32
-        sec and uint32 nanosec in the byte order the header names), then write it."""
+        sec and uint32 nanosec in the byte order the header names) and write it."""
         sec, nanosec = struct.unpack_from("<iI" if data[1] == 1 else ">iI", data, 4)
-        self.clock_ns = max(self.clock_ns, sec * 1_000_000_000 + nanosec)
+        self._take_clock(sec * 1_000_000_000 + nanosec)
         self.writer.write("/clock", data, self._now_ns())
+
+    def _take_clock(self, ns: int) -> None:
+        """A /clock stamp: the latest sim time, and (once joined) an instant to ack ahead."""
+        self.clock_ns = max(self.clock_ns, ns)
+        if self._lockstep is not None:
+            self._lockstep.on_clock(ns)
 
     def _records(self, topic: str) -> bool:
         return ((not self.wanted or topic in self.wanted)
@@ -161,7 +172,7 @@ class Recorder(Node):
                          durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
         type_hash = str(pubs[0].topic_type_hash) if hasattr(pubs[0], "topic_type_hash") else ""
         self.writer.add_topic(topic, type_name, offered, type_hash)
-        if topic == "/clock" and self.sim_time:
+        if topic == "/clock":
             record = self._record_clock
         else:
             def record(data, t=topic):

@@ -58,17 +58,22 @@ class LockstepParticipant:
     on arrival with its stamp plus ``ack_ahead_ns`` ("done up to there"), so the leader
     steps on while the node works, yet never gets more than that much sim time ahead of
     it: the /clock that would pass the ack reaches the node after everything published
-    before it. Nodes that publish outputs keep the default 0 (ack after the instant)."""
+    before it. Nodes that publish outputs keep the default 0 (ack after the instant).
+
+    ``subscribe_clock=False``: the node already takes every /clock (the recorder records
+    it) and passes each stamp to :meth:`on_clock`; one reader less for the leader to
+    serve each instant."""
 
     def __init__(self, node: Node, on_instant: Optional[Callable[[int], None]] = None,
-                 name: Optional[str] = None, ack_ahead_ns: int = 0) -> None:
+                 name: Optional[str] = None, ack_ahead_ns: int = 0,
+                 subscribe_clock: bool = True) -> None:
         self._node = node
         self._name = name or node.get_name()
         self._on_instant = on_instant
         self._ack_ahead_ns = ack_ahead_ns
         if ack_ahead_ns and on_instant is not None:
             raise ValueError("a participant with outputs (on_instant) cannot ack ahead")
-        self._pending: list[Time] = []
+        self._pending: list[int] = []  # stamps (ns) waiting for the guard condition
         # no QoS-event handlers: each is a waitable every executor wait walks
         self._ack_pub = node.create_publisher(Header, "/lockstep/ack", ACK_QOS,
                                               event_callbacks=PublisherEventCallbacks(
@@ -76,23 +81,26 @@ class LockstepParticipant:
         # an acking-ahead node defers nothing: no guard condition (rclpy's EventsExecutor,
         # which the recorder spins, does not serve guard conditions)
         self._guard = None if ack_ahead_ns else node.create_guard_condition(self._finish)
-        node.create_subscription(Clock, "/clock", self._on_clock, CLOCK_QOS,
-                                 event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
+        if subscribe_clock:
+            node.create_subscription(Clock, "/clock", lambda msg: self.on_clock(ns_of(msg.clock)),
+                                     CLOCK_QOS, event_callbacks=SubscriptionEventCallbacks(
+                                         use_default_callbacks=False))
         self.last_stamp_ns = -1
         self._acked_until = -1
 
-    def _on_clock(self, msg: Clock) -> None:
-        ns = ns_of(msg.clock)
-        if any(ns_of(t) == ns for t in self._pending):
+    def on_clock(self, ns: int) -> None:
+        """One /clock instant: from the participant's own subscription, or, with
+        ``subscribe_clock=False``, from the node's (reliable, every sample) /clock callback."""
+        if ns in self._pending:
             return  # a re-sent instant still waiting to be handled: it will be acked then
         if ns == self.last_stamp_ns:
             # the bridge re-sent an instant it has no ack for yet: ack again, do not redo it
-            self._ack_pub.publish(Header(stamp=msg.clock, frame_id=self._name))
+            self._ack_pub.publish(Header(stamp=time_of(ns), frame_id=self._name))
             return
         if self._ack_ahead_ns:
             self._ack_ahead(ns)
             return
-        self._pending.append(msg.clock)
+        self._pending.append(ns)
         self._guard.trigger()
 
     def _ack_ahead(self, ns: int) -> None:
@@ -108,9 +116,8 @@ class LockstepParticipant:
 
     def _finish(self) -> None:
         while self._pending:
-            stamp = self._pending.pop(0)
-            ns = ns_of(stamp)
+            ns = self._pending.pop(0)
             self.last_stamp_ns = ns
             if self._on_instant is not None:
                 self._on_instant(ns)
-            self._ack_pub.publish(Header(stamp=stamp, frame_id=self._name))
+            self._ack_pub.publish(Header(stamp=time_of(ns), frame_id=self._name))

@@ -89,7 +89,7 @@ DESCRIPTIONS = {
 }
 
 # Publisher history: 0.5 s of the fastest streams (100 Hz), so a consumer that the
-# lockstep lets run up to 0.1 s behind (the recorder, see lockstep_participant) loses nothing.
+# lockstep lets run up to 0.3 s behind (the recorder, lockstep_lead_s) loses nothing.
 RELIABLE = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE,
                       history=HistoryPolicy.KEEP_LAST)
 IMAGES = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,  # 1 s at 10 Hz
