@@ -127,16 +127,16 @@ def main(argv: List[str] = None) -> int:
         a, a_cpu = timed_bridge(args.duration, args.seed)
         alone.append(a)
         alone_cpu.append(a_cpu)
-        print(f"[{2 * k + 1}/{2 * args.repeats}] bridge alone     RTF {a.sim_s / a.wall_s:.2f}", flush=True)
+        print(f"[{2 * k + 1}/{2 * args.repeats}] bridge alone     RTF {a.rtf:.2f}", flush=True)
         r = recorded_run(args.duration, args.seed)
         recorded.append(r)
         b = r["bridge"]
-        print(f"[{2 * k + 2}/{2 * args.repeats}] bridge + recorder RTF {b.sim_s / b.wall_s:.2f}, "
+        print(f"[{2 * k + 2}/{2 * args.repeats}] bridge + recorder RTF {b.rtf:.2f}, "
               f"recorder CPU {r['recorder_cpu_s']:.2f} s, bag {r['bag_bytes'] / 2**20:.1f} MiB", flush=True)
-    rtf_a = statistics.median(a.sim_s / a.wall_s for a in alone)
-    rtf_b = statistics.median(r["bridge"].sim_s / r["bridge"].wall_s for r in recorded)
+    rtf_a = statistics.median(a.rtf for a in alone)
+    rtf_b = statistics.median(r["bridge"].rtf for r in recorded)
     cost = 1.0 - rtf_b / rtf_a
-    pair_costs = sorted(1.0 - (r["bridge"].sim_s / r["bridge"].wall_s) / (a.sim_s / a.wall_s)
+    pair_costs = sorted(1.0 - r["bridge"].rtf / a.rtf
                         for a, r in zip(alone, recorded))
     cpu_a = statistics.median(alone_cpu) / args.duration
     cpu_b = statistics.median(r["bridge_cpu_s"] for r in recorded) / args.duration

@@ -171,6 +171,11 @@ class BridgeResult:
     wall_logstamp_s: Optional[float]  # same interval from the log lines' own stamps
     returncode: int
 
+    @property
+    def rtf(self) -> float:
+        """Real-time factor: sim seconds per wall second."""
+        return self.sim_s / self.wall_s
+
 
 def bridge_command(duration_s: float, seed: int, map_path: str,
                    extra: Sequence[str] = ()) -> List[str]:
@@ -324,7 +329,7 @@ def alternate(args: argparse.Namespace) -> Tuple[List[BareResult], List[BridgeRe
         bridges.append(r)
         stamp = f", log stamps {r.wall_logstamp_s:.2f} s" if r.wall_logstamp_s is not None else ""
         print(f"[{2 * i + 2}/{total}] bridge {r.sim_s:.2f} sim s in {r.wall_s:.2f} wall s "
-              f"(RTF {r.sim_s / r.wall_s:.2f}{stamp})", flush=True)
+              f"(RTF {r.rtf:.2f}{stamp})", flush=True)
     return bares, bridges
 
 

@@ -19,6 +19,7 @@ import numpy as np
 
 from .fitting import FitParams, FitResult, robust_fit
 from .geometry import CameraIntrinsics, invert_transform, project_points, transform_points
+from .mounting import planar_pose_matrix
 from .segmentation import Blob
 
 QUARTER_TURN = math.pi / 2.0  # rad
@@ -192,11 +193,9 @@ def fit_cube(points: np.ndarray, origin: np.ndarray, params: CubeParams) -> List
 
 def cube_corners(theta: np.ndarray, params: CubeParams) -> np.ndarray:
     """The 8 corners (8, 3) in map of the cube at (x, y, yaw) resting on the floor."""
-    x, y, yaw = (float(v) for v in theta[:3])
     half = params.size_m / 2.0
-    c, s = math.cos(yaw), math.sin(yaw)
-    R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-    return (half * UNIT_CORNERS) @ R.T + np.array([x, y, params.floor_z_m + half])
+    T = planar_pose_matrix(*(float(v) for v in theta[:3]))
+    return transform_points(T, half * UNIT_CORNERS + np.array([0.0, 0.0, params.floor_z_m + half]))
 
 
 def silhouette_iou(theta: np.ndarray, blob_mask: np.ndarray, T_map_camera: np.ndarray,
