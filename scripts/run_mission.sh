@@ -33,8 +33,7 @@ ros2_start LOCALIZATION localization particle_filter_node --ros-args -p use_sim_
   > "$RUN_DIR/particle_filter.log" 2>&1
 ros2_start PERCEPTION perception perception_node --ros-args -p use_sim_time:=true \
   > "$RUN_DIR/perception.log" 2>&1
-python -m sim_bridge.observe --duration "$DURATION" --summary "$RUN_DIR/summary.json" &
-OBSERVER=$!
+ros2_start OBSERVER navgrasp_eval observer --duration "$DURATION" --summary "$RUN_DIR/summary.json"
 ros2_start BRIDGE sim_bridge sim_bridge_node --ros-args -p seed:="$SEED" -p duration_s:="$DURATION" \
   -p lockstep_participants:="[observer, recorder, particle_filter, perception]" -p initial_map_path:="$RUN_DIR/initial_map.json" \
   > "$RUN_DIR/sim_bridge.log" 2>&1

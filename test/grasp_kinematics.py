@@ -14,7 +14,8 @@ import numpy as np
 import pybullet
 
 from sim_bridge.core import robot_model as rm
-from sim_bridge.core.sim import Simulation, yaw_quaternion
+from navgrasp_common.core.pose import quaternion_of_yaw
+from sim_bridge.core.sim import Simulation
 
 POSITION_TOLERANCE = 0.005  # m, TCP error accepted
 PREGRASP_HEIGHT = 0.10  # m, TCP above the grasp point: the open fingers clear the cylinder top
@@ -64,7 +65,7 @@ def solve(sim: Simulation, tcp_xyz, approach_yaw: float, seed: Optional[Dict[str
     for name, q in seed.items():
         c.resetJointState(rid, sim.joint_index[name], q)
     tcp = sim.link_index[rm.TCP_LINK]
-    orientation = yaw_quaternion(approach_yaw)
+    orientation = quaternion_of_yaw(approach_yaw)
     for _ in range(iterations):
         sol = c.calculateInverseKinematics(rid, tcp, list(tcp_xyz), orientation, lowerLimits=lower,
                                            upperLimits=upper, jointRanges=ranges, restPoses=rest,

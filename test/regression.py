@@ -1,10 +1,11 @@
-"""Regression replay against golden bags (bags/golden/<name>/).
+"""Regression replay against golden bags (bags/golden/<case>/).
 
 A golden bag holds a run's inputs and the outputs of the node(s) under test. The harness
 replays the inputs into a fresh graph, collects the outputs, and compares them with the
 golden ones message by message: integers and strings exactly, floats within a stated
 tolerance per field, angles wrapped. A mismatch names the topic, the message, the field
-and by how much.
+and by how much. Every case is one row of :data:`CASES`; ``test_regression.py`` runs
+each the same way.
 
 Regenerate a golden bag on purpose (and commit it):
 
@@ -17,10 +18,9 @@ import math
 import os
 import shutil
 import signal
-import subprocess
 import sys
 from dataclasses import dataclass, field
-from typing import Dict, Iterable, List, Optional, Sequence, Tuple
+from typing import Callable, Dict, Iterable, List, Optional, Sequence, Tuple
 
 import rclpy.serialization
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -28,17 +28,18 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 
-from drive_scripts import MIXED, cmd_vel_driver  # noqa: E402
-from ros_harness import (DRIVER, ROOT, bridge, interrupt, ros_env, ros_node, run_lockstep,  # noqa: E402
-                         spin_until)
-from sim_bridge.lockstep_participant import ns_of  # noqa: E402
-from navgrasp_bag.core.bagfile import read_messages  # noqa: E402
+from navgrasp_bag.core.bagfile import read_messages, read_topics  # noqa: E402
 from navgrasp_bag.recorder_node import message_class  # noqa: E402
+from navgrasp_common.launch import NodeProcess  # noqa: E402
+from navgrasp_common.stamps import ns_of  # noqa: E402
+from navgrasp_eval.drive_scripts import MIXED, cmd_vel_driver  # noqa: E402
+from navgrasp_eval.harness import DRIVER, bridge, ros_node, run_lockstep, spin_until  # noqa: E402
+
+ROOT = os.path.dirname(HERE)
 
 GOLDEN_DIR = os.path.join(ROOT, "bags", "golden")
-RECORDER = os.path.join(ROOT, "ros_ws", "install", "navgrasp_bag", "lib", "navgrasp_bag",
-                        "recorder_node")
 QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+STOP_TIMEOUT_S = 20.0
 
 
 # ---------------------------------------------------------------------- comparing
@@ -120,35 +121,106 @@ def load(bag: str, topics: Iterable[str]) -> Dict[str, list]:
     return out
 
 
-# ---------------------------------------------------------------------- the sim bridge case
-SIM_BRIDGE_DRIVE = "sim_bridge_drive"
+def type_of(bag: str, topic: str) -> type:
+    return message_class(read_topics(bag)[topic].type)
+
+
+# ---------------------------------------------------------------------- running nodes
+def start_recorder(out_dir: str, topics: Sequence[str]) -> NodeProcess:
+    if os.path.exists(out_dir):
+        shutil.rmtree(out_dir)
+    return NodeProcess("navgrasp_bag", "recorder_node", {"output": out_dir, "lockstep": True,
+                                                         "use_sim_time": True, "topics": list(topics)})
+
+
+def start_filter(**params) -> NodeProcess:
+    return NodeProcess("localization", "particle_filter_node", {"use_sim_time": True, **params})
+
+
+def start_perception(**params) -> NodeProcess:
+    return NodeProcess("perception", "perception_node", {"use_sim_time": True, **params})
+
+
+def stop_all(*procs: NodeProcess) -> None:
+    """Stop the nodes under test (SIGINT) and the recorder (SIGTERM finishes its bag)."""
+    for proc in procs:
+        proc.stop(STOP_TIMEOUT_S, signal.SIGTERM if proc.name == "recorder_node" else signal.SIGINT)
+
+
+def play_into(golden: str, node: NodeProcess, participant: str, inputs: Sequence[str],
+              outputs: Dict[str, type], expected: int) -> Dict[str, list]:
+    """Play the golden bag's ``inputs`` into the node under test (already started as
+    ``node``, lockstep participant ``participant``) as fast as it acks, and collect its
+    ``outputs`` until the first of them has ``expected`` messages (or 2.5 s after the
+    player ends). The node is stopped afterwards."""
+    got: Dict[str, list] = {t: [] for t in outputs}
+    first = next(iter(outputs))
+    try:
+        with ros_node("regression_listener") as (listener, executor):
+            subs = [listener.create_subscription(msg_type, topic, got[topic].append, QOS)
+                    for topic, msg_type in outputs.items()]
+            # the player starts once the node acks; its outputs must already reach us
+            spin_until(executor, lambda: all(s.get_publisher_count() for s in subs), 30.0, node,
+                       f"the {participant} node's publishers")
+            play = NodeProcess("navgrasp_bag", "ros2_bag_play",
+                               args=[golden, "--topics", *inputs, "--lockstep-participants", participant])
+            while play.alive():
+                executor.spin_once(timeout_sec=0.05)
+            if play.stop() != 0:
+                raise RuntimeError(f"player exited with {play.proc.returncode}:\n{play.log()[-2000:]}")
+            deadline = 50  # x 0.05 s for the last outputs in flight
+            while len(got[first]) < expected and deadline:
+                executor.spin_once(timeout_sec=0.05)
+                deadline -= 1
+    finally:
+        node.stop(STOP_TIMEOUT_S)
+    return got
+
+
+# ---------------------------------------------------------------------- the cases
+@dataclass
+class Case:
+    """A golden bag: how it is recorded, how its inputs are replayed, what is compared.
+
+    ``golden(bag)`` gives the golden outputs a replay can reproduce; ``counts`` are the
+    message counts they must have (a bag that lost messages is no reference), and
+    ``nonempty`` topics must have at least one."""
+    name: str
+    outputs: Dict[str, Tolerance]
+    record: Callable[[str], None]
+    replay: Callable[[str], Dict[str, list]]
+    counts: Dict[str, int]
+    nonempty: Tuple[str, ...] = ()
+    golden: Optional[Callable[[str], Dict[str, list]]] = None
+
+    def golden_outputs(self, bag: str) -> Dict[str, list]:
+        return self.golden(bag) if self.golden else load(bag, self.outputs)
+
+    @property
+    def bag(self) -> str:
+        return os.path.join(GOLDEN_DIR, self.name)
+
+
+# -- the sim bridge on a scripted drive: its /cmd_vel go back into a fresh bridge by stamp
 SIM_BRIDGE_SEED = 11
 SIM_BRIDGE_DURATION = 8.0
-SIM_BRIDGE_INPUTS = ("/cmd_vel",)
-# outputs compared, with tolerances: physics is deterministic, so these are tight
-SIM_BRIDGE_OUTPUTS = {
+SIM_BRIDGE_OUTPUTS = {  # physics is deterministic, so these are tight
     "/ground_truth/odom": Tolerance({"": 1e-9}),
     "/joint_states": Tolerance({"": 1e-9}),
     "/scan": Tolerance({"": 1e-6}),
     "/imu": Tolerance({"": 1e-9}),
 }
-SIM_BRIDGE_TOPICS = SIM_BRIDGE_INPUTS + tuple(SIM_BRIDGE_OUTPUTS) + ("/clock", "/semantic_map")
 
 
-def record_sim_bridge_golden(out_dir: str) -> None:
+def record_sim_bridge(out_dir: str) -> None:
     """Scripted drive (straight, turn, arc) with the recorder in lockstep."""
-    if os.path.exists(out_dir):
-        shutil.rmtree(out_dir)
-    rec = subprocess.Popen([RECORDER, "--ros-args", "-p", f"output:={out_dir}", "-p", "lockstep:=true",
-                            "-p", "use_sim_time:=true",
-                            "-p", "topics:=[" + ",".join(SIM_BRIDGE_TOPICS) + "]"], env=ros_env())
+    rec = start_recorder(out_dir, ["/cmd_vel", *SIM_BRIDGE_OUTPUTS, "/clock", "/semantic_map"])
     try:
         with ros_node() as (node, executor), bridge(seed=SIM_BRIDGE_SEED, duration_s=SIM_BRIDGE_DURATION,
                                                    lockstep_participants=[DRIVER, "recorder"]) as proc:
             run_lockstep(node, executor, proc, cmd_vel_driver(node, MIXED))
     finally:
-        rec.send_signal(signal.SIGTERM)
-        rec.wait(30)
+        stop_all(rec)
 
 
 def replay_sim_bridge(golden: str) -> Dict[str, list]:
@@ -156,15 +228,15 @@ def replay_sim_bridge(golden: str) -> Dict[str, list]:
     and collect the bridge's outputs."""
     from geometry_msgs.msg import TwistStamped
     commands: Dict[int, List[bytes]] = {}
-    for m in read_messages(golden, list(SIM_BRIDGE_INPUTS)):
+    for m in read_messages(golden, ["/cmd_vel"]):
         msg = rclpy.serialization.deserialize_message(m.data, TwistStamped)
-        commands.setdefault(msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec, []).append(m.data)
+        commands.setdefault(ns_of(msg.header.stamp), []).append(m.data)
+    assert commands, "golden bag has no /cmd_vel"
     outputs: Dict[str, list] = {t: [] for t in SIM_BRIDGE_OUTPUTS}
     with ros_node() as (node, executor), bridge(seed=SIM_BRIDGE_SEED, duration_s=SIM_BRIDGE_DURATION,
                                                lockstep_participants=[DRIVER]) as proc:
         for topic in SIM_BRIDGE_OUTPUTS:
-            node.create_subscription(message_class(_type_of(golden, topic)), topic,
-                                     outputs[topic].append, QOS)
+            node.create_subscription(type_of(golden, topic), topic, outputs[topic].append, QOS)
         pub = node.create_publisher(TwistStamped, "/cmd_vel", QOS)
 
         def on_instant(stamp_ns: int) -> None:
@@ -176,103 +248,46 @@ def replay_sim_bridge(golden: str) -> Dict[str, list]:
     return outputs
 
 
-def _type_of(bag: str, topic: str) -> str:
-    from navgrasp_bag.core.bagfile import read_topics
-    return read_topics(bag)[topic].type
-
-
-# ---------------------------------------------------------------------- the localization case
-LOCALIZATION_DRIVE = "localization_drive"
+# -- the particle filter on a 20 s drive: sensors and map played into a fresh filter
 LOCALIZATION_SEED = 5
 LOCALIZATION_DURATION = 20.0
 LOCALIZATION_INPUTS = ("/scan", "/joint_states", "/imu", "/semantic_map")
-LOCALIZATION_OUTPUTS = {  # floats within 1 mm / 1 mrad of the golden run (the issue's bound)
-    "/localization/pose": Tolerance({"": 1e-3}),
-}
-LOCALIZATION_TOPICS = LOCALIZATION_INPUTS + tuple(LOCALIZATION_OUTPUTS) + ("/clock", "/ground_truth/odom")
-PF_EXE = os.path.join(ROOT, "ros_ws", "install", "localization", "lib", "localization",
-                      "particle_filter_node")
-PLAYER = os.path.join(ROOT, "ros_ws", "install", "navgrasp_bag", "lib", "navgrasp_bag", "ros2_bag_play")
+LOCALIZATION_OUTPUTS = {"/localization/pose": Tolerance({"": 1e-3})}  # within 1 mm / 1 mrad of live
+LOCALIZATION_DRIVE = [(1.0, 5.0, 0.0, 0.5), (5.0, 10.0, 0.25, 0.3), (10.0, 16.0, 0.3, 0.0),
+                      (16.0, 19.0, 0.0, -0.6)]  # turn in place, arc, straight, turn back
 
 
-def _start_filter() -> subprocess.Popen:
-    return subprocess.Popen([PF_EXE, "--ros-args", "-p", "use_sim_time:=true"], env=ros_env(),
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-
-
-def record_localization_golden(out_dir: str) -> None:
-    """The particle filter on a scripted drive (a turn in place, an arc, a straight run)
-    with the bridge, the filter and the recorder in lockstep."""
-    if os.path.exists(out_dir):
-        shutil.rmtree(out_dir)
-    rec = subprocess.Popen([RECORDER, "--ros-args", "-p", f"output:={out_dir}", "-p", "lockstep:=true",
-                            "-p", "use_sim_time:=true",
-                            "-p", "topics:=[" + ",".join(LOCALIZATION_TOPICS) + "]"], env=ros_env())
-    pf = _start_filter()
-    drive = [(1.0, 5.0, 0.0, 0.5), (5.0, 10.0, 0.25, 0.3), (10.0, 16.0, 0.3, 0.0), (16.0, 19.0, 0.0, -0.6)]
+def record_localization(out_dir: str) -> None:
+    rec = start_recorder(out_dir, [*LOCALIZATION_INPUTS, *LOCALIZATION_OUTPUTS, "/clock", "/ground_truth/odom"])
+    pf = start_filter()
     try:
         with ros_node() as (node, executor), bridge(
                 seed=LOCALIZATION_SEED, duration_s=LOCALIZATION_DURATION, camera_rate_hz=1.0,
                 lockstep_participants=[DRIVER, "recorder", "particle_filter"]) as proc:
-            run_lockstep(node, executor, proc, cmd_vel_driver(node, drive))
+            run_lockstep(node, executor, proc, cmd_vel_driver(node, LOCALIZATION_DRIVE))
     finally:
-        interrupt(pf, 20.0)
-        rec.send_signal(signal.SIGTERM)
-        rec.wait(30)
+        stop_all(pf, rec)
 
 
-def replayable(golden: str, outputs: Dict[str, list]) -> Dict[str, list]:
-    """The golden outputs a replay can reproduce: those stamped at or before the last
-    /clock the player sends. A sensor message is recorded on arrival, before the /clock
-    of its own instant, so the last instant's scan has the previous log time and no
-    replayed /clock ever reaches it."""
+def replayable_poses(golden: str) -> Dict[str, list]:
+    """The golden poses a replay can reproduce: those stamped at or before the last /clock
+    the player sends. A sensor message is recorded on arrival, before the /clock of its
+    own instant, so the last instant's scan has the previous log time and no replayed
+    /clock ever reaches it."""
     last = max(m.log_time_ns for m in read_messages(golden, list(LOCALIZATION_INPUTS)))
     return {t: [m for m in msgs if ns_of(m.header.stamp) <= last]
-            for t, msgs in outputs.items()}
-
-
-def play_into(golden: str, node_proc: subprocess.Popen, participant: str, inputs: Sequence[str],
-              outputs: Dict[str, type], expected: int) -> Dict[str, list]:
-    """Play the golden bag's ``inputs`` into the node under test (already started as
-    ``node_proc``, lockstep participant ``participant``) as fast as it acks, and collect
-    its ``outputs`` until the first of them has ``expected`` messages (or 2.5 s after
-    the player ends). The node is stopped afterwards."""
-    got: Dict[str, list] = {t: [] for t in outputs}
-    first = next(iter(outputs))
-    try:
-        with ros_node("regression_listener") as (node, executor):
-            subs = [node.create_subscription(msg_type, topic, got[topic].append, QOS)
-                    for topic, msg_type in outputs.items()]
-            # the player starts once the node acks; its outputs must already reach us
-            spin_until(executor, lambda: all(s.get_publisher_count() for s in subs), 30.0,
-                       what=f"the {participant} node's publishers")
-            play = subprocess.Popen([PLAYER, golden, "--topics", *inputs,
-                                     "--lockstep-participants", participant], env=ros_env(),
-                                    stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-            while play.poll() is None:
-                executor.spin_once(timeout_sec=0.05)
-            log = play.stdout.read()
-            if play.returncode != 0:
-                raise RuntimeError(f"player exited with {play.returncode}:\n{log[-2000:]}")
-            deadline = 50  # x 0.05 s for the last outputs in flight
-            while len(got[first]) < expected and deadline:
-                executor.spin_once(timeout_sec=0.05)
-                deadline -= 1
-    finally:
-        interrupt(node_proc, 20.0)
-    return got
+            for t, msgs in load(golden, LOCALIZATION_OUTPUTS).items()}
 
 
 def replay_localization(golden: str) -> Dict[str, list]:
-    """Play the golden sensor inputs into a fresh particle filter and collect its poses."""
     from geometry_msgs.msg import PoseWithCovarianceStamped
-    want = len(replayable(golden, load(golden, list(LOCALIZATION_OUTPUTS)))["/localization/pose"])
-    return play_into(golden, _start_filter(), "particle_filter", LOCALIZATION_INPUTS,
+    want = len(replayable_poses(golden)["/localization/pose"])
+    return play_into(golden, start_filter(), "particle_filter", LOCALIZATION_INPUTS,
                      {"/localization/pose": PoseWithCovarianceStamped}, want)
 
 
-# ---------------------------------------------------------------------- the perception case
-PERCEPTION_VIEW = "perception_view"
+# -- perception driving towards the table: images, camera_info, description and poses
+#    played into a fresh perception node
 PERCEPTION_SEED = 9
 PERCEPTION_DURATION = 5.0
 PERCEPTION_CAMERA_HZ = 2.5  # a few MB of images: the bag stays small
@@ -284,10 +299,6 @@ PERCEPTION_OUTPUTS = {  # the core is deterministic (seeded per frame): a replay
     "/perception/target_pose": Tolerance({"": 1e-9}),
     "/perception/detections": Tolerance({"": 1e-9}),
 }
-PERCEPTION_TOPICS = PERCEPTION_INPUTS + tuple(PERCEPTION_OUTPUTS) + (
-    "/clock", "/ground_truth/target_pose", "/ground_truth/odom")
-PERCEPTION_EXE = os.path.join(ROOT, "ros_ws", "install", "perception", "lib", "perception",
-                              "perception_node")
 
 
 def perception_spawn() -> Tuple[float, float, float]:
@@ -297,26 +308,14 @@ def perception_spawn() -> Tuple[float, float, float]:
     return (a.x - PERCEPTION_BACK_M * math.cos(a.yaw), a.y - PERCEPTION_BACK_M * math.sin(a.yaw), a.yaw)
 
 
-def _start_perception(**params) -> subprocess.Popen:
-    args = [PERCEPTION_EXE, "--ros-args", "-p", "use_sim_time:=true"]
-    for k, v in params.items():
-        args += ["-p", f"{k}:={v}"]
-    return subprocess.Popen(args, env=ros_env(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-
-
-def record_perception_golden(out_dir: str) -> None:
+def record_perception(out_dir: str) -> None:
     """The robot drives towards the table (seed PERCEPTION_SEED) with the bridge, the
     particle filter, perception and the recorder in lockstep."""
-    if os.path.exists(out_dir):
-        shutil.rmtree(out_dir)
     x, y, yaw = perception_spawn()
-    rec = subprocess.Popen([RECORDER, "--ros-args", "-p", f"output:={out_dir}", "-p", "lockstep:=true",
-                            "-p", "use_sim_time:=true",
-                            "-p", "topics:=[" + ",".join(PERCEPTION_TOPICS) + "]"], env=ros_env())
-    pf = subprocess.Popen([PF_EXE, "--ros-args", "-p", "use_sim_time:=true",
-                           "-p", f"initial_pose:=[{x!r},{y!r},{yaw!r}]"], env=ros_env(),
-                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    perception = _start_perception()
+    rec = start_recorder(out_dir, [*PERCEPTION_INPUTS, *PERCEPTION_OUTPUTS, "/clock",
+                                   "/ground_truth/target_pose", "/ground_truth/odom"])
+    pf = start_filter(initial_pose=[x, y, yaw])
+    perception = start_perception()
     try:
         with ros_node() as (node, executor), bridge(
                 seed=PERCEPTION_SEED, duration_s=PERCEPTION_DURATION, camera_rate_hz=PERCEPTION_CAMERA_HZ,
@@ -324,33 +323,35 @@ def record_perception_golden(out_dir: str) -> None:
                 lockstep_participants=[DRIVER, "recorder", "particle_filter", "perception"]) as proc:
             run_lockstep(node, executor, proc, cmd_vel_driver(node, PERCEPTION_DRIVE))
     finally:
-        interrupt(perception, 20.0)
-        interrupt(pf, 20.0)
-        rec.send_signal(signal.SIGTERM)
-        rec.wait(30)
+        stop_all(perception, pf, rec)
 
 
 def replay_perception(golden: str) -> Dict[str, list]:
-    """Play the golden camera, pose and robot description into a fresh perception node
-    and collect its outputs."""
     from geometry_msgs.msg import PoseStamped
     from visualization_msgs.msg import MarkerArray
     want = len(load(golden, ["/perception/detections"])["/perception/detections"])
-    return play_into(golden, _start_perception(), "perception", PERCEPTION_INPUTS,
+    return play_into(golden, start_perception(), "perception", PERCEPTION_INPUTS,
                      {"/perception/detections": MarkerArray, "/perception/target_pose": PoseStamped}, want)
 
 
-CASES = {SIM_BRIDGE_DRIVE: record_sim_bridge_golden, LOCALIZATION_DRIVE: record_localization_golden,
-         PERCEPTION_VIEW: record_perception_golden}
+CASES: Dict[str, Case] = {c.name: c for c in (
+    Case("sim_bridge_drive", SIM_BRIDGE_OUTPUTS, record_sim_bridge, replay_sim_bridge,
+         counts={"/ground_truth/odom": int(SIM_BRIDGE_DURATION * 50)}),
+    Case("localization_drive", LOCALIZATION_OUTPUTS, record_localization, replay_localization,
+         counts={"/localization/pose": int(LOCALIZATION_DURATION * 20) - 1}, golden=replayable_poses),
+    Case("perception_view", PERCEPTION_OUTPUTS, record_perception, replay_perception,
+         counts={"/perception/detections": int(PERCEPTION_DURATION * PERCEPTION_CAMERA_HZ)},
+         nonempty=("/perception/target_pose",)),
+)}
 
 
 def main(argv: Optional[Sequence[str]] = None) -> None:
     parser = argparse.ArgumentParser(description="Regenerate a golden bag on purpose.")
     parser.add_argument("case", choices=sorted(CASES))
     opts = parser.parse_args(argv)
-    out = os.path.join(GOLDEN_DIR, opts.case)
-    CASES[opts.case](out)
-    print(f"golden bag written: {os.path.relpath(out, ROOT)}")
+    case = CASES[opts.case]
+    case.record(case.bag)
+    print(f"golden bag written: {os.path.relpath(case.bag, ROOT)}")
 
 
 if __name__ == "__main__":

@@ -5,8 +5,8 @@ import sys
 
 from nav_msgs.msg import Odometry
 
-from drive_scripts import MIXED, cmd_vel_driver
-from ros_harness import DRIVER, Recorder, bridge, ros_node, run_lockstep
+from navgrasp_eval.drive_scripts import MIXED, cmd_vel_driver
+from navgrasp_eval.harness import DRIVER, Recorder, bridge, ros_node, run_lockstep
 
 DURATION = 8.0
 SEED = 11

@@ -17,7 +17,7 @@ from std_msgs.msg import Bool, Float64
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from grasp_kinematics import grasp_waypoints
-from ros_harness import DRIVER, Recorder, bridge, ros_node, run_lockstep, stamp_s
+from navgrasp_eval.harness import DRIVER, Recorder, bridge, ros_node, run_lockstep, stamp_s
 from sim_bridge.core import robot_model as rm
 from sim_bridge.core.sim import Simulation
 from sim_bridge.core.world_gen import generate_world

@@ -4,7 +4,6 @@ The test node plays the robot's sensors itself (scans cast from a known pose aga
 map), so every input, good or bad, is chosen here.
 """
 import math
-import os
 
 import numpy as np
 import pytest
@@ -13,14 +12,14 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu, JointState, LaserScan
 from std_msgs.msg import String
 
-from localization.core.localizer import pose_covariance_6x6, yaw_of_quaternion
+from localization.core.localizer import pose_covariance_6x6
 from localization.core.world_map import WorldMap, expected_ranges
-from ros_harness import RELIABLE, ROOT, NodeProcess, ros_node, spin_for, spin_until
+from navgrasp_common.core.pose import yaw_of_quaternion
+from navgrasp_common.stamps import time_of
+from regression import start_filter
+from navgrasp_eval.harness import RELIABLE, ros_node, spin_for, spin_until
 from sim_bridge.core.world_gen import generate_world
-from sim_bridge.lockstep_participant import time_of
 
-PF_EXE = os.path.join(ROOT, "ros_ws", "install", "localization", "lib", "localization",
-                      "particle_filter_node")
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 BEAMS = 36
@@ -30,7 +29,7 @@ WHEELS = ["FL", "FR", "BL", "BR", "lift_joint"]
 
 @pytest.fixture
 def graph():
-    pf = NodeProcess(PF_EXE, {"lockstep": False, "warn_throttle_s": 0.0})
+    pf = start_filter(use_sim_time=False, lockstep=False, warn_throttle_s=0.0)
     with ros_node("test_sensors") as (node, executor):
         poses = []
         pose_sub = node.create_subscription(PoseWithCovarianceStamped, "/localization/pose", poses.append,
@@ -76,7 +75,7 @@ def test_bad_input_warns_and_the_filter_keeps_working(graph):
     pubs["map"].publish(String(data='{"room": {}, "table": {}, "obstacles": []}'))
     spin_until(executor, lambda: pf.log().count("semantic map ignored") >= 2, 10.0,
                what="the malformed-map warning")
-    pubs["map"].publish(String(data=spec.semantic_map_json()))
+    pubs["map"].publish(String(data=spec.semantic_map().to_json()))
     spin_until(executor, lambda: "obstacles in the scan plane" in pf.log(), 10.0, what="the map")
 
     t = 1_000_000_000
@@ -111,7 +110,7 @@ def test_initialpose_reinitialises_in_stamp_order(graph):
     pf, node, executor, pubs, poses = graph
     spec = generate_world(3)
     world = WorldMap.from_semantic_map(spec.semantic_map())
-    pubs["map"].publish(String(data=spec.semantic_map_json()))
+    pubs["map"].publish(String(data=spec.semantic_map().to_json()))
     spin_until(executor, lambda: "obstacles in the scan plane" in pf.log(), 10.0, what="the map")
     truth = np.array([0.6, -0.4, 0.5])  # the robot is really here
     scan = expected_ranges(world, truth, np.arange(BEAMS) * INC, 5.0)

@@ -4,7 +4,9 @@ import json
 import os
 import subprocess
 
-from ros_harness import ROOT, ros_env
+from navgrasp_common.launch import ros_env
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 def test_run_mission_records_a_bag_and_scores_localization():

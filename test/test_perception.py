@@ -11,11 +11,12 @@ from std_msgs.msg import String
 from visualization_msgs.msg import MarkerArray
 
 import regression as rg
-from ros_harness import RELIABLE, NodeProcess, ros_node, spin_for, spin_until
+from navgrasp_eval.harness import RELIABLE, ros_node, spin_for, spin_until
 from sim_bridge.core import robot_model as rm
-from sim_bridge.core.sim import SimConfig, Simulation, camera_intrinsics, yaw_quaternion
+from sim_bridge.core.sim import SimConfig, Simulation, camera_intrinsics
 from sim_bridge.core.world_gen import generate_world
-from sim_bridge.lockstep_participant import ns_of, time_of
+from navgrasp_common.core.pose import quaternion_of_yaw
+from navgrasp_common.stamps import ns_of, time_of
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -33,7 +34,7 @@ def rendered():
     sim = Simulation(SimConfig())
     try:
         sim.build(spec)
-        sim.place_base((pose[0], pose[1], 0.0), yaw_quaternion(pose[2]))
+        sim.place_base((pose[0], pose[1], 0.0), quaternion_of_yaw(pose[2]))
         frame = sim.camera()
         truth, _ = sim.body_pose(sim.target_id)
         cfg = sim.cfg.camera
@@ -47,7 +48,7 @@ def rendered():
 
 @pytest.fixture
 def graph():
-    node_proc = NodeProcess(rg.PERCEPTION_EXE, {"lockstep": False, "warn_throttle_s": 0.0})
+    node_proc = rg.start_perception(use_sim_time=False, lockstep=False, warn_throttle_s=0.0)
     with ros_node("test_camera") as (node, executor):
         got = {"target": [], "markers": [], "debug": []}
         subs = [node.create_subscription(PoseStamped, "/perception/target_pose", got["target"].append, RELIABLE),
@@ -174,7 +175,7 @@ def test_live_graph_in_lockstep_finds_the_target(tmp_path):
     recipe): every camera frame is handled, and the target is placed within 2 cm of the
     truth once the robot is near (the estimate includes the filter's error)."""
     bag = str(tmp_path / "perception_live")
-    rg.record_perception_golden(bag)
+    rg.record_perception(bag)
     m = rg.load(bag, ["/camera/color/image_raw", "/perception/detections", "/perception/target_pose",
                       "/ground_truth/target_pose"])
     frames = len(m["/camera/color/image_raw"])

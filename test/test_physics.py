@@ -4,8 +4,9 @@ import math
 import numpy as np
 from nav_msgs.msg import Odometry
 
-from drive_scripts import cmd_vel_driver
-from ros_harness import DRIVER, Recorder, bridge, ros_node, run_lockstep, stamp_s, yaw_of
+from navgrasp_eval.drive_scripts import cmd_vel_driver
+from navgrasp_common.core.pose import yaw_of_quaternion
+from navgrasp_eval.harness import DRIVER, Recorder, bridge, ros_node, run_lockstep, stamp_s
 from sim_bridge.core.world_gen import ROOM_HALF, generate_world
 
 SEED = 5
@@ -20,7 +21,7 @@ def drive(segments, duration, **params):
     msgs = rec.messages["/ground_truth/odom"]
     t = np.array([stamp_s(m.header) for m in msgs])
     xy = np.array([(m.pose.pose.position.x, m.pose.pose.position.y) for m in msgs])
-    yaw = np.unwrap([yaw_of(m.pose.pose.orientation) for m in msgs])
+    yaw = np.unwrap([yaw_of_quaternion(m.pose.pose.orientation.x, m.pose.pose.orientation.y, m.pose.pose.orientation.z, m.pose.pose.orientation.w) for m in msgs])
     tilt = np.array([_tilt(m.pose.pose.orientation) for m in msgs])
     return t, xy, yaw, tilt
 
@@ -84,7 +85,7 @@ def test_free_running_bridge_still_takes_commands():
     from geometry_msgs.msg import TwistStamped
     from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-    from ros_harness import spin_until
+    from navgrasp_eval.harness import spin_until
     with ros_node() as (node, executor), bridge(seed=SEED, duration_s=20.0) as proc:
         rec = Recorder(node, {"/ground_truth/odom": Odometry})
         pub = node.create_publisher(TwistStamped, "/cmd_vel",

@@ -22,10 +22,10 @@ from rosbags.typesys import Stores, get_typestore
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image, Imu, LaserScan
 
-from ros_harness import DRIVER, ROOT, ros_env, ros_node, spin_for, spin_until
-from sim_bridge.lockstep_participant import LockstepParticipant
+from navgrasp_common.launch import executable, ros_env
+from navgrasp_eval.harness import DRIVER, ros_node, spin_for, spin_until
+from navgrasp_common.lockstep import LockstepParticipant
 
-BAG_LIB = os.path.join(ROOT, "ros_ws", "install", "navgrasp_bag", "lib", "navgrasp_bag")
 QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 STREAMS = {"/test/image": (Image, 10.0), "/test/imu": (Imu, 100.0), "/test/scan": (LaserScan, 20.0)}
 SECONDS = 3.0
@@ -34,7 +34,7 @@ EXCLUDE = "^/(rosout|parameter_events)$"
 
 def start(exe, *args):
     log = open(f"/tmp/{exe}_{os.getpid()}_{time.monotonic_ns()}.log", "w")
-    proc = subprocess.Popen([os.path.join(BAG_LIB, exe), *args], env=ros_env(), stdout=log,
+    proc = subprocess.Popen([executable("navgrasp_bag", exe), *args], env=ros_env(), stdout=log,
                             stderr=subprocess.STDOUT)
     proc.log_path = log.name
     return proc
@@ -151,7 +151,7 @@ def test_sigkill_leaves_a_recoverable_prefix(tmp_path):
         rec.kill()
         rec.wait(10)
     fixed = tmp_path / "fixed"
-    out = subprocess.run([os.path.join(BAG_LIB, "ros2_bag_recover"), str(bag / "killed_0.mcap"),
+    out = subprocess.run([executable("navgrasp_bag", "ros2_bag_recover"), str(bag / "killed_0.mcap"),
                           "-o", str(fixed)], env=ros_env(), capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr
     with AnyReader([fixed], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as r:
@@ -205,7 +205,7 @@ def test_recorder_in_lockstep_keeps_every_sim_message(tmp_path, exclude):
     """The recorder acks ahead of the clock: the bridge must still never outrun it. Its
     acks are paced by the /clock it records or, with /clock excluded, by a subscription
     of its own."""
-    from ros_harness import bridge
+    from navgrasp_eval.harness import bridge
     out = tmp_path / "sim"
     rec = start("ros2_bag_record", "-a", "-o", str(out), "--lockstep", "--use-sim-time",
                 *(["-x", exclude] if exclude else []))

@@ -11,8 +11,8 @@ from std_msgs.msg import Bool, String
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
-from ros_harness import DRIVER, Recorder, bridge, ros_node, spin_until, stamp_s
-from sim_bridge.lockstep_participant import LockstepParticipant
+from navgrasp_eval.harness import DRIVER, Recorder, bridge, ros_node, spin_until, stamp_s
+from navgrasp_common.lockstep import LockstepParticipant
 
 DURATION = 4.0
 # topic: (type, frame_id or None, rate Hz or None)

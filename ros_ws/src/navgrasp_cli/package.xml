@@ -18,7 +18,6 @@
   <test_depend>sensor_msgs</test_depend>
   <test_depend>geometry_msgs</test_depend>
   <test_depend>nav_msgs</test_depend>
-  <test_depend>sim_bridge</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

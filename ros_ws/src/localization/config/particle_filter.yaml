@@ -1,6 +1,6 @@
-# Defaults of particle_filter_node (descriptions: DESCRIPTIONS in
-# localization/particle_filter_node.py, or `ros2 param describe /particle_filter <name>`).
-# Measured accuracy with these values: ros_ws/src/localization/README.md.
+# Defaults of particle_filter (localization). Generated from localization/parameters.py: edit that, then run
+# python -m navgrasp_common.param_yaml ros_ws/src. Descriptions and units:
+# ros2 param describe /particle_filter <name>, or the package README.
 particle_filter:
   ros__parameters:
     n_particles: 500
@@ -19,12 +19,12 @@ particle_filter:
     wheel_track: 0.45
     lidar_offset: [0.0, 0.0]
     icr_offset: 0.117
-    scan_height: 0.30
+    scan_height: 0.3
     map_wait_s: 2.0
-    motion_trans_per_m: 0.10
+    motion_trans_per_m: 0.1
     motion_trans_per_rad: 0.02
     motion_lateral_per_m: 0.02
-    motion_lateral_per_rad: 0.10
+    motion_lateral_per_rad: 0.1
     motion_rot_per_rad: 0.05
     motion_rot_per_m: 0.02
     motion_trans_floor: 0.002

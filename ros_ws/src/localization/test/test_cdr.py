@@ -6,7 +6,7 @@ from rclpy.serialization import serialize_message
 from sensor_msgs.msg import Imu, JointState
 
 from localization.cdr import CdrError, imu_gyro_z, joint_state
-from sim_bridge.lockstep_participant import time_of
+from navgrasp_common.stamps import time_of
 
 
 @pytest.mark.parametrize("frame", ["", "imu_link", "x" * 13])

@@ -1,7 +1,5 @@
 """LiDAR beam model (localization.core.beam_model)."""
 import math
-import pathlib
-import sys
 
 import numpy as np
 import pytest
@@ -9,11 +7,7 @@ import pytest
 from localization.core.beam_model import BeamModel, erfc
 from localization.core.world_map import WorldMap, expected_ranges
 
-try:
-    from sim_bridge.core.world_gen import generate_world
-except ImportError:  # running from the source tree without the workspace installed
-    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "sim_bridge"))
-    from sim_bridge.core.world_gen import generate_world
+from generated_worlds import generated_map
 
 BEAMS = np.arange(36) * (2 * math.pi / 36)
 RANGE_MAX = 5.0  # m
@@ -39,7 +33,7 @@ def candidates():
 
 @pytest.fixture(scope="module")
 def world():
-    return WorldMap.from_semantic_map(generate_world(0).semantic_map())
+    return WorldMap.from_semantic_map(generated_map(0))
 
 
 def score(model, world, scan, poses):
@@ -57,8 +51,10 @@ def test_true_pose_beats_poses_5cm_or_2deg_off(world, model):
 
 
 def test_unmapped_object_does_not_wreck_the_ranking(world):
+    """With a mixture wide enough for it (sigma 5 cm, tempered), short readings cost
+    every candidate about the same: the ranking survives an unmapped object."""
     rng = np.random.default_rng(12)
-    model = BeamModel()
+    model = BeamModel(z_hit=0.85, z_short=0.05, sigma_hit=0.05, beam_exponent=0.5, p_moved=0.0)
     blocked = [3, 4, 5]  # three adjacent beams see an unmapped object 0.4 m away
     wins_mixture = 0
     for _ in range(20):
@@ -127,7 +123,7 @@ def test_pure_gaussian_equals_the_seed_formula():
     rng = np.random.default_rng(14)
     sigma = 0.05
     model = BeamModel(z_hit=1.0, z_short=0.0, z_max=0.0, z_rand=0.0, sigma_hit=sigma,
-                      range_max=RANGE_MAX, beam_exponent=1.0)
+                      range_max=RANGE_MAX, beam_exponent=1.0, p_moved=0.0)
     assert model.is_pure_gaussian
     expected = rng.uniform(0.2, 6.0, (50, 36))
     expected[rng.random((50, 36)) < 0.2] = np.inf

@@ -18,6 +18,7 @@ QUIET = MotionNoise(**{f: 0.0 for f in ("trans_per_m", "trans_per_rad", "lateral
 
 
 def dead_reckoning(**kw) -> LocalizerConfig:
+    kw.setdefault("icr_offset", 0.0)  # the closed-form arcs are those of base_link turning in place
     return LocalizerConfig(n_particles=1, initial_std=(0.0, 0.0, 0.0), motion=QUIET, use_scans=False, **kw)
 
 

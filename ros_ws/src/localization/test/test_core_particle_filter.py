@@ -1,7 +1,5 @@
 """Resampling, estimates and end-to-end tracking (localization.core.particle_filter)."""
 import math
-import pathlib
-import sys
 
 import numpy as np
 import pytest
@@ -12,11 +10,7 @@ from localization.core.particle_filter import (Estimate, ParticleFilter, low_var
                                                weighted_estimate)
 from localization.core.world_map import Box, WorldMap, expected_ranges
 
-try:
-    from sim_bridge.core.world_gen import generate_world
-except ImportError:  # running from the source tree without the workspace installed
-    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "sim_bridge"))
-    from sim_bridge.core.world_gen import generate_world
+from generated_worlds import generated_map
 
 BEAMS = np.arange(36) * (2 * math.pi / 36)
 RANGE_MAX = 5.0  # m
@@ -182,7 +176,7 @@ def truth_path():
 def clear_world(path):
     """The first generated world whose boxes stay CLEARANCE away from the path."""
     for seed in range(40):
-        world = WorldMap.from_semantic_map(generate_world(seed).semantic_map())
+        world = WorldMap.from_semantic_map(generated_map(seed))
         if all(np.min(np.hypot(path[:, 0] - b.cx, path[:, 1] - b.cy)) > CLEARANCE + b.radius
                for b in world.boxes):
             return world

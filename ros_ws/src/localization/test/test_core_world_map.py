@@ -1,21 +1,12 @@
 """World map from the semantic map, and exact ray casting (localization.core.world_map)."""
-import copy
-import json
 import math
-import pathlib
-import re
-import sys
 
 import numpy as np
 import pytest
 
 from localization.core.world_map import Box, WorldMap, expected_ranges
 
-try:
-    from sim_bridge.core.world_gen import generate_world
-except ImportError:  # running from the source tree without the workspace installed
-    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "sim_bridge"))
-    from sim_bridge.core.world_gen import generate_world
+from generated_worlds import generated_map
 
 ROOM = WorldMap(-5.0, 5.0, -5.0, 5.0)
 FAR = 100.0  # m, a range_max nothing in the room exceeds
@@ -132,7 +123,7 @@ def test_culling_never_changes_results(source):
     if source == "random":
         world = _random_boxes(rng, 15)
     else:
-        world = WorldMap.from_semantic_map(generate_world(int(source[-1])).semantic_map())
+        world = WorldMap.from_semantic_map(generated_map(int(source[-1])))
     for offset in ((0.0, 0.0), (0.15, -0.05)):
         for poses in _random_clouds(world, rng):
             for range_max in (5.2, 1.5):
@@ -145,9 +136,9 @@ def test_culling_never_changes_results(source):
 
 def test_cull_and_brute_force_see_the_boxes():
     """Guard against a brute force that misses boxes too: a cube must shorten a beam."""
-    spec = generate_world(0)
-    world = WorldMap.from_semantic_map(spec.semantic_map())
-    cube = spec.cubes[0].pose
+    doc = generated_map(0)
+    world = WorldMap.from_semantic_map(doc)
+    cube = doc.obstacles[0].pose
     angle = math.atan2(cube.y, cube.x)
     r = expected_ranges(world, np.zeros(3), np.array([angle]), 20.0)[0]
     d = math.hypot(cube.x, cube.y)
@@ -157,82 +148,29 @@ def test_cull_and_brute_force_see_the_boxes():
 # ------------------------------------------------------------------ semantic map
 @pytest.mark.parametrize("seed", [0, 1, 7])
 def test_from_real_semantic_map(seed):
-    spec = generate_world(seed)
-    doc = json.loads(spec.semantic_map_json())  # as it travels on /semantic_map
+    doc = generated_map(seed)
     world = WorldMap.from_semantic_map(doc)
     assert (world.x_min, world.x_max, world.y_min, world.y_max) == (-5.0, 5.0, -5.0, 5.0)
     cubes = [b for b in world.boxes if b.movable]
     legs = [b for b in world.boxes if not b.movable]
     assert len(world.boxes) == 9 and len(cubes) == 5 and len(legs) == 4
-    for box, cube in zip(cubes, spec.cubes):
+    for box, cube in zip(cubes, doc.obstacles):
         assert (box.cx, box.cy, box.yaw) == (cube.pose.x, cube.pose.y, cube.pose.yaw)
         assert box.half_x == box.half_y == pytest.approx(0.2)
-    for box, (lx, ly) in zip(legs, spec.table_legs()):
+    for box, (lx, ly) in zip(legs, doc.table.legs):
         assert (box.cx, box.cy) == pytest.approx((lx, ly))
-        assert box.half_x == pytest.approx(0.03) and box.yaw == pytest.approx(spec.table.yaw)
+        assert box.half_x == pytest.approx(0.03) and box.yaw == pytest.approx(doc.table.pose.yaw)
     assert world.walls_only().boxes == ()
     assert world.static_only().boxes == tuple(legs)
 
 
 def test_scan_height_selects_what_the_plane_cuts():
-    doc = generate_world(0).semantic_map()
+    doc = generated_map(0)
     top = WorldMap.from_semantic_map(doc, scan_height=0.6)  # through the table top only
     assert [b.name for b in top.boxes] == ["table_top"]
     assert top.boxes[0].half_x == pytest.approx(0.75) and top.boxes[0].half_y == pytest.approx(0.4)
     legs = WorldMap.from_semantic_map(doc, scan_height=0.5)  # above the cubes, below the top
     assert len(legs.boxes) == 4 and not any(b.movable for b in legs.boxes)
-
-
-def _set(doc, path, value):
-    keys = path.split(".")
-    node = doc
-    for k in keys[:-1]:
-        node = node[int(k)] if isinstance(node, list) else node[k]
-    last = keys[-1]
-    if value is KeyError:
-        del node[last]
-    elif isinstance(node, list):
-        node[int(last)] = value
-    else:
-        node[last] = value
-
-
-@pytest.mark.parametrize("path, value, field", [
-    ("room", KeyError, "room"),
-    ("room.walls", KeyError, "room.walls"),
-    ("room.walls.x_min", KeyError, "room.walls.x_min"),
-    ("room.walls.x_max", "5", "room.walls.x_max"),
-    ("room.walls.y_min", float("nan"), "room.walls.y_min"),
-    ("room.walls.y_max", float("inf"), "room.walls.y_max"),
-    ("room.walls.x_min", 6.0, "room.walls.x_min"),
-    ("room.walls.x_min", True, "room.walls.x_min"),
-    ("obstacles", {"a": 1}, "obstacles"),
-    ("obstacles.0", "cube", "obstacles[0]"),
-    ("obstacles.1.size", [0.4, -0.4, 0.4], "obstacles[1].size[1]"),
-    ("obstacles.1.size", [0.4, 0.4], "obstacles[1].size"),
-    ("obstacles.2.pose.yaw", KeyError, "obstacles[2].pose.yaw"),
-    ("obstacles.3.pose", None, "obstacles[3].pose"),
-    ("obstacles.4.size", [0.4, 0.0, 0.4], "obstacles[4].size[1]"),
-    ("table", KeyError, "table"),
-    ("table.pose.x", None, "table.pose.x"),
-    ("table.height", float("inf"), "table.height"),
-    ("table.top_thickness", 1.0, "table.top_thickness"),
-    ("table.leg_size", 0, "table.leg_size"),
-    ("table.legs", None, "table.legs"),
-    ("table.legs.1", [1.0], "table.legs[1]"),
-    ("table.legs.2", [1.0, float("nan")], "table.legs[2]"),
-    ("table.size", [1.5, -0.8], "table.size[1]"),
-])
-def test_malformed_semantic_map_names_the_field(path, value, field):
-    doc = copy.deepcopy(generate_world(0).semantic_map())
-    _set(doc, path, value)
-    with pytest.raises(ValueError, match=re.escape(field)):
-        WorldMap.from_semantic_map(doc)
-
-
-def test_not_a_mapping():
-    with pytest.raises(ValueError, match="semantic_map"):
-        WorldMap.from_semantic_map([1, 2, 3])
 
 
 def test_direct_construction_is_validated():

@@ -1,4 +1,6 @@
-# Defaults of the recorder node (descriptions: DESCRIPTIONS in navgrasp_bag/recorder_node.py).
+# Defaults of recorder (navgrasp_bag). Generated from navgrasp_bag/parameters.py: edit that, then run
+# python -m navgrasp_common.param_yaml ros_ws/src. Descriptions and units:
+# ros2 param describe /recorder <name>, or the package README.
 recorder:
   ros__parameters:
     output: ""

@@ -27,10 +27,11 @@ from typing import Dict, List, Optional
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from navgrasp_common import qos
+from navgrasp_common.lockstep import LockstepLeader, LockstepTimeout
+from navgrasp_common.node_support import flush_publishers, use_leader_profile
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
-from sim_bridge.lockstep_leader import LockstepLeader, LockstepTimeout
-from sim_bridge.node_support import flush_publishers, use_leader_profile
 
 from .core.bagfile import read_messages, read_topics
 from .recorder_node import message_class
@@ -74,8 +75,7 @@ class Player(Node):
         self.topics = sorted(wanted)
         self.pubs = {t: self.create_publisher(message_class(topics[t].type), remaps.get(t, t),
                                               playback_qos(topics[t])) for t in self.topics}
-        self.clock_pub = self.create_publisher(
-            Clock, "/clock", QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+        self.clock_pub = self.create_publisher(Clock, "/clock", qos.CLOCK)
         self.lockstep = LockstepLeader(self, opts.lockstep_participants, self.clock_pub,
                                        LOCKSTEP_TIMEOUT_S, opts.settle)
         self.published = 0

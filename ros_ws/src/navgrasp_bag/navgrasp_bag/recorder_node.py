@@ -17,31 +17,21 @@ import time
 from typing import Dict, List, Optional
 
 import rclpy
+from navgrasp_common import qos
+from navgrasp_common.lockstep import LockstepJoin, LockstepParticipant
+from navgrasp_common.node_support import JOIN_PERIOD_S, NavgraspNode
+from navgrasp_common.stamps import ns_of
 from rclpy.clock import Clock as RosClock, ClockType
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
-from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
-from sim_bridge.lockstep_participant import LockstepParticipant, SettledMatch, ns_of
-from sim_bridge.params import declare_parameters
 
 from .core.bagfile import BagWriter, QosProfile
+from .parameters import PARAMS
 
-DESCRIPTIONS = {
-    "output": "Bag directory to create; empty: bags/rosbag2_<UTC time> under the current folder.",
-    "topics": "Topics to record; empty records every topic (also ones that appear later).",
-    "exclude_regex": "Topics matching this regular expression are not recorded.",
-    "discovery_period_s": "Wall seconds between looks for new topics.",
-    "chunk_size": "Bytes of messages per compressed MCAP chunk (also the most lost on SIGKILL).",
-    "queue_depth": "Subscription queue depth per topic.",
-    "lockstep": "Take part in the sim bridge's lockstep barrier as node 'recorder'.",
-    "lockstep_lead_s": "Sim seconds the simulation may run ahead of the recorder (acks are sent "
-                       "that far ahead); bounded by the publishers' queue depth at their rates.",
-}
-JOIN_PERIOD_S = 0.05  # wall s between checks that the sim's topics are matched
 JOIN_SETTLE_S = 0.5  # wall s the set of matched topics must stay the same before joining
 STOP_CHECK_S = 0.1  # wall s an idle spin waits: how late SIGINT/SIGTERM may be noticed
 # No default QoS-event handlers: each adds waitables that every executor wait walks
@@ -59,11 +49,10 @@ def _policy_name(value) -> str:
     return value.name.lower()
 
 
-class Recorder(Node):
+class Recorder(NavgraspNode):
     def __init__(self) -> None:
-        super().__init__("recorder")
-        p = declare_parameters(self, "navgrasp_bag", "recorder.yaml", DESCRIPTIONS)
-        self.p = p
+        super().__init__(PARAMS)
+        p = self.p
         if p["lockstep"] and p["lockstep_lead_s"] <= 0:
             raise ValueError(f"lockstep_lead_s must be > 0 (got {p['lockstep_lead_s']}): the "
                              "recorder acks ahead, it never holds an instant back")
@@ -76,45 +65,44 @@ class Recorder(Node):
         self.clock_ns = 0
         self.last_ns = 0
         self._subs: Dict[str, object] = {}
-        self._join_settle = SettledMatch(JOIN_SETTLE_S)
         self._lockstep: Optional[LockstepParticipant] = None
         # /clock stamps the messages (sim time) and paces the lockstep acks. One subscription
         # serves both: the raw recording callback when /clock is recorded, otherwise one of
         # its own. Each more would be one more reader for the bridge to serve every instant.
         if (self.sim_time or p["lockstep"]) and not self._records("/clock"):
-            self.create_subscription(Clock, "/clock", self._on_clock,
-                                     QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE),
-                                     event_callbacks=QUIET)
+            self.create_subscription(Clock, "/clock", self._on_clock, qos.CLOCK, event_callbacks=QUIET)
         self._discover()
-        # wall-clock timers: with use_sim_time a ROS timer would wait for the first /clock,
+        # a wall-clock timer: with use_sim_time a ROS timer would wait for the first /clock,
         # which the bridge only sends once we have joined
-        steady = RosClock(clock_type=ClockType.STEADY_TIME)
-        self.create_timer(p["discovery_period_s"], self._discover, clock=steady)
-        self._joining = (self.create_timer(JOIN_PERIOD_S, self._join_lockstep, clock=steady)
-                         if p["lockstep"] else None)
+        self.create_timer(p["discovery_period_s"], self._discover,
+                          clock=RosClock(clock_type=ClockType.STEADY_TIME))
+        if p["lockstep"]:
+            self.lockstep_join = LockstepJoin(self, self._make_participant, ready=self._join_state,
+                                              settle_s=JOIN_SETTLE_S)
         self.get_logger().info(f"recording to {self.writer.directory} "
                                f"({'sim' if self.sim_time else 'wall'} time)")
 
-    def _join_lockstep(self) -> None:
-        """Ack nothing before the sim's topics are subscribed and matched: the bridge starts
-        stepping when it sees our ack publisher, and nothing it sends may be missed."""
+    def _join_state(self):
+        """What must settle before joining (None: not ready). Ack nothing before the sim's
+        topics are subscribed and matched: the bridge starts stepping when it sees our ack
+        publisher, and nothing it sends may be missed."""
         if self.count_publishers("/clock") == 0:
-            return
+            return None
         self._discover()
         live = [s for s in self._subs.values() if s is not None]
         if not live or any(s.get_publisher_count() == 0 for s in live):
-            return
+            return None
         if self.wanted - set(self._subs):
-            return  # an explicit topic list: wait until every listed topic is there
-        # a remote node's endpoints are discovered one by one: wait until the set settles
-        seen = tuple(sorted((t, s.get_publisher_count()) for t, s in self._subs.items() if s))
-        if not self._join_settle.settled(seen):
-            return
-        self._joining.cancel()
-        self.destroy_timer(self._joining)
+            return None  # an explicit topic list: wait until every listed topic is there
+        # a remote node's endpoints are discovered one by one: the set must settle
+        return tuple(sorted((t, s.get_publisher_count()) for t, s in self._subs.items() if s))
+
+    def _make_participant(self) -> LockstepParticipant:
         self._lockstep = LockstepParticipant(self, name="recorder", subscribe_clock=False,
                                              ack_ahead_ns=int(self.p["lockstep_lead_s"] * 1e9))
-        self.get_logger().info(f"joined lockstep with {len(live)} topics subscribed")
+        self.get_logger().info(f"joining lockstep with {sum(1 for s in self._subs.values() if s)} "
+                               "topics subscribed")
+        return self._lockstep
 
     def _on_clock(self, msg: Clock) -> None:
         self._take_clock(ns_of(msg.clock))
@@ -211,8 +199,12 @@ def main(args: Optional[List[str]] = None) -> None:
         # guard condition needs the single-threaded executor's ordering.
         executor = EventsExecutor()
         executor.add_node(node)
+        join = node.lockstep_join
         while rclpy.ok() and not _STOP:
-            executor.spin_once(timeout_sec=STOP_CHECK_S)
+            joining = join is not None and not join.joined
+            executor.spin_once(timeout_sec=JOIN_PERIOD_S if joining else STOP_CHECK_S)
+            if joining:
+                join.poll()
     except ExternalShutdownException:
         pass
     finally:

@@ -1,14 +1,12 @@
-# Defaults of perception_node (descriptions: DESCRIPTIONS in perception/perception_node.py,
-# or `ros2 param describe /perception <name>`). Measured accuracy with these values:
-# ros_ws/src/perception/README.md.
+# Defaults of perception (perception). Generated from perception/parameters.py: edit that, then run
+# python -m navgrasp_common.param_yaml ros_ws/src. Descriptions and units:
+# ros2 param describe /perception <name>, or the package README.
 perception:
   ros__parameters:
     base_frame: base_link
     use_robot_description: true
-    # rgbd_camera_optical_frame in base_link, as the URDF has it (camera link at
-    # (0.07, 0, 1.0) pitched 0.2 rad down, then the optical rotation)
     camera_mount_xyz: [0.07, 0.0, 1.0]
-    camera_mount_rpy: [-1.7707963267948966, 0.0, -1.5707963267948966]
+    camera_mount_rpy: [-1.7707963267948965, 0.0, -1.5707963267948966]
     min_depth_m: 0.25
     max_depth_m: 5.0
     table_max_points: 1500
@@ -20,7 +18,7 @@ perception:
     target_radius_m: 0.04
     target_height_m: 0.12
     target_max_width_m: 0.14
-    target_max_tall_m: 0.20
+    target_max_tall_m: 0.2
     target_min_on_table_ratio: 0.6
     cube_size_m: 0.4
     cube_min_pixels: 40
@@ -39,7 +37,6 @@ perception:
     reliable_inputs: true
     marker_lifetime_s: 0.0
     warn_throttle_s: 2.0
-    # HSV boxes [h_min, h_max, s_min, s_max, v_min, v_max], measured on rendered frames
     hsv_red: [170, 6, 200, 255, 50, 255]
     hsv_blue: [105, 125, 200, 255, 50, 255]
     hsv_pink: [150, 170, 100, 210, 50, 255]

@@ -8,89 +8,35 @@ depth and pose by stamp; each complete frame goes through
 :class:`~perception.core.tracking.SceneMap`. Publishes /perception/target_pose when the
 target was seen in a frame, /perception/detections (markers of everything kept) after
 every frame, and /perception/debug_image only while someone subscribes. In lockstep the
-node handles each instant's frames before acking it (``sim_bridge.lockstep_participant``).
+node handles each instant's frames before acking it (``navgrasp_common.lockstep``).
 """
 from __future__ import annotations
 
-import dataclasses
 import math
 from typing import Dict, List, Optional
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
-from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from navgrasp_common import qos
+from navgrasp_common.core.pose import DegenerateQuaternion, planar_pose_matrix, yaw_of_quaternion
+from navgrasp_common.lockstep import LockstepJoin, LockstepParticipant
+from navgrasp_common.node_support import (NavgraspNode, ThrottledWarnings, quiet_publisher, spin_node,
+                                          warn_incompatible_qos)
+from navgrasp_common.stamps import ns_of, time_of
 from sensor_msgs.msg import CameraInfo, Image
-from sim_bridge.lockstep_participant import LockstepParticipant, SettledMatch, ns_of, time_of
-from sim_bridge.node_support import ThrottledWarnings, quiet_publisher, spin_node, warn_incompatible_qos
-from sim_bridge.params import declare_parameters
 from std_msgs.msg import Header, String
 from visualization_msgs.msg import Marker, MarkerArray
 
+from .convert import depth_of, rgb_of
 from .core.errors import InvalidInputError
 from .core.geometry import CameraIntrinsics
-from .core.mounting import fixed_chain_transform, planar_pose_matrix, transform_from_xyz_rpy
-from .core.pipeline import PipelineParams, annotate, process_frame
-from .core.plane import PlaneParams
-from .core.segmentation import CUBE_COLOR_NAMES, TABLE_COLOR, TARGET_COLOR, HsvRange, SegmentationParams
-from .core.sync import FrameSync, SyncParams
-from .core.tracking import SceneMap, SceneMapParams, UpdateOutcome
+from .core.mounting import fixed_chain_transform, transform_from_xyz_rpy
+from .core.pipeline import annotate, process_frame
+from .core.segmentation import CUBE_COLOR_NAMES
+from .core.sync import FrameSync
+from .core.tracking import SceneMap, UpdateOutcome
+from .parameters import NODE_NAME, PARAMS
 
-COLORS = (TARGET_COLOR, *CUBE_COLOR_NAMES, TABLE_COLOR)
-DESCRIPTIONS = {
-    "base_frame": "The robot's base frame: /localization/pose gives map -> this frame.",
-    "use_robot_description": "Take the camera mounting from /robot_description (fixed joints from "
-                             "base_frame to the images' frame); until it arrives, and when false, "
-                             "use camera_mount_xyz/rpy.",
-    "camera_mount_xyz": "Optical frame position in base_frame [x, y, z] (m); as in the URDF.",
-    "camera_mount_rpy": "Optical frame orientation in base_frame [roll, pitch, yaw] (rad, URDF "
-                        "convention); as in the URDF (optical: z forward, x right, y down).",
-    "min_depth_m": "Nearer depth is ignored (m).",
-    "max_depth_m": "Farther depth is ignored (m).",
-    "table_max_points": "Table pixels back-projected for the plane fit (random subset beyond).",
-    "table_height_range_m": "A table plane outside [min, max] height is dropped (m).",
-    "plane_iterations": "RANSAC hypotheses for the table plane.",
-    "plane_inlier_threshold_m": "Point-to-plane distance counted as an inlier (m).",
-    "plane_max_tilt_deg": "The table plane's normal must be within this of vertical (deg).",
-    "seed": "Seed of the per-frame random generator (RANSAC, point subsets): a frame always "
-            "gives the same answer.",
-    "target_radius_m": "Known radius of the target cylinder (m).",
-    "target_height_m": "Known height of the target cylinder (m).",
-    "target_max_width_m": "Gate: a red blob's silhouette at most this wide (m).",
-    "target_max_tall_m": "Gate: a red blob's silhouette at most this tall (m).",
-    "target_min_on_table_ratio": "Gate: this fraction of a red blob's points must lie on the "
-                                 "table plane's slab.",
-    "cube_size_m": "Known edge length of the cubes (m).",
-    "cube_min_pixels": "Gate: pixels a cube-coloured blob needs.",
-    "cube_max_range_m": "Cubes farther than this from the camera (m) are not reported: depth noise "
-                        "grows with range squared.",
-    "cube_min_silhouette_iou": "Gate: the fitted cube drawn into the image must overlap its blob at "
-                               "least this well (intersection over union, 0..1); a cube partly hidden "
-                               "behind a nearer one does not.",
-    "min_target_confidence": "Target detections below this confidence (0..1) are not fused.",
-    "target_process_noise_m": "Target track: std dev of its random walk per update (m).",
-    "cube_process_noise_m": "Cube tracks: std dev of the random walk per update (m).",
-    "gate_chi2": "Mahalanobis^2 gate of the tracks (0: the 99 % chi-square quantile).",
-    "reinit_after": "A track restarts after this many consistent detections outside its gate "
-                    "(the object was moved).",
-    "max_pose_gap_s": "A frame between two poses further apart than this (s) is dropped.",
-    "max_pending_frames": "Frames waiting for their pose; older ones are dropped.",
-    "late_tolerance_s": "An input this much (s) older than the newest means time went back "
-                        "(bag loop): the node forgets its frames, poses and scene map.",
-    "lockstep": "Take part in the sim bridge's lockstep barrier as node 'perception'.",
-    "lockstep_join_settle_s": "Wall s the inputs must stay matched before joining the lockstep.",
-    "reliable_inputs": "Subscribe to the images with reliable QoS (lockstep determinism needs "
-                       "every frame); false: sensor-data QoS (best effort).",
-    "marker_lifetime_s": "Lifetime of the detection markers (s; 0: until replaced).",
-    "warn_throttle_s": "Wall seconds between repeats of the same warning.",
-    **{f"hsv_{c}": f"HSV box of '{c}' [h_min, h_max, s_min, s_max, v_min, v_max] (OpenCV units: "
-                   f"hue 0..179, h_min > h_max wraps through 0)." for c in COLORS},
-}
-NODE_NAME = "perception"
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
-RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-POSES = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 OPTICAL_FRAME = "rgbd_camera_optical_frame"
 MOUNT_TOLERANCE = 2e-3  # parameters and URDF mounting agree within this (m, and rotation entries)
 COLOR_RGBA = {"red": (0.9, 0.05, 0.05), "blue": (0.1, 0.2, 0.9), "pink": (1.0, 0.4, 0.7),
@@ -100,89 +46,17 @@ TABLE_MARKER_SIDE_M = 0.8  # side of the square drawn for the table plane (m)
 LABEL_HEIGHT_M = 0.08  # text size of the marker labels (m)
 
 
-def pipeline_params(p: dict) -> PipelineParams:
-    """The core's parameters from the node's."""
-    classes = []
-    for cls in SegmentationParams().classes:
-        box = p.get(f"hsv_{cls.name}")
-        classes.append(dataclasses.replace(cls, hsv=HsvRange(*map(int, box))) if box else cls)
-    d = PipelineParams()
-    return PipelineParams(
-        segmentation=dataclasses.replace(d.segmentation, classes=tuple(classes)),
-        plane=PlaneParams(iterations=int(p["plane_iterations"]),
-                          inlier_threshold_m=p["plane_inlier_threshold_m"],
-                          max_tilt_deg=p["plane_max_tilt_deg"], seed=int(p["seed"])),
-        target=dataclasses.replace(d.target, radius_m=p["target_radius_m"], height_m=p["target_height_m"],
-                                   max_width_m=p["target_max_width_m"], max_tall_m=p["target_max_tall_m"],
-                                   min_on_table_ratio=p["target_min_on_table_ratio"]),
-        cube=dataclasses.replace(d.cube, size_m=p["cube_size_m"], min_pixels=int(p["cube_min_pixels"]),
-                                 max_range_m=p["cube_max_range_m"],
-                                 min_silhouette_iou=p["cube_min_silhouette_iou"]),
-        min_depth_m=p["min_depth_m"], max_depth_m=p["max_depth_m"],
-        table_max_points=int(p["table_max_points"]),
-        table_height_range_m=tuple(p["table_height_range_m"]))
-
-
-def scene_params(p: dict) -> SceneMapParams:
-    gate = p["gate_chi2"] if p["gate_chi2"] > 0 else None
-    d = SceneMapParams()
-    return SceneMapParams(
-        target=dataclasses.replace(d.target, process_noise_m=p["target_process_noise_m"], gate_chi2=gate,
-                                   reinit_after=int(p["reinit_after"])),
-        cube=dataclasses.replace(d.cube, process_noise_m=p["cube_process_noise_m"], gate_chi2=gate,
-                                 reinit_after=int(p["reinit_after"])),
-        min_target_confidence=p["min_target_confidence"])
-
-
-def rgb_of(msg: Image) -> np.ndarray:
-    """sensor_msgs/Image rgb8 or bgr8 -> (H, W, 3) uint8 rgb; raises InvalidInputError."""
-    if msg.encoding not in ("rgb8", "bgr8"):
-        raise InvalidInputError(f"colour image encoding '{msg.encoding}' (need rgb8 or bgr8)")
-    rows = _rows(msg, 3)
-    img = rows[:, :3 * msg.width].reshape(msg.height, msg.width, 3)
-    return np.ascontiguousarray(img[:, :, ::-1] if msg.encoding == "bgr8" else img)
-
-
-def depth_of(msg: Image) -> np.ndarray:
-    """sensor_msgs/Image 32FC1 (m) or 16UC1 (mm, REP 118) -> (H, W) float32 m."""
-    if msg.encoding == "32FC1":
-        dtype, scale = np.dtype(">f4" if msg.is_bigendian else "<f4"), 1.0
-    elif msg.encoding in ("16UC1", "mono16"):
-        dtype, scale = np.dtype(">u2" if msg.is_bigendian else "<u2"), 1e-3
-    else:
-        raise InvalidInputError(f"depth image encoding '{msg.encoding}' (need 32FC1 or 16UC1)")
-    rows = _rows(msg, dtype.itemsize)
-    d = rows[:, :dtype.itemsize * msg.width].copy().view(dtype).reshape(msg.height, msg.width)
-    out = d.astype(np.float32)
-    if scale != 1.0:
-        out[d == 0] = np.nan  # 0 mm: no reading
-        out *= scale
-    return out
-
-
-def _rows(msg: Image, bytes_per_pixel: int) -> np.ndarray:
-    if msg.width == 0 or msg.height == 0:
-        raise InvalidInputError(f"image of size {msg.width}x{msg.height}")
-    if msg.step < bytes_per_pixel * msg.width or len(msg.data) < msg.step * msg.height:
-        raise InvalidInputError(f"{msg.encoding} image {msg.width}x{msg.height} with step "
-                                f"{msg.step} and {len(msg.data)} bytes of data")
-    return np.frombuffer(msg.data, dtype=np.uint8, count=msg.step * msg.height).reshape(msg.height, msg.step)
-
-
-class PerceptionNode(Node):
+class PerceptionNode(NavgraspNode):
     def __init__(self) -> None:
-        super().__init__(NODE_NAME)
-        p = declare_parameters(self, "perception", "perception.yaml", DESCRIPTIONS)
-        self.p = p
-        for name, size in (("camera_mount_xyz", 3), ("camera_mount_rpy", 3), ("table_height_range_m", 2),
-                           *((f"hsv_{c}", 6) for c in COLORS)):
+        super().__init__(PARAMS)
+        p = self.p
+        for name, size in (("camera_mount_xyz", 3), ("camera_mount_rpy", 3), ("table_height_range_m", 2)):
             if len(p[name]) != size:
                 raise ValueError(f"parameter {name} needs {size} values, got {list(p[name])}")
-        self.params = pipeline_params(p)
-        self.scene = SceneMap(scene_params(p))
-        self.sync = FrameSync(SyncParams(max_pose_gap_s=p["max_pose_gap_s"],
-                                         max_pending_frames=int(p["max_pending_frames"]),
-                                         late_tolerance_s=p["late_tolerance_s"]))
+        cfg = PARAMS.config(p)
+        self.params = cfg.pipeline
+        self.scene = SceneMap(cfg.scene)
+        self.sync = FrameSync(cfg.sync)
         self._param_mount = {OPTICAL_FRAME: transform_from_xyz_rpy(p["camera_mount_xyz"],
                                                                    p["camera_mount_rpy"])}
         self._urdf: Optional[str] = None
@@ -191,42 +65,30 @@ class PerceptionNode(Node):
         self._warnings = ThrottledWarnings(self, p["warn_throttle_s"])
 
         quiet, warn = quiet_publisher(), warn_incompatible_qos(self)
-        self.pub_target = self.create_publisher(PoseStamped, "/perception/target_pose", RELIABLE,
+        self.pub_target = self.create_publisher(PoseStamped, "/perception/target_pose", qos.RELIABLE,
                                                 event_callbacks=quiet)
-        self.pub_markers = self.create_publisher(MarkerArray, "/perception/detections", RELIABLE,
+        self.pub_markers = self.create_publisher(MarkerArray, "/perception/detections", qos.RELIABLE,
                                                  event_callbacks=quiet)
-        self.pub_debug = self.create_publisher(Image, "/perception/debug_image", RELIABLE,
+        self.pub_debug = self.create_publisher(Image, "/perception/debug_image", qos.IMAGES,
                                                event_callbacks=quiet)
-        images = RELIABLE if p["reliable_inputs"] else qos_profile_sensor_data
+        images = qos.IMAGES if p["reliable_inputs"] else qos.SENSOR_DATA
 
         def sub(msg_type, topic, callback, qos):
             return self.create_subscription(msg_type, topic, callback, qos, event_callbacks=warn)
 
-        sub(String, "/robot_description", self._on_description, LATCHED)
+        sub(String, "/robot_description", self._on_description, qos.LATCHED)
         self._inputs = [sub(Image, "/camera/color/image_raw", self._on_color, images),
                         sub(Image, "/camera/depth/image_raw", self._on_depth, images),
-                        sub(CameraInfo, "/camera/color/camera_info", self._on_info, RELIABLE),
-                        sub(PoseWithCovarianceStamped, "/localization/pose", self._on_pose, POSES)]
-        self.lockstep: Optional[LockstepParticipant] = None
-        self._join_settle = SettledMatch(p["lockstep_join_settle_s"])
+                        sub(CameraInfo, "/camera/color/camera_info", self._on_info, qos.SENSOR),
+                        sub(PoseWithCovarianceStamped, "/localization/pose", self._on_pose, qos.RELIABLE)]
+        if p["lockstep"]:
+            # join once the images, camera_info and /localization/pose are matched (and stay
+            # so): a pose published before its publisher was matched is lost for good, and
+            # the frames waiting for it with it
+            self.lockstep_join = LockstepJoin(
+                self, lambda: LockstepParticipant(self, lambda _ns: self._process(), name=NODE_NAME),
+                inputs=self._inputs, settle_s=p["lockstep_join_settle_s"])
         self.get_logger().info("waiting for camera images, camera_info and /localization/pose")
-
-    # ------------------------------------------------------------------ lockstep
-    @property
-    def joining(self) -> bool:
-        return bool(self.p["lockstep"]) and self.lockstep is None
-
-    def try_join_lockstep(self) -> None:
-        """Join once the images, camera_info and /localization/pose are matched (and stay
-        so): the bridge steps as soon as every participant acks, and a pose published
-        before its publisher was matched is lost for good (measured: on a loaded machine
-        the mission's first 17 of 40 frames were dropped, waiting for poses that never
-        came, when perception joined before the particle filter's publisher matched)."""
-        counts = tuple(s.get_publisher_count() for s in self._inputs)
-        if min(counts) == 0 or not self._join_settle.settled(counts):
-            return
-        self.lockstep = LockstepParticipant(self, lambda _ns: self._process(), name=NODE_NAME)
-        self.get_logger().info("joined lockstep")
 
     # ------------------------------------------------------------------ inputs
     def _on_description(self, msg: String) -> None:
@@ -294,7 +156,11 @@ class PerceptionNode(Node):
             self._warnings.warn("pose", f"/localization/pose in frame '{msg.header.frame_id}' ignored: need 'map'")
             return
         q, pos = msg.pose.pose.orientation, msg.pose.pose.position
-        yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+        try:
+            yaw = yaw_of_quaternion(q.x, q.y, q.z, q.w)
+        except DegenerateQuaternion as exc:
+            self._warnings.warn("pose", f"/localization/pose ignored: {exc}")
+            return
         if not all(math.isfinite(v) for v in (pos.x, pos.y, yaw)):
             self._warnings.warn("pose", "/localization/pose with non-finite values ignored")
             return

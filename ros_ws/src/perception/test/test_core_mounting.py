@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from perception.core.errors import InvalidInputError
-from perception.core.mounting import (fixed_chain_transform, planar_pose_matrix, rpy_matrix,
+from navgrasp_common.core.pose import planar_pose_matrix
+from perception.core.mounting import (fixed_chain_transform, rpy_matrix,
                                       transform_from_xyz_rpy)
 
 URDF = """<robot name="r">
@@ -48,21 +49,6 @@ def test_moving_or_missing_chain_is_refused(frame, words):
 def test_bad_descriptions_are_refused(text, words):
     with pytest.raises(InvalidInputError, match=words):
         fixed_chain_transform(text, "base_link", "cam")
-
-
-def test_robot_urdf_matches_the_default_parameters():
-    """The YAML's camera_mount_xyz/rpy describe the sim bridge's URDF."""
-    import pathlib
-    import yaml
-    from sim_bridge.core.robot_model import CAMERA_OPTICAL_FRAME, build_urdf
-    cfg = pathlib.Path(__file__).resolve().parents[1] / "config" / "perception.yaml"
-    p = yaml.safe_load(cfg.read_text())["perception"]["ros__parameters"]
-    T_urdf = fixed_chain_transform(build_urdf(), "base_link", CAMERA_OPTICAL_FRAME)
-    T_par = transform_from_xyz_rpy(p["camera_mount_xyz"], p["camera_mount_rpy"])
-    np.testing.assert_allclose(T_par, T_urdf, atol=1e-5)
-    # optical z (viewing direction) points forward and 0.2 rad down
-    # (the URDF writes angles with 6 decimals: 1e-5)
-    np.testing.assert_allclose(T_urdf[:3, 2], [math.cos(0.2), 0.0, -math.sin(0.2)], atol=1e-5)
 
 
 def test_planar_pose():

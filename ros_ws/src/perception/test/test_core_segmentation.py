@@ -1,12 +1,8 @@
-"""HSV segmentation on synthetic images with known regions and on real rendered frames."""
-import math
-
+"""HSV segmentation on synthetic images with known regions (rendered frames: test/test_perception_frames.py)."""
 import cv2
 import numpy as np
-import pytest
 
-from perception.core.segmentation import (CUBE_COLOR_NAMES, HsvRange, SegmentationParams,
-                                          color_mask, segment)
+from perception.core.segmentation import HsvRange, SegmentationParams, color_mask, segment
 
 # Shaded HSV (OpenCV units) measured on rendered frames: (H, S, V) of the darkest and
 # brightest faces of each object, and the robot's own orange arm (must not be a cube).
@@ -75,38 +71,3 @@ def test_wrapping_hue_range_and_speckle_removal():
     assert sorted(b.bbox for b in blobs) == [(10, 10, 20, 20), (40, 10, 20, 20)]
     only = HsvRange(170, 6, 200, 255, 50, 255)
     assert color_mask(cv2.cvtColor(img, cv2.COLOR_RGB2HSV), only)[51, 71] == 255
-
-
-def _iou(a, b):
-    return np.logical_and(a, b).sum() / max(np.logical_or(a, b).sum(), 1)
-
-
-@pytest.mark.parametrize("seed", [0, 3])
-def test_real_frame_matches_renderer_ground_truth(renderer, seed):
-    """Target, table and every cube in view: blob masks agree with the renderer's own
-    segmentation (IoU), and no blob covers pixels of a different body."""
-    spec = renderer.build(seed)
-    params = SegmentationParams()
-    checked = set()
-    views = [(spec.target_xy, 1.2, spec.approach.yaw)]
-    views += [((c.pose.x, c.pose.y), 1.5, math.atan2(c.pose.y, c.pose.x)) for c in spec.cubes]
-    for xy, dist, bearing in views:
-        renderer.place_facing(xy, dist, bearing)
-        rgb, _, _ = renderer.frame()
-        labels = renderer.truth_labels()
-        blobs = segment(rgb, params)
-        for bid, name in renderer.body_colors().items():
-            truth = labels == bid
-            if truth.sum() < 200:  # too little in view to judge
-                continue
-            mask = np.logical_or.reduce([b.mask for b in blobs[name]]) if blobs[name] else truth & False
-            assert _iou(mask, truth) > 0.9, (seed, name, _iou(mask, truth))
-            checked.add(name)
-        for name, bl in blobs.items():
-            owner = [bid for bid, n in renderer.body_colors().items() if n == name]
-            for b in bl:
-                # closing may bridge a pixel or two of background between table legs
-                own = np.isin(labels[b.mask], owner).mean()
-                assert own > 0.98, (seed, name, own)
-    assert "red" in checked and "brown" in checked
-    assert len(checked & set(CUBE_COLOR_NAMES)) >= 3, checked

@@ -1,5 +1,6 @@
-# Defaults of sim_bridge_node (descriptions: `ros2 param describe /sim_bridge <name>`,
-# or DESCRIPTIONS in sim_bridge/sim_bridge_node.py).
+# Defaults of sim_bridge (sim_bridge). Generated from sim_bridge/parameters.py: edit that, then run
+# python -m navgrasp_common.param_yaml ros_ws/src. Descriptions and units:
+# ros2 param describe /sim_bridge <name>, or the package README.
 sim_bridge:
   ros__parameters:
     seed: 0
@@ -36,6 +37,6 @@ sim_bridge:
     spawn_x: 0.0
     spawn_y: 0.0
     spawn_yaw: 0.0
-    initial_arm: [0.10, 0.0, -1.5, 2.5, 0.0, 0.0]
+    initial_arm: [0.1, 0.0, -1.5, 2.5, 0.0, 0.0]
     initial_map_path: initial_map.json
     error_throttle_s: 1.0

@@ -10,7 +10,6 @@ The node is a thin edge: world, robot and sensors live in ``sim_bridge.core``.
 from __future__ import annotations
 
 import array
-import json
 import math
 import os
 import time
@@ -21,10 +20,7 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, TransformStamped, TwistStamped
 from nav_msgs.msg import Odometry
-from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, Imu, JointState, LaserScan
 from std_msgs.msg import Bool, Float64, Header, String
@@ -32,74 +28,19 @@ from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import Marker, MarkerArray
 
+from navgrasp_common import qos
+from navgrasp_common.core.pose import Pose2D
+from navgrasp_common.lockstep import LockstepLeader, LockstepTimeout
+from navgrasp_common.node_support import NavgraspNode, flush_publishers, quiet_publisher, use_leader_profile
+from navgrasp_common.stamps import time_of
+
 from .core import robot_model as rm
 from .core.commands import CommandError, Trajectory, check_opening, check_twist, parse_trajectory
 from .core.lockstep import control_instant_step, rate_divisor
-from .core.sim import (CameraConfig, LidarConfig, NoiseConfig, SimConfig, Simulation,
-                       camera_intrinsics)
+from .core.sim import Simulation, camera_intrinsics
 from .core.world_gen import (ROOM_HALF, ROOM_HEIGHT, TABLE_LEG_SIZE, TABLE_SIZE, TABLE_TOP_THICKNESS,
-                              TARGET_HEIGHT, TARGET_RADIUS, Pose2D, generate_world)
-from .lockstep_leader import LockstepLeader, LockstepTimeout
-from .node_support import flush_publishers, use_leader_profile
-from .lockstep_participant import time_of
-from .params import declare_parameters
-
-DESCRIPTIONS = {
-    "seed": "World seed: table pose, target spot, cubes and all sensor noise derive from it.",
-    "mode": "'lockstep' (wait for every participant each control instant) or 'realtime'.",
-    "lockstep_participants": "Node names that must ack each instant on /lockstep/ack.",
-    "lockstep_timeout_s": "Wall seconds to wait for a participant's ack before failing loudly.",
-    "lockstep_settle_s": "Before the first instant, wall seconds the graph's topics and endpoint "
-                         "counts must stay unchanged (every output matched by its consumers).",
-    "duration_s": "Sim seconds to run, then exit cleanly; 0 runs until shutdown.",
-    "exit_flush_timeout_s": "At the end of duration_s, wait up to this long (wall s) for every "
-                            "reliable reader to acknowledge every sample, so none is lost at exit.",
-    "realtime_factor": "In realtime mode, sim seconds per wall second.",
-    "control_rate_hz": "Control instants per sim second; sensor rates must divide it.",
-    "free_run_poll_hz": "Lockstep without participants: how often (sim Hz) incoming commands "
-                        "are taken; each executor poll costs about 0.3 ms of wall time.",
-    "camera_rate_hz": "Color + depth image rate (Hz).",
-    "scan_rate_hz": "LaserScan rate (Hz).",
-    "imu_rate_hz": "Imu rate (Hz).",
-    "joint_states_rate_hz": "JointState rate (Hz).",
-    "touch_rate_hz": "/gripper/touch rate (Hz).",
-    "ground_truth_rate_hz": "/ground_truth/odom rate (Hz), evaluation only.",
-    "target_pose_rate_hz": "/ground_truth/target_pose rate (Hz), evaluation only.",
-    "scene_markers_rate_hz": "/viz/scene (room, table, cubes, target, robot as true poses) rate "
-                             "(Hz), for viewers and recordings only.",
-    "diagnostics_rate_hz": "/diagnostics (joint effort vs limit) rate (Hz).",
-    "cmd_vel_timeout_s": "Base stops when no /cmd_vel arrived for this many sim seconds.",
-    "grip_force": "Maximum squeezing force per finger (N), capped at the finger effort limit.",
-    "wheel_lateral_friction_scale": "Wheel friction along the axle relative to rolling (tyre scrub).",
-    "wheel_separation_multiplier": "Effective track / geometric track for cmd_vel -> wheel rates.",
-    "camera_near": "Depth buffer near plane (m).",
-    "camera_far": "Depth buffer far plane (m); beyond it depth is +inf.",
-    "depth_buffer_noise": "Gaussian std dev added to the normalised depth buffer.",
-    "lidar_noise": "Gaussian std dev of LiDAR ranges (m).",
-    "gyro_noise": "Gaussian std dev of the gyro (rad/s).",
-    "accel_noise": "Gaussian std dev of the accelerometer (m/s^2).",
-    "joint_position_noise": "Gaussian std dev of joint positions (rad or m).",
-    "joint_velocity_noise": "Gaussian std dev of joint velocities (rad/s or m/s).",
-    "spawn_x": "Robot spawn x in map (m); tests may move it, missions keep 0.",
-    "spawn_y": "Robot spawn y in map (m).",
-    "spawn_yaw": "Robot spawn heading in map (rad).",
-    "initial_arm": "Start positions of lift_joint and the five arm joints (stowed).",
-    "initial_map_path": "Where the semantic map of each world is written (initial_map.json).",
-    "error_throttle_s": "Minimum wall seconds between repeats of the same input error.",
-}
-
-# Publisher history: 0.5 s of the fastest streams (100 Hz), so a consumer that the
-# lockstep lets run up to 0.3 s behind (the recorder, lockstep_lead_s) loses nothing.
-RELIABLE = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE,
-                      history=HistoryPolicy.KEEP_LAST)
-IMAGES = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,  # 1 s at 10 Hz
-                    history=HistoryPolicy.KEEP_LAST)
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
-# fixed frames are sent once per world, like /tf_static: late joiners still get them
-STATIC_FRAMES = QoSProfile(depth=20, reliability=ReliabilityPolicy.RELIABLE,
-                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
-COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+                              TARGET_HEIGHT, TARGET_RADIUS, generate_world)
+from .parameters import PARAMS
 
 SENSOR_TOPICS = ("camera", "scan", "imu", "joint_states", "touch", "ground_truth", "target_pose",
                  "scene_markers",
@@ -114,32 +55,23 @@ def _byte_array(a: np.ndarray) -> array.array:
 
 
 def quat_msg(msg, q) -> None:
+    """Fill a geometry_msgs Quaternion from (x, y, z, w)."""
     msg.x, msg.y, msg.z, msg.w = (float(v) for v in q)
 
 
-class SimBridgeNode(Node):
+class SimBridgeNode(NavgraspNode):
     """Steps the physics, publishes the sensors, applies the commands."""
 
     def __init__(self) -> None:
-        super().__init__("sim_bridge")
-        p = declare_parameters(self, "sim_bridge", "sim_bridge.yaml", DESCRIPTIONS)
-        self.p = p
+        super().__init__(PARAMS)
+        p = self.p
         if p["mode"] not in ("lockstep", "realtime"):
             raise ValueError(f"mode must be 'lockstep' or 'realtime', not {p['mode']!r}")
         self.control_hz = int(p["control_rate_hz"])
         self.every = {name: rate_divisor(self.control_hz, p[f"{name}_rate_hz"])
                       for name in SENSOR_TOPICS}
         self.poll_every = rate_divisor(self.control_hz, p["free_run_poll_hz"])
-        cfg = SimConfig(
-            camera=CameraConfig(near=p["camera_near"], far=p["camera_far"],
-                                depth_buffer_noise=p["depth_buffer_noise"]),
-            lidar=LidarConfig(noise=p["lidar_noise"]),
-            noise=NoiseConfig(gyro=p["gyro_noise"], accel=p["accel_noise"],
-                              joint_position=p["joint_position_noise"],
-                              joint_velocity=p["joint_velocity_noise"]),
-            grip_force=p["grip_force"],
-            wheel_separation_multiplier=p["wheel_separation_multiplier"],
-            wheel_lateral_friction_scale=p["wheel_lateral_friction_scale"])
+        cfg = PARAMS.config(p)
         self.sim = Simulation(cfg)
         self.physics_hz = int(cfg.physics.rate_hz)
         if len(p["initial_arm"]) != len(rm.TRAJECTORY_JOINTS):
@@ -154,34 +86,34 @@ class SimBridgeNode(Node):
         # No default QoS-event handlers on the publishers: each adds waitables that every
         # spin of the executor walks (measured: a third of the spin cost). Subscribers of
         # these topics still report incompatible QoS on their side.
-        quiet = PublisherEventCallbacks(use_default_callbacks=False)
+        quiet = quiet_publisher()
 
         def pub(msg_type, topic, qos):
             return self.create_publisher(msg_type, topic, qos, event_callbacks=quiet)
 
-        self.pub_clock = pub(Clock, "/clock", RELIABLE)
-        self.pub_rgb = pub(Image, "/camera/color/image_raw", IMAGES)
-        self.pub_depth = pub(Image, "/camera/depth/image_raw", IMAGES)
-        self.pub_rgb_info = pub(CameraInfo, "/camera/color/camera_info", RELIABLE)
-        self.pub_depth_info = pub(CameraInfo, "/camera/depth/camera_info", RELIABLE)
-        self.pub_scan = pub(LaserScan, "/scan", RELIABLE)
-        self.pub_imu = pub(Imu, "/imu", RELIABLE)
-        self.pub_joints = pub(JointState, "/joint_states", RELIABLE)
-        self.pub_touch = pub(Bool, "/gripper/touch", RELIABLE)
-        self.pub_description = pub(String, "/robot_description", LATCHED)
-        self.pub_map = pub(String, "/semantic_map", LATCHED)
-        self.pub_gt_odom = pub(Odometry, "/ground_truth/odom", RELIABLE)
-        self.pub_gt_target = pub(PoseStamped, "/ground_truth/target_pose", RELIABLE)
-        self.pub_tf = pub(TransformStamped, "/viz/transforms", STATIC_FRAMES)
-        self.pub_diag = pub(DiagnosticArray, "/diagnostics", RELIABLE)
-        self.pub_scene = pub(MarkerArray, "/viz/scene", RELIABLE)
+        self.pub_clock = pub(Clock, "/clock", qos.SENSOR)
+        self.pub_rgb = pub(Image, "/camera/color/image_raw", qos.IMAGES)
+        self.pub_depth = pub(Image, "/camera/depth/image_raw", qos.IMAGES)
+        self.pub_rgb_info = pub(CameraInfo, "/camera/color/camera_info", qos.SENSOR)
+        self.pub_depth_info = pub(CameraInfo, "/camera/depth/camera_info", qos.SENSOR)
+        self.pub_scan = pub(LaserScan, "/scan", qos.SENSOR)
+        self.pub_imu = pub(Imu, "/imu", qos.SENSOR)
+        self.pub_joints = pub(JointState, "/joint_states", qos.SENSOR)
+        self.pub_touch = pub(Bool, "/gripper/touch", qos.SENSOR)
+        self.pub_description = pub(String, "/robot_description", qos.LATCHED)
+        self.pub_map = pub(String, "/semantic_map", qos.LATCHED)
+        self.pub_gt_odom = pub(Odometry, "/ground_truth/odom", qos.SENSOR)
+        self.pub_gt_target = pub(PoseStamped, "/ground_truth/target_pose", qos.SENSOR)
+        self.pub_tf = pub(TransformStamped, "/viz/transforms", qos.STATIC_FRAMES)
+        self.pub_diag = pub(DiagnosticArray, "/diagnostics", qos.SENSOR)
+        self.pub_scene = pub(MarkerArray, "/viz/scene", qos.SENSOR)
         # commands first: the executor serves subscriptions in creation order, so a command
         # that arrives with a lockstep ack is applied before the ack completes the instant
-        self.create_subscription(TwistStamped, "/cmd_vel", self._on_cmd_vel, COMMAND_QOS)
+        self.create_subscription(TwistStamped, "/cmd_vel", self._on_cmd_vel, qos.COMMAND)
         self.create_subscription(JointTrajectory, "/arm_controller/joint_trajectory",
-                                 self._on_trajectory, COMMAND_QOS)
+                                 self._on_trajectory, qos.COMMAND)
         self.create_subscription(Float64, "/gripper_controller/command", self._on_gripper,
-                                 COMMAND_QOS)
+                                 qos.COMMAND)
         self.lockstep = LockstepLeader(self, self.p["lockstep_participants"], self.pub_clock,
                                        self.p["lockstep_timeout_s"], self.p["lockstep_settle_s"])
         self.create_service(Trigger, "/sim/reset", self._on_reset)
@@ -202,8 +134,8 @@ class SimBridgeNode(Node):
         if path:
             os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
             with open(path, "w", encoding="utf-8") as fh:
-                fh.write(spec.semantic_map_json())
-        self.pub_map.publish(String(data=json.dumps(spec.semantic_map(), sort_keys=True)))
+                fh.write(spec.semantic_map().to_json(indent=2))
+        self.pub_map.publish(String(data=spec.semantic_map().to_json()))
         self.pub_description.publish(String(data=self.sim.urdf_text))
         self.get_logger().info(
             f"world seed {seed}: table at ({spec.table.x:.2f}, {spec.table.y:.2f}, "

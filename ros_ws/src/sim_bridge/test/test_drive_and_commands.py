@@ -2,7 +2,7 @@ import pytest
 
 from sim_bridge.core.commands import CommandError, check_opening, check_twist, parse_trajectory
 from sim_bridge.core.drive import DiffDrive
-from sim_bridge.core.lockstep import AckBarrier, control_instant_step, rate_divisor
+from sim_bridge.core.lockstep import control_instant_step, rate_divisor
 from sim_bridge.core.robot_model import DEFAULT_GEOMETRY, TRAJECTORY_JOINTS
 
 LIMITS = {n: DEFAULT_GEOMETRY.joint_limits()[n] for n in TRAJECTORY_JOINTS}
@@ -51,23 +51,6 @@ def test_trajectory_interpolates_from_the_start_pose():
     assert traj.sample(1.0, start) == pytest.approx({"lift_joint": 0.1, "elbow_joint": 0.5})
     assert traj.sample(2.5, start) == pytest.approx({"lift_joint": 0.3, "elbow_joint": 0.5})
     assert traj.sample(10.0, start) == pytest.approx({"lift_joint": 0.4, "elbow_joint": 0.0})
-
-
-def test_barrier_counts_known_acks_up_to_their_stamp():
-    b = AckBarrier.of(["a", "b"])
-    b.open(100)
-    assert not b.ack("a", 99) and not b.ack("z", 100)
-    assert b.ack("a", 100) and not b.complete and b.missing() == {"b"}
-    assert b.ack("b", 150) and b.complete  # b acked ahead, up to 150
-    b.open(130)
-    assert b.missing() == {"a"}  # a must ack again, b is covered
-    b.ack("a", 130)
-    b.open(160)
-    assert b.missing() == {"a", "b"}
-    b.open(10)  # time went back (world reset): old acks do not count
-    b.ack("a", 10)
-    assert b.missing() == {"b"}
-    assert AckBarrier.of([]).complete
 
 
 def test_rates_must_divide_the_control_rate():

@@ -14,7 +14,7 @@ def worlds():
 
 
 def test_same_seed_same_world():
-    assert wg.generate_world(42).semantic_map_json() == wg.generate_world(42).semantic_map_json()
+    assert wg.generate_world(42).semantic_map().to_json() == wg.generate_world(42).semantic_map().to_json()
     assert wg.generate_world(42).target_xy == wg.generate_world(42).target_xy
 
 
@@ -94,7 +94,7 @@ def test_route_check_rejects_a_walled_off_table():
 
 
 def test_semantic_map_leaves_the_target_out():
-    m = wg.generate_world(9).semantic_map()
+    m = wg.generate_world(9).semantic_map().to_dict()
     assert set(m) == {"frame_id", "seed", "room", "table", "obstacles"}
     assert "target" not in str(m).lower()
     assert len(m["obstacles"]) == 5 and len(m["table"]["legs"]) == 4

@@ -67,19 +67,18 @@ def erfc(x: np.ndarray) -> np.ndarray:
 class BeamModel:
     """Mixture weights (only their ratios matter) and shape parameters of the model.
 
-    Defaults suit the simulated 36-beam LiDAR (noise 0.02 m, 5 m) with a map whose cubes
-    may have been pushed: sigma_hit is widened past the sensor noise for map and pose
-    discretisation error, and the tempering accounts for correlated beams.
+    Defaults (the node's, tuned in the localization benchmark) suit the simulated 36-beam
+    LiDAR (noise 0.02 m, 5 m) with a map whose cubes may have been pushed (``p_moved``).
     """
-    z_hit: float = 0.85
-    z_short: float = 0.05
+    z_hit: float = 0.8
+    z_short: float = 0.1
     z_max: float = 0.05
     z_rand: float = 0.05
-    sigma_hit: float = 0.05  # m, std of a hit around the expected range
+    sigma_hit: float = 0.025  # m, std of a hit around the expected range
     lambda_short: float = 1.0  # 1/m, decay of the short-reading density
     range_max: float = 5.0  # m, the sensor's maximum range
-    beam_exponent: float = 0.5  # tempering of the summed log-likelihood, in (0, 1]
-    p_moved: float = 0.0  # probability that a mapped movable object is no longer there
+    beam_exponent: float = 1.0  # tempering of the summed log-likelihood, in (0, 1]
+    p_moved: float = 0.5  # probability that a mapped movable object is no longer there
 
     def __post_init__(self) -> None:
         for name in ("z_hit", "z_short", "z_max", "z_rand"):
@@ -102,7 +101,7 @@ class BeamModel:
                       beam_exponent: float = 1.0) -> "BeamModel":
         """The seed report's model: Gaussian only, inf read as range_max."""
         return cls(z_hit=1.0, z_short=0.0, z_max=0.0, z_rand=0.0, sigma_hit=sigma_hit,
-                   range_max=range_max, beam_exponent=beam_exponent)
+                   range_max=range_max, beam_exponent=beam_exponent, p_moved=0.0)
 
     @property
     def _moved_norm(self) -> float:

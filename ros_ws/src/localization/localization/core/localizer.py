@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import heapq
 import itertools
-import math
 from dataclasses import dataclass, field
 from typing import List, Optional, Sequence, Tuple
 
@@ -40,8 +39,8 @@ class LocalizerConfig:
     initial_pose: Tuple[float, float, float] = (0.0, 0.0, 0.0)  # map x, y (m), yaw (rad)
     initial_std: Tuple[float, float, float] = (0.1, 0.1, 0.05)  # m, m, rad (seed report)
     resample_ess_ratio: float = 0.5  # resample when N_eff < ratio * N
-    regularization: float = 0.0  # jitter after resampling, times the cloud's spread
-    min_update_ess_ratio: float = 0.0  # temper a scan's update to keep N_eff >= this * N
+    regularization: float = 0.2  # jitter after resampling, times the cloud's spread
+    min_update_ess_ratio: float = 0.1  # temper a scan's update to keep N_eff >= this * N
     motion: MotionNoise = field(default_factory=MotionNoise)
     beams: BeamModel = field(default_factory=BeamModel)
     use_gyro: bool = True  # yaw rate from the gyro instead of the wheels
@@ -53,7 +52,7 @@ class LocalizerConfig:
     # older still is time going back (a bag loop, a sim reset): the filter resets
     # Skid steer: the base turns about a point this far ahead of base_link (m), so it
     # slides sideways at -icr_offset * omega while turning (measured, see the README).
-    icr_offset: float = 0.0
+    icr_offset: float = 0.117
     wheel_track: float = 0.45  # m between left and right wheels: slip from the yaw rates
 
 
@@ -210,10 +209,6 @@ def wheel_velocity(rates: Sequence[float], wheel_radius: float, track: float) ->
     fl, fr, bl, br = rates
     left, right = (fl + bl) / 2.0, (fr + br) / 2.0
     return wheel_radius * (left + right) / 2.0, wheel_radius * (right - left) / track
-
-
-def yaw_of_quaternion(x: float, y: float, z: float, w: float) -> float:
-    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
 def pose_covariance_3x3(cov6: Sequence[float]) -> np.ndarray:

@@ -94,9 +94,9 @@ class MotionNoise:
         sigma_dy   = lateral_per_m |dx| + lateral_per_rad |dyaw| + lateral_floor dt
         sigma_dyaw = rot_per_rad   |dyaw| + rot_per_m     |dx|   + rot_floor     dt
 
-    With one predict per step of ``dt`` at velocity (v, omega) this is the seed
-    report's velocity noise: trans_per_m = 5 % of |v|, rot_per_rad = 10 % of |omega|,
-    floors 0.005 m/s and 0.01 rad/s. ``lateral_per_rad`` is the skid-steer base's
+    With one predict per step of ``dt`` at velocity (v, omega), trans_per_m = 0.05,
+    rot_per_rad = 0.10, floors 0.005 m/s and 0.01 rad/s and the rest 0 is the original
+    design report's velocity noise (the benchmark's baseline). ``lateral_per_rad`` is the skid-steer base's
     sideways slide when it turns (0.1 - 0.25 m over a turn in place). The noises of
     consecutive calls are independent, so call predict at a steady rate (once per scan).
 
@@ -106,16 +106,16 @@ class MotionNoise:
     half the track, integrated). Pushing a cube while turning, the wheels slip 80 % with
     no hint in the wheel rates themselves (measured in the benchmark).
     """
-    trans_per_m: float = 0.05  # m of forward error per m driven
+    trans_per_m: float = 0.10  # m of forward error per m driven
     trans_per_rad: float = 0.02  # m of forward error per rad turned
     lateral_per_m: float = 0.02  # m of sideways error per m driven
     lateral_per_rad: float = 0.10  # m of sideways slide per rad turned
-    rot_per_rad: float = 0.10  # rad of heading error per rad turned
+    rot_per_rad: float = 0.05  # rad of heading error per rad turned
     rot_per_m: float = 0.02  # rad of heading error per m driven
-    trans_floor: float = 0.005  # m/s, forward noise when standing still
-    lateral_floor: float = 0.005  # m/s
-    rot_floor: float = 0.01  # rad/s
-    slip_per_m: float = 0.0  # m of forward and of sideways error per m of wheel slip
+    trans_floor: float = 0.002  # m/s, forward noise when standing still
+    lateral_floor: float = 0.002  # m/s
+    rot_floor: float = 0.002  # rad/s
+    slip_per_m: float = 1.0  # m of forward and of sideways error per m of wheel slip
 
     def __post_init__(self) -> None:
         for name, value in vars(self).items():

@@ -12,9 +12,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, List, Mapping, Sequence, Tuple
+from typing import List, Sequence, Tuple
 
 import numpy as np
+from navgrasp_common.core.semantic_map import SemanticMap
 
 DEFAULT_SCAN_HEIGHT = 0.30  # m, LiDAR scan plane above the floor
 CULL_ANGLE_MARGIN = 1e-9  # rad, slack on the culling test against rounding
@@ -77,72 +78,30 @@ class WorldMap:
         object.__setattr__(self, "_box_array", arr)
 
     @classmethod
-    def from_semantic_map(cls, doc: Mapping[str, Any],
+    def from_semantic_map(cls, doc: SemanticMap,
                           scan_height: float = DEFAULT_SCAN_HEIGHT) -> "WorldMap":
         """The world a scan plane ``scan_height`` (m) above the floor cuts, from the
-        semantic map (initial_map.json, ``WorldSpec.semantic_map()``).
-
-        Walls from ``room.walls``; every obstacle resting on the floor whose height
-        (``size[2]``) reaches the scan plane (movable boxes); the four table legs when
-        they reach it (floor to ``height - top_thickness``); the table top when its slab
-        ``[height - top_thickness, height]`` covers the plane.
-
-        Raises ValueError naming the field when the document is malformed.
-        """
-        h = _finite(scan_height, "scan_height")
-        if h < 0.0:
-            raise ValueError(f"scan_height must be >= 0, got {h}")
-        if not isinstance(doc, Mapping):
-            raise ValueError(f"semantic_map: expected a JSON object, got {type(doc).__name__}")
-        walls = _get(_get(doc, "room", ""), "walls", "room")
-        bounds = {k: _number(_get(walls, k, "room.walls"), f"room.walls.{k}")
-                  for k in ("x_min", "x_max", "y_min", "y_max")}
-        if not bounds["x_min"] < bounds["x_max"]:
-            raise ValueError("room.walls.x_min must be < room.walls.x_max")
-        if not bounds["y_min"] < bounds["y_max"]:
-            raise ValueError("room.walls.y_min must be < room.walls.y_max")
-
+        semantic map: the walls; every floor obstacle whose height reaches the scan plane
+        (movable boxes); the four table legs when they reach it (floor to ``height -
+        top_thickness``); the table top when its slab ``[height - top_thickness, height]``
+        covers the plane."""
+        h = float(scan_height)
+        if not (math.isfinite(h) and h >= 0.0):
+            raise ValueError(f"scan_height must be finite and >= 0, got {scan_height}")
         boxes: List[Box] = []
-        obstacles = _get(doc, "obstacles", "")
-        if not isinstance(obstacles, list):
-            raise ValueError("obstacles: expected a list")
-        for i, obs in enumerate(obstacles):
-            where = f"obstacles[{i}]"
-            if not isinstance(obs, Mapping):
-                raise ValueError(f"{where}: expected an object")
-            x, y, yaw = _pose(_get(obs, "pose", where), f"{where}.pose")
-            size = _positive_list(_get(obs, "size", where), 3, f"{where}.size")
-            name = obs.get("name", f"obstacle{i}")
-            if not isinstance(name, str):
-                raise ValueError(f"{where}.name: expected a string")
-            if size[2] >= h:  # resting on the floor: z from 0 to size[2]
-                boxes.append(Box(x, y, yaw, size[0] / 2.0, size[1] / 2.0, name, movable=True))
-
-        table = _get(doc, "table", "")
-        if not isinstance(table, Mapping):
-            raise ValueError("table: expected an object")
-        tx, ty, tyaw = _pose(_get(table, "pose", "table"), "table.pose")
-        tsize = _positive_list(_get(table, "size", "table"), 2, "table.size")
-        height = _positive(_get(table, "height", "table"), "table.height")
-        top = _positive(_get(table, "top_thickness", "table"), "table.top_thickness")
-        if top >= height:
-            raise ValueError("table.top_thickness must be < table.height")
-        leg = _positive(_get(table, "leg_size", "table"), "table.leg_size")
-        legs = _get(table, "legs", "table")
-        if not isinstance(legs, list):
-            raise ValueError("table.legs: expected a list of [x, y]")
-        leg_top = height - top  # m, legs stand from the floor to the top's underside
-        for i, xy in enumerate(legs):
-            where = f"table.legs[{i}]"
-            if not isinstance(xy, (list, tuple)) or len(xy) != 2:
-                raise ValueError(f"{where}: expected [x, y]")
-            lx, ly = (_number(v, where) for v in xy)
-            if leg_top >= h:
-                boxes.append(Box(lx, ly, tyaw, leg / 2.0, leg / 2.0, f"table_leg{i}"))
-        if leg_top <= h <= height:
-            boxes.append(Box(tx, ty, tyaw, tsize[0] / 2.0, tsize[1] / 2.0, "table_top"))
-        return cls(bounds["x_min"], bounds["x_max"], bounds["y_min"], bounds["y_max"],
-                   tuple(boxes))
+        for obs in doc.obstacles:
+            if obs.size[2] >= h:  # resting on the floor: z from 0 to size[2]
+                boxes.append(Box(obs.pose.x, obs.pose.y, obs.pose.yaw, obs.size[0] / 2.0, obs.size[1] / 2.0,
+                                 obs.name, movable=True))
+        t = doc.table
+        leg_top = t.height - t.top_thickness  # m, legs stand from the floor to the top's underside
+        if leg_top >= h:
+            for i, (lx, ly) in enumerate(t.legs):
+                boxes.append(Box(lx, ly, t.pose.yaw, t.leg_size / 2.0, t.leg_size / 2.0, f"table_leg{i}"))
+        if leg_top <= h <= t.height:
+            boxes.append(Box(t.pose.x, t.pose.y, t.pose.yaw, t.size[0] / 2.0, t.size[1] / 2.0, "table_top"))
+        w = doc.room.walls
+        return cls(w.x_min, w.x_max, w.y_min, w.y_max, tuple(boxes))
 
     def walls_only(self) -> "WorldMap":
         """The same room with no boxes."""
@@ -165,49 +124,6 @@ class WorldMap:
             cached = (self.static_only(), self.movable_only())
             object.__setattr__(self, "_split", cached)
         return cached
-
-
-# ---------------------------------------------------------------- semantic map parsing
-def _get(doc: Any, key: str, where: str) -> Any:
-    """``doc[key]``; ``where`` is the dotted path of ``doc`` ("" at the top)."""
-    path = f"{where}.{key}" if where else key
-    if not isinstance(doc, Mapping):
-        raise ValueError(f"{where or 'semantic_map'}: expected an object")
-    if key not in doc:
-        raise ValueError(f"{path}: missing")
-    return doc[key]
-
-
-def _finite(value: Any, where: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ValueError(f"{where}: expected a number, got {type(value).__name__}")
-    out = float(value)
-    if not math.isfinite(out):
-        raise ValueError(f"{where}: must be finite, got {out}")
-    return out
-
-
-_number = _finite
-
-
-def _positive(value: Any, where: str) -> float:
-    out = _finite(value, where)
-    if out <= 0.0:
-        raise ValueError(f"{where}: must be > 0, got {out}")
-    return out
-
-
-def _positive_list(value: Any, length: int, where: str) -> List[float]:
-    if not isinstance(value, (list, tuple)) or len(value) != length:
-        raise ValueError(f"{where}: expected a list of {length} numbers")
-    return [_positive(v, f"{where}[{i}]") for i, v in enumerate(value)]
-
-
-def _pose(value: Any, where: str) -> Tuple[float, float, float]:
-    if not isinstance(value, Mapping):
-        raise ValueError(f"{where}: expected an object with x, y, yaw")
-    return tuple(_finite(_get(value, k, where), f"{where}.{k}")  # type: ignore[return-value]
-                 for k in ("x", "y", "yaw"))
 
 
 # ---------------------------------------------------------------- ray casting

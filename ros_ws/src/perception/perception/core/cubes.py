@@ -16,10 +16,10 @@ from typing import Callable, List, Optional, Tuple
 
 import cv2
 import numpy as np
+from navgrasp_common.core.pose import planar_pose_matrix
 
 from .fitting import FitParams, FitResult, robust_fit
 from .geometry import CameraIntrinsics, invert_transform, project_points, transform_points
-from .mounting import planar_pose_matrix
 from .segmentation import Blob
 
 QUARTER_TURN = math.pi / 2.0  # rad

@@ -84,10 +84,4 @@ def fixed_chain_transform(urdf: str, base: str, frame: str) -> np.ndarray:
                             f"within {MAX_CHAIN} joints")
 
 
-def planar_pose_matrix(x: float, y: float, yaw: float) -> np.ndarray:
-    """``T_map_base`` of a robot on the floor at (x, y) m heading yaw rad."""
-    c, s = math.cos(yaw), math.sin(yaw)
-    return make_transform(np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]), (x, y, 0.0))
-
-
-__all__ = ["fixed_chain_transform", "planar_pose_matrix", "rpy_matrix", "transform_from_xyz_rpy"]
+__all__ = ["fixed_chain_transform", "rpy_matrix", "transform_from_xyz_rpy"]

@@ -14,13 +14,14 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 import pybullet
+from navgrasp_common.core.pose import Pose2D, quaternion_of_yaw
 from pybullet_utils.bullet_client import BulletClient
 
 from . import robot_model as rm
 from .drive import DiffDrive
 from .world_gen import (CUBE_SIZE, ROOM_HALF, ROOM_HEIGHT, TABLE_HEIGHT, TABLE_LEG_SIZE,
                         TABLE_SIZE, TABLE_TOP_THICKNESS, TARGET_HEIGHT, TARGET_MASS,
-                        TARGET_RADIUS, WALL_THICKNESS, Pose2D, WorldSpec,
+                        TARGET_RADIUS, WALL_THICKNESS, WorldSpec,
                         table_leg_offsets)
 
 GRAVITY = 9.81  # m/s^2
@@ -92,10 +93,6 @@ class JointReading:
     position: np.ndarray
     velocity: np.ndarray
     effort: np.ndarray
-
-
-def yaw_quaternion(yaw: float) -> Tuple[float, float, float, float]:
-    return (0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0))
 
 
 def camera_intrinsics(cfg: CameraConfig) -> Tuple[float, float, float, float]:
@@ -208,7 +205,7 @@ class Simulation:
             frames.append((lx, ly, leg_h / 2))
         col, vis = self._box_compound(halves, frames, (0.55, 0.35, 0.2, 1))
         table = c.createMultiBody(0, col, vis, basePosition=(pose.x, pose.y, 0),
-                                  baseOrientation=yaw_quaternion(pose.yaw))
+                                  baseOrientation=quaternion_of_yaw(pose.yaw))
         c.changeDynamics(table, -1, lateralFriction=self.cfg.physics.table_friction)
         return table
 
@@ -229,7 +226,7 @@ class Simulation:
         col = c.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half)
         vis = c.createVisualShape(pybullet.GEOM_BOX, halfExtents=half, rgbaColor=cube.rgba)
         body = c.createMultiBody(cube.mass, col, vis, basePosition=(cube.pose.x, cube.pose.y, CUBE_SIZE / 2),
-                                 baseOrientation=yaw_quaternion(cube.pose.yaw))
+                                 baseOrientation=quaternion_of_yaw(cube.pose.yaw))
         c.changeDynamics(body, -1, lateralFriction=self.cfg.physics.cube_friction)
         return body
 
@@ -237,7 +234,7 @@ class Simulation:
         c = self.client
         flags = pybullet.URDF_USE_SELF_COLLISION | pybullet.URDF_USE_INERTIA_FROM_FILE
         self.robot_id = c.loadURDF(self.urdf_path, basePosition=(spawn.x, spawn.y, 0.0),
-                                   baseOrientation=yaw_quaternion(spawn.yaw), flags=flags)
+                                   baseOrientation=quaternion_of_yaw(spawn.yaw), flags=flags)
         rid = self.robot_id
         self.joint_index: Dict[str, int] = {}
         self.link_index: Dict[str, int] = {"base_link": -1}
@@ -250,7 +247,7 @@ class Simulation:
             raise RuntimeError(f"robot URDF joints are not as expected (missing {missing})")
         # pybullet reports the root's centre-of-mass frame; keep the offset to base_link
         self._base_com_offset = np.array(c.getDynamicsInfo(rid, -1)[3])
-        self.place_base((spawn.x, spawn.y, 0.0), yaw_quaternion(spawn.yaw))
+        self.place_base((spawn.x, spawn.y, 0.0), quaternion_of_yaw(spawn.yaw))
         self.actuated = [n for n in self.limits]  # wheels, lift, arm, fingers
         self.actuated_ids = [self.joint_index[n] for n in self.actuated]
         scale = self.cfg.wheel_lateral_friction_scale

@@ -8,13 +8,14 @@ table's long edge nearest the target (checked on an occupancy grid, see
 """
 from __future__ import annotations
 
-import json
 import math
 from collections import deque
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import List, Optional, Tuple
 
 import numpy as np
+from navgrasp_common.core.pose import Pose2D
+from navgrasp_common.core.semantic_map import Obstacle, Room, SemanticMap, Table, Walls
 
 ROOM_HALF = 5.0  # m, walls at x, y = +-5
 ROOM_HEIGHT = 10.0  # m
@@ -45,13 +46,6 @@ GRASP_REACH = 0.60  # m, preferred base-centre-to-target distance (arm comfortab
 ROBOT_HALF_LENGTH = 0.25  # m
 GRID_RESOLUTION = 0.05  # m
 ROUTE_MARGIN = 0.05  # m, extra inflation of obstacles for the route check
-
-
-@dataclass
-class Pose2D:
-    x: float
-    y: float
-    yaw: float
 
 
 @dataclass
@@ -88,25 +82,14 @@ class WorldSpec:
         """World xy of the four leg centres."""
         return [table_to_world(self.table, lx, ly) for lx, ly in table_leg_offsets()]
 
-    def semantic_map(self) -> dict:
+    def semantic_map(self) -> SemanticMap:
         """The robot's prior knowledge (initial_map.json): everything except the target."""
-        return {
-            "frame_id": "map",
-            "seed": self.seed,
-            "room": {"size": [2 * ROOM_HALF, 2 * ROOM_HALF, ROOM_HEIGHT],
-                     "walls": {"x_min": -ROOM_HALF, "x_max": ROOM_HALF,
-                               "y_min": -ROOM_HALF, "y_max": ROOM_HALF},
-                     "wall_thickness": WALL_THICKNESS},
-            "table": {"pose": asdict(self.table), "size": list(self.table_size),
-                      "height": self.table_height, "top_thickness": TABLE_TOP_THICKNESS,
-                      "leg_size": TABLE_LEG_SIZE,
-                      "legs": [list(p) for p in self.table_legs()]},
-            "obstacles": [{"name": c.name, "color": c.color, "pose": asdict(c.pose),
-                           "size": [c.size] * 3, "mass": c.mass} for c in self.cubes],
-        }
-
-    def semantic_map_json(self) -> str:
-        return json.dumps(self.semantic_map(), indent=2, sort_keys=True)
+        room = Room((2 * ROOM_HALF, 2 * ROOM_HALF, ROOM_HEIGHT),
+                    Walls(-ROOM_HALF, ROOM_HALF, -ROOM_HALF, ROOM_HALF), WALL_THICKNESS)
+        table = Table(self.table, tuple(self.table_size), self.table_height, TABLE_TOP_THICKNESS,
+                      TABLE_LEG_SIZE, tuple(self.table_legs()))
+        obstacles = tuple(Obstacle(c.name, c.color, c.pose, (c.size,) * 3, c.mass) for c in self.cubes)
+        return SemanticMap("map", self.seed, room, table, obstacles)
 
 
 def table_leg_offsets() -> List[Tuple[float, float]]:
@@ -117,14 +100,11 @@ def table_leg_offsets() -> List[Tuple[float, float]]:
 
 
 def table_to_world(table: Pose2D, dx: float, dy: float) -> Tuple[float, float]:
-    c, s = math.cos(table.yaw), math.sin(table.yaw)
-    return (table.x + c * dx - s * dy, table.y + s * dx + c * dy)
+    return table.apply(dx, dy)
 
 
 def world_to_table(table: Pose2D, x: float, y: float) -> Tuple[float, float]:
-    c, s = math.cos(table.yaw), math.sin(table.yaw)
-    ddx, ddy = x - table.x, y - table.y
-    return (c * ddx + s * ddy, -s * ddx + c * ddy)
+    return table.to_local(x, y)
 
 
 def approach_pose(table: Pose2D, target_offset: Tuple[float, float],

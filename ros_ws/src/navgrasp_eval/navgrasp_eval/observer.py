@@ -1,6 +1,6 @@
 """A small lockstep participant that watches the bridge's topics and prints a summary.
 
-Used by scripts/run_mission.sh until the autonomy nodes exist: it takes part in the
+Used by scripts/run_mission.sh (``ros2 run navgrasp_eval observer``); evaluation only: it takes part in the
 barrier, counts what each topic carries (rate in sim time, frame), prints progress every
 few sim seconds and a one-line summary at the end, and writes the figures as JSON.
 """
@@ -22,7 +22,8 @@ from sensor_msgs.msg import Image, Imu, JointState, LaserScan
 from std_msgs.msg import Bool
 from visualization_msgs.msg import MarkerArray
 
-from .lockstep_participant import LockstepParticipant, ns_of
+from navgrasp_common.lockstep import LockstepParticipant
+from navgrasp_common.stamps import ns_of
 
 WATCHED = {"/camera/color/image_raw": Image, "/camera/depth/image_raw": Image, "/scan": LaserScan,
            "/imu": Imu, "/joint_states": JointState, "/gripper/touch": Bool,

@@ -10,7 +10,7 @@ import time
 import pytest
 import yaml
 
-from cli_testing import ROS2, ros2, ros2_until, ros_env
+from cli_testing import BRIDGE_START_TIMEOUT_S, ROS2, Bridge, ros2, ros2_until, ros_env
 
 DISCOVERY_S = 20.0          # re-run a listing at most this long until it shows the bridge
 IMU_RATE_HZ = 100.0
@@ -18,6 +18,19 @@ RATE_TOLERANCE = 0.15
 MIN_DRIVE_M = 0.1           # 0.2 m/s for 1 s must move the base at least this far
 ECHO_RECORDS = 3            # records to see before interrupting an endless echo
 INTERRUPTED = 2             # exit code after Ctrl-C (signal.SIGINT, as ros2cli)
+
+
+@pytest.fixture(scope="module")
+def bridge(tmp_path_factory):
+    """A running realtime bridge whose sensor topics are discovered."""
+    proc = Bridge()
+    try:
+        listed = ros2_until(["topic", "list"], lambda r: "/imu\n" in r.stdout or
+                            proc.proc.poll() is not None, BRIDGE_START_TIMEOUT_S)
+        assert "/imu\n" in listed.stdout, f"bridge topics not seen\n{proc.log()[-3000:]}"
+        yield proc
+    finally:
+        proc.stop()
 
 
 def records(text: str):

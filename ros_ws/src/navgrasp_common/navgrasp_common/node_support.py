@@ -1,16 +1,15 @@
-"""The edge every navgrasp node shares: its main loop, throttled warnings, QoS events.
+"""The edge every navgrasp node shares: its base class, main loop, warnings, QoS events,
+the exit flush and the lockstep leaders' Fast DDS profile.
 
-``spin_node(Factory)`` runs a node in a single-threaded executor until SIGINT or
-shutdown. A node with a ``joining`` property and a ``try_join_lockstep()`` method is
-offered the join between spins until it has joined (no wall timer in the node), the
-pattern of ``sim_bridge.lockstep_participant``'s participants.
+A node subclasses :class:`NavgraspNode` (parameters declared from its table, optional
+lockstep join) and its ``main`` is ``spin_node(MyNode, args)``.
 """
 from __future__ import annotations
 
 import math
 import os
 import time
-from typing import Callable, Dict, Iterable, List, Optional
+from typing import Any, Callable, Dict, Iterable, List, Optional
 
 import rclpy
 from ament_index_python.packages import get_package_share_directory
@@ -19,6 +18,10 @@ from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallba
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
+
+from .core.params import ParamTable
+from .lockstep import LockstepJoin
+from .params import declare_parameters
 
 JOIN_PERIOD_S = 0.05  # wall s between join checks while a node is joining the lockstep
 IDLE_SPIN_S = 0.5  # wall s an idle spin waits for work
@@ -39,6 +42,19 @@ class ThrottledWarnings:
             self._logger.warning(text)
 
 
+class NavgraspNode(Node):
+    """A node whose parameters come from a :class:`ParamTable` (declared with their
+    descriptions; effective values in ``self.p``). A node that takes part in lockstep
+    sets ``self.lockstep_join`` (a :class:`~navgrasp_common.lockstep.LockstepJoin`)
+    before :func:`spin_node` starts spinning it."""
+
+    def __init__(self, table: ParamTable, **kwargs: Any) -> None:
+        super().__init__(table.node_name, **kwargs)
+        self.params_table = table
+        self.p: Dict[str, Any] = declare_parameters(self, table)
+        self.lockstep_join: Optional[LockstepJoin] = None
+
+
 def quiet_publisher() -> PublisherEventCallbacks:
     """No QoS-event handlers: each is a waitable that every executor wait walks
     (measured: the largest CPU cost of the particle filter node)."""
@@ -56,10 +72,9 @@ def warn_incompatible_qos(node: Node) -> SubscriptionEventCallbacks:
 def flush_publishers(node: Node, publishers: Iterable, timeout_s: float) -> None:
     """Wait until every matched reliable reader has acknowledged every sample of these
     publishers (at most ``timeout_s`` wall seconds in all), warning with the topics still
-    waiting. A process that exits takes its unacknowledged samples with it (measured: the
-    bridge's last colour image, lost to a contended recorder; a replay's last camera
-    frame), and a sample lost on the way reaches its reader only after the writer's next
-    heartbeat (50 ms with the leaders' profile: the flush takes tens of milliseconds)."""
+    waiting. A process that exits takes its unacknowledged samples with it, and a sample
+    lost on the way reaches its reader only after the writer's next heartbeat (50 ms with
+    the leaders' profile: the flush takes tens of milliseconds)."""
     deadline = time.monotonic() + timeout_s
     late = [pub.topic_name for pub in publishers
             if not pub.wait_for_all_acked(Duration(nanoseconds=max(0, int((deadline - time.monotonic()) * 1e9))))]
@@ -68,31 +83,34 @@ def flush_publishers(node: Node, publishers: Iterable, timeout_s: float) -> None
 
 
 def use_leader_profile() -> None:
-    """Before rclpy.init in a lockstep leader (bridge, player): load config/fastdds_leader.xml
-    (writer heartbeats every 50 ms), unless a Fast DDS profile is already chosen."""
+    """Before rclpy.init in a lockstep leader (bridge, player): load
+    navgrasp_common's config/fastdds_leader.xml (writer heartbeats every 50 ms), unless a
+    Fast DDS profile is already chosen."""
     os.environ.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", os.path.join(
-        get_package_share_directory("sim_bridge"), "config", "fastdds_leader.xml"))
+        get_package_share_directory("navgrasp_common"), "config", "fastdds_leader.xml"))
 
 
-def spin_node(factory: Callable[[], Node], args: Optional[List[str]] = None) -> None:
-    """Run the node until SIGINT. A node that will take part in lockstep (``joining``)
-    gets rclpy's SingleThreadedExecutor: LockstepParticipant defers each instant through
-    a guard condition, which only that executor serves after the instant's messages.
-    Otherwise rclpy's EventsExecutor, which does not rebuild a wait set for every
-    message (measured on the particle filter in realtime: 21 % of a core with the
-    single-threaded executor, 12.8-14.9 % with this one)."""
+def spin_node(factory: Callable[[], NavgraspNode], args: Optional[List[str]] = None) -> None:
+    """Run the node until SIGINT. A node that will take part in lockstep
+    (``lockstep_join`` set) gets rclpy's SingleThreadedExecutor: the participant defers
+    each instant through a guard condition, which only that executor serves after the
+    instant's messages; the join is polled between spins until it has joined. Otherwise
+    rclpy's EventsExecutor, which does not rebuild a wait set for every message
+    (measured on the particle filter in realtime: 21 % of a core with the
+    single-threaded executor, 12.8-14.9 % with this one); its spin() busy-loops, hence
+    spin_once."""
     rclpy.init(args=args)
     node = None
     try:
         node = factory()
-        lockstep = bool(getattr(node, "joining", False))
-        executor = SingleThreadedExecutor() if lockstep else EventsExecutor()
+        join = node.lockstep_join
+        executor = SingleThreadedExecutor() if join is not None else EventsExecutor()
         executor.add_node(node)
         while rclpy.ok():
-            joining = bool(getattr(node, "joining", False))
+            joining = join is not None and not join.joined
             executor.spin_once(timeout_sec=JOIN_PERIOD_S if joining else IDLE_SPIN_S)
             if joining:
-                node.try_join_lockstep()
+                join.poll()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RuntimeError:

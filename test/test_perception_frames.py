@@ -1,4 +1,6 @@
-"""process_frame end to end on real rendered frames, bad input, and the debug image."""
+"""The perception core on frames rendered by the simulator: process_frame end to end,
+segmentation against the renderer's own labels, bad input, the debug image, and the
+camera mounting of the simulator's URDF against the node's default parameters."""
 import math
 
 import numpy as np
@@ -7,7 +9,9 @@ import pytest
 from perception.core.errors import InvalidInputError
 from perception.core.geometry import (CameraIntrinsics, camera_link_to_optical, make_transform,
                                       quaternion_to_matrix)
+from perception.core.mounting import fixed_chain_transform, transform_from_xyz_rpy
 from perception.core.pipeline import FrameResult, PipelineParams, annotate, process_frame
+from perception.core.segmentation import CUBE_COLOR_NAMES, SegmentationParams, segment
 
 
 def facing_target(renderer, seed, distance=1.0):
@@ -138,3 +142,51 @@ def test_pipeline_params_reach_the_stages(renderer):
     strict = PipelineParams(target=replace(TargetParams(), min_pixels=10 ** 6))
     res = process_frame(rgb, depth, intr, T, strict)
     assert res.target is None and any("pixels" in r.reason for r in res.target_rejections)
+
+
+@pytest.mark.parametrize("seed", [0, 3])
+def test_real_frame_matches_renderer_ground_truth(renderer, seed):
+    """Target, table and every cube in view: blob masks agree with the renderer's own
+    segmentation (IoU), and no blob covers pixels of a different body."""
+    spec = renderer.build(seed)
+    params = SegmentationParams()
+    checked = set()
+    views = [(spec.target_xy, 1.2, spec.approach.yaw)]
+    views += [((c.pose.x, c.pose.y), 1.5, math.atan2(c.pose.y, c.pose.x)) for c in spec.cubes]
+    for xy, dist, bearing in views:
+        renderer.place_facing(xy, dist, bearing)
+        rgb, _, _ = renderer.frame()
+        labels = renderer.truth_labels()
+        blobs = segment(rgb, params)
+        for bid, name in renderer.body_colors().items():
+            truth = labels == bid
+            if truth.sum() < 200:  # too little in view to judge
+                continue
+            mask = np.logical_or.reduce([b.mask for b in blobs[name]]) if blobs[name] else truth & False
+            assert _iou(mask, truth) > 0.9, (seed, name, _iou(mask, truth))
+            checked.add(name)
+        for name, bl in blobs.items():
+            owner = [bid for bid, n in renderer.body_colors().items() if n == name]
+            for b in bl:
+                # closing may bridge a pixel or two of background between table legs
+                own = np.isin(labels[b.mask], owner).mean()
+                assert own > 0.98, (seed, name, own)
+    assert "red" in checked and "brown" in checked
+    assert len(checked & set(CUBE_COLOR_NAMES)) >= 3, checked
+
+
+def _iou(a, b):
+    return np.logical_and(a, b).sum() / max(np.logical_or(a, b).sum(), 1)
+
+
+def test_robot_urdf_matches_the_default_parameters():
+    """The node's default camera_mount_xyz/rpy describe the sim bridge's URDF."""
+    from perception.parameters import PARAMS
+    from sim_bridge.core.robot_model import CAMERA_OPTICAL_FRAME, build_urdf
+    p = PARAMS.defaults()
+    T_urdf = fixed_chain_transform(build_urdf(), "base_link", CAMERA_OPTICAL_FRAME)
+    T_par = transform_from_xyz_rpy(p["camera_mount_xyz"], p["camera_mount_rpy"])
+    np.testing.assert_allclose(T_par, T_urdf, atol=1e-5)
+    # optical z (viewing direction) points forward and 0.2 rad down
+    # (the URDF writes angles with 6 decimals: 1e-5)
+    np.testing.assert_allclose(T_urdf[:3, 2], [math.cos(0.2), 0.0, -math.sin(0.2)], atol=1e-5)

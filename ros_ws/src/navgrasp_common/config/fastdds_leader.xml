@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8" ?>
 <!-- Fast DDS profile of the lockstep leaders' processes, the sim bridge and the bag
-     player (sim_bridge.node_support.use_leader_profile, unless
+     player (navgrasp_common.node_support.use_leader_profile, unless
      FASTRTPS_DEFAULT_PROFILES_FILE is already set). Reliable writers announce their
      samples every 50 ms instead of every 3 s, so readers ack, and a sample lost on the
      way (measured: a replayed camera_info) is repaired, within 50 ms instead of up to

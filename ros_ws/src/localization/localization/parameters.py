@@ -1,0 +1,84 @@
+"""The particle filter node's parameters, defined once (see navgrasp_common.core.params).
+
+Filter parameters set fields of :class:`~localization.core.localizer.LocalizerConfig`
+(whose defaults are these parameters' defaults); the rest belong to the node.
+"""
+from navgrasp_common.core.params import Param, ParamTable
+
+from .core.localizer import LocalizerConfig
+
+NODE_NAME = "particle_filter"
+
+PARAMS = ParamTable(NODE_NAME, [
+    Param("n_particles", "Number of particles.", field="n_particles"),
+    Param("seed", "Seed of the filter's random generator (motion noise, resampling, initialisation).",
+          field="seed"),
+    Param("initial_pose", "Initial pose [x, y, yaw] in map: the known spawn pose.", "m, m, rad",
+          field="initial_pose"),
+    Param("initial_std", "Initial spread [x, y, yaw] (std devs) around initial_pose.", "m, m, rad",
+          field="initial_std"),
+    Param("resample_ess_ratio", "Resample when the effective sample size falls below this fraction of N.",
+          field="resample_ess_ratio"),
+    Param("regularization", "After resampling, jitter each particle by this factor times the cloud's "
+          "spread (a regularised particle filter; 0: off).", field="regularization"),
+    Param("min_update_ess_ratio", "Temper a scan's update (likelihood^beta, beta <= 1) so that the "
+          "effective sample size stays >= this fraction of N (0: off).", field="min_update_ess_ratio"),
+    Param("use_gyro", "Yaw rate from the IMU gyro (true) or from the wheel rates (false).", field="use_gyro"),
+    Param("gyro_timeout_s", "A gyro reading older than this (sim time) falls back to the wheels' yaw rate.",
+          "s", field="gyro_timeout_s"),
+    Param("max_input_gap_s", "A gap between inputs longer than this is not integrated.", "s",
+          field="max_input_gap_s"),
+    Param("late_tolerance_s", "An input up to this much older than the last one handled is dropped "
+          "as late; older still means time went back (bag loop): the filter resets.", "s",
+          field="late_tolerance_s"),
+    Param("wheel_joints", "Wheel joint names in the order front-left, front-right, back-left, back-right.",
+          default=["FL", "FR", "BL", "BR"]),
+    Param("wheel_radius", "Wheel radius, as in the URDF.", "m", default=0.1),
+    Param("wheel_track", "Distance between left and right wheels, as in the URDF.", "m", field="wheel_track"),
+    Param("lidar_offset", "LiDAR position [x, y] in base_link.", "m", field="sensor_offset"),
+    Param("icr_offset", "Skid steer: the base turns about a point this far ahead of base_link, so "
+          "odometry adds a sideways slip of -icr_offset * yaw rate.", "m", field="icr_offset"),
+    Param("scan_height", "Height of the scan plane above the floor: which mapped objects it sees.", "m",
+          default=0.30),
+    Param("map_wait_s", "Sim seconds the inputs wait for /semantic_map before dead reckoning starts.", "s",
+          default=2.0),
+    Param("motion_trans_per_m", "Std dev of travel per metre travelled.", "m/m", field="motion.trans_per_m"),
+    Param("motion_trans_per_rad", "Std dev of travel per radian turned.", "m/rad", field="motion.trans_per_rad"),
+    Param("motion_lateral_per_m", "Std dev of sideways slip per metre travelled.", "m/m",
+          field="motion.lateral_per_m"),
+    Param("motion_lateral_per_rad", "Std dev of sideways slip per radian turned.", "m/rad",
+          field="motion.lateral_per_rad"),
+    Param("motion_rot_per_rad", "Std dev of heading change per radian turned.", "rad/rad",
+          field="motion.rot_per_rad"),
+    Param("motion_rot_per_m", "Std dev of heading change per metre travelled.", "rad/m", field="motion.rot_per_m"),
+    Param("motion_trans_floor", "Std dev of travel per second, also at rest.", "m/s", field="motion.trans_floor"),
+    Param("motion_lateral_floor", "Std dev of sideways slip per second, also at rest.", "m/s",
+          field="motion.lateral_floor"),
+    Param("motion_rot_floor", "Std dev of heading change per second, also at rest.", "rad/s",
+          field="motion.rot_floor"),
+    Param("motion_slip_per_m", "Std dev of travel and of sideways motion per metre of wheel slip; slip: "
+          "|wheel - gyro yaw rate| x wheel_track / 2, integrated.", "m/m", field="motion.slip_per_m"),
+    Param("sigma_hit", "Std dev of a beam's range around the expected range.", "m", field="beams.sigma_hit"),
+    Param("z_hit", "Mixture weight: beam hits the mapped surface.", field="beams.z_hit"),
+    Param("z_short", "Mixture weight: beam stopped short by something unmapped (moved cube, target).",
+          field="beams.z_short"),
+    Param("z_max", "Mixture weight: no return (reads +inf) where a surface was expected.", field="beams.z_max"),
+    Param("z_rand", "Mixture weight: uniform random reading.", field="beams.z_rand"),
+    Param("lambda_short", "Rate of the exponential short-reading term.", "1/m", field="beams.lambda_short"),
+    Param("p_moved", "Probability that a mapped cube has been pushed away: its beams may also read "
+          "what lies behind it.", field="beams.p_moved"),
+    Param("beam_exponent", "Exponent on the scan's summed log-likelihood, in (0, 1] (< 1 tempers "
+          "correlated beams).", field="beams.beam_exponent"),
+    Param("lockstep", "Take part in the sim bridge's lockstep barrier as node 'particle_filter'.", default=True),
+    Param("lockstep_join_settle_s", "Wall time the inputs must stay matched before joining the lockstep.",
+          "s", default=0.5),
+    Param("reliable_inputs", "Subscribe to sensors with reliable QoS (lockstep determinism needs every "
+          "message); false: sensor-data QoS (best effort, REP 2003).", default=True),
+    Param("particles_every_n_scans", "Publish /localization/particles every n-th scan (0: never).", default=10),
+    Param("particles_max", "At most this many particles (evenly picked) in /localization/particles: "
+          "each pose costs about 30 us to build and send.", default=250),
+    Param("publish_transform", "Publish map -> base_link on /viz/transforms with each pose.", default=True),
+    Param("warn_throttle_s", "Wall seconds between repeats of the same warning.", "s", default=2.0),
+], LocalizerConfig)
+
+PARAMETER_TABLES = (PARAMS,)
