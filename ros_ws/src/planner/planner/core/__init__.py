@@ -1,0 +1,1 @@
+"""The planner's ROS-free core: costmap, graph search, approach, path follower, progress."""

@@ -1,0 +1,155 @@
+"""The base's oriented rectangular footprint against the costmap's obstacles.
+
+Pure numpy. The circle tests of the search (the base centre's distance to obstacles)
+are exact for any heading only beyond the circumscribed radius; close to the table,
+where a grasp needs the base, the rectangle at its actual heading decides. A footprint
+is checked with separating-axis tests, exactly, against the walls' inner faces, the
+table's rectangles (top and legs) and the cubes still intact, and against the square of
+every other occupied cell (what is left of a partly cleared cube, live and blocked
+marks); vectorised over many poses at once.
+
+Units: metres, radians, ``map`` frame.
+"""
+from __future__ import annotations
+
+import math
+from typing import Iterable, Optional
+
+import numpy as np
+from navgrasp_common.core.pose import Pose2D
+
+from .costmap import Costmap, FootprintConfig
+
+TOUCH_EPS = 1e-9  # m, shapes must overlap by more than this to collide
+
+
+def footprint_corners(pose: Pose2D, fp: FootprintConfig, margin: float = 0.0,
+                      front: Optional[float] = None) -> np.ndarray:
+    """(4, 2) map corners of the footprint at ``pose``, grown by ``margin`` (m) on each side;
+    ``front`` (m) overrides its forward extent."""
+    f = (fp.front if front is None else front) + margin
+    r, w = fp.rear + margin, fp.half_width + margin
+    local = np.array([[f, w], [-r, w], [-r, -w], [f, -w]])
+    return pose.apply_points(local)
+
+
+def _boxes_clear(costmap: Costmap, poses: np.ndarray, x_min: float, x_max: float, half_width: float,
+                 table_x_max: float) -> np.ndarray:
+    """(N,) True where the rectangle [x_min, x_max] x [-half_width, half_width] of each
+    pose (N, 3) misses the walls, the table (checked out to ``table_x_max``) and every
+    occupied cell of the cell layers."""
+    x, y, yaw = poses[:, 0], poses[:, 1], poses[:, 2]
+    c, s = np.cos(yaw), np.sin(yaw)
+    hl, hw = (x_max - x_min) / 2.0, half_width
+    mid = (x_max + x_min) / 2.0
+    ok = np.ones(len(poses), dtype=bool)
+    # walls: every corner strictly inside the inner faces
+    w = costmap.walls
+    for lx, ly in ((x_max, hw), (x_min, hw), (x_min, -hw), (x_max, -hw)):
+        cx, cy = x + c * lx - s * ly, y + s * lx + c * ly
+        ok &= (cx > w.x_min) & (cx < w.x_max) & (cy > w.y_min) & (cy < w.y_max)
+    # the table (out to table_x_max) and the intact cubes, exact rectangles
+    t_hl, t_mid = (table_x_max - x_min) / 2.0, (table_x_max + x_min) / 2.0
+    ok &= _rects_separate(costmap.static_rects, x + c * t_mid, y + s * t_mid, c, s, t_hl, hw)
+    ok &= _rects_separate(costmap.intact_cube_rects(), x + c * mid, y + s * mid, c, s, hl, hw)
+    # the other occupied cells (partly cleared cubes, live and blocked marks), as squares
+    g = costmap.geometry
+    reach = math.hypot(max(abs(x_max), abs(x_min)), hw)
+    ix0, iy0 = g.world_to_cell(float(x.min()) - reach, float(y.min()) - reach)
+    ix1, iy1 = g.world_to_cell(float(x.max()) + reach, float(y.max()) + reach)
+    ix0, iy0 = max(ix0, 0), max(iy0, 0)
+    ix1, iy1 = min(ix1, g.nx - 1), min(iy1, g.ny - 1)
+    if ix1 < ix0 or iy1 < iy0:
+        return ok
+    oi, oj = np.nonzero(costmap.cell_obstacles()[ix0:ix1 + 1, iy0:iy1 + 1])
+    if oi.size == 0:
+        return ok
+    qx, qy = g.cell_to_world(oi + ix0, oj + iy0)
+    half = g.resolution / 2.0
+    bx, by = (x + c * mid)[:, None], (y + s * mid)[:, None]  # (N, 1) box centres
+    cc, ss = c[:, None], s[:, None]
+    dx, dy = np.atleast_1d(qx)[None, :] - bx, np.atleast_1d(qy)[None, :] - by  # (N, K)
+    ac, as_ = np.abs(cc), np.abs(ss)
+    hit = ((np.abs(dx) < hl * ac + hw * as_ + half - TOUCH_EPS)
+           & (np.abs(dy) < hl * as_ + hw * ac + half - TOUCH_EPS)
+           & (np.abs(cc * dx + ss * dy) < hl + half * (ac + as_) - TOUCH_EPS)
+           & (np.abs(-ss * dx + cc * dy) < hw + half * (ac + as_) - TOUCH_EPS))
+    return ok & ~hit.any(axis=1)
+
+
+def _rects_separate(rects, ax, ay, c, s, hl: float, hw: float) -> np.ndarray:
+    """(N,) True where boxes (centres ax, ay, headings cos c / sin s, half extents hl, hw)
+    miss every rectangle of ``rects`` (separating axes: the box's two, the rectangle's two)."""
+    ok = np.ones(len(ax), dtype=bool)
+    for rect in rects:
+        rc, rs = math.cos(rect.yaw), math.sin(rect.yaw)
+        dx, dy = rect.cx - ax, rect.cy - ay
+        cross_c = np.abs(c * rc + s * rs)  # |cos| of the angle between the two frames
+        cross_s = np.abs(-s * rc + c * rs)
+        sep = np.abs(c * dx + s * dy) >= hl + rect.hx * cross_c + rect.hy * cross_s - TOUCH_EPS
+        sep |= np.abs(-s * dx + c * dy) >= hw + rect.hx * cross_s + rect.hy * cross_c - TOUCH_EPS
+        sep |= np.abs(rc * dx + rs * dy) >= rect.hx + hl * cross_c + hw * cross_s - TOUCH_EPS
+        sep |= np.abs(-rs * dx + rc * dy) >= rect.hy + hl * cross_s + hw * cross_c - TOUCH_EPS
+        ok &= sep
+    return ok
+
+
+def _as_poses(poses) -> np.ndarray:
+    return np.asarray(poses, dtype=float).reshape(-1, 3)
+
+
+def region_clear(costmap: Costmap, pose: Pose2D, x_min: float, x_max: float, half_width: float,
+                 table_x_max: Optional[float] = None) -> bool:
+    """True when the rectangle ``[x_min, x_max] x [-half_width, half_width]`` of the
+    frame ``pose`` (m) touches no wall, no part of the table (checked out to
+    ``table_x_max``, default ``x_max``) and no occupied cell of the cube, live or
+    blocked layers."""
+    if not pose.is_finite():
+        return False
+    if x_max <= x_min or half_width <= 0.0:
+        return True  # an empty region
+    t_max = x_max if table_x_max is None else max(table_x_max, x_max)
+    return bool(_boxes_clear(costmap, _as_poses([pose.x, pose.y, pose.yaw]), x_min, x_max, half_width, t_max)[0])
+
+
+def footprint_clear(costmap: Costmap, pose: Pose2D, margin: float = 0.0) -> bool:
+    """True when the base's rectangle at ``pose``, grown by ``margin`` (m), touches no
+    wall, no part of the table (the top's footprint with the forward extent
+    ``table_front``, the legs) and no occupied cell of the cube, live or blocked layers."""
+    return bool(poses_clear_mask(costmap, _as_poses([pose.x, pose.y, pose.yaw]), margin, fast=False)[0])
+
+
+def poses_clear_mask(costmap: Costmap, poses: np.ndarray, margin: float = 0.0, fast: bool = True) -> np.ndarray:
+    """:func:`footprint_clear` of (N, 3) poses [x, y, yaw] -> (N,) bool. With ``fast``,
+    poses whose cell is farther from every obstacle than the footprint's circumscribed
+    radius (plus the margin and half a cell diagonal, the most a point is from its cell's
+    centre) are clear at any heading and skip the exact test."""
+    p = _as_poses(poses)
+    out = np.zeros(len(p), dtype=bool)
+    if len(p) == 0:
+        return out
+    fp = costmap.cfg.footprint
+    front, rear, hw = fp.front + margin, fp.rear + margin, fp.half_width + margin
+    table_front = max(fp.table_front, fp.front) + margin
+    g = costmap.geometry
+    finite = np.all(np.isfinite(p), axis=1)
+    todo = finite.copy()
+    if fast:
+        ix, iy = g.world_to_cell(np.where(finite, p[:, 0], 0.0), np.where(finite, p[:, 1], 0.0))
+        inside = finite & g.contains(ix, iy)
+        d = np.zeros(len(p))
+        d[inside] = costmap.distance()[ix[inside], iy[inside]]
+        reach = math.hypot(max(front, rear, table_front), hw)
+        # a cell's distance is a lower bound (clipped, or to cell squares) at its centre
+        far = inside & (d >= reach + g.resolution / math.sqrt(2.0))
+        out[far] = True
+        todo &= ~far
+    if todo.any():
+        out[todo] = _boxes_clear(costmap, p[todo], -rear, front, hw, table_front)
+    return out
+
+
+def poses_clear(costmap: Costmap, poses: Iterable[Pose2D], margin: float = 0.0) -> bool:
+    """:func:`footprint_clear` for every pose."""
+    arr = np.array([[q.x, q.y, q.yaw] for q in poses], dtype=float).reshape(-1, 3)
+    return bool(poses_clear_mask(costmap, arr, margin).all())

@@ -1,0 +1,253 @@
+"""The global planner: a collision-free path from the robot's pose to a goal pose.
+
+Pure Python + numpy. :func:`plan_path` checks the request (a bad one fails with a
+:class:`PlanFailure` code and a message, never a path through a wall), chooses how the
+path ends (:mod:`approach`), searches the costmap (:func:`search.astar`), shortens and
+smooths the result, spaces poses evenly and checks every pose with the oriented
+footprint. The returned :class:`Path` is what the follower tracks:
+
+- ``poses`` (N, 3): base_link [x, y (m), yaw (rad)] in map; ``yaw[k]`` is the direction
+  of travel from pose k to k + 1, and the last pose carries the goal's heading.
+- ``stops``: indices where the base comes to rest and turns in place to ``yaw[k]`` (the
+  start of a straight final leg entered at a sharp angle); the last index is always one.
+- ``approach_from``: index where the straight final leg along the goal heading begins
+  (its poses were checked with the oriented footprint), or None.
+
+Units: metres, radians, ``map`` frame.
+"""
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass, field
+from typing import Optional, Tuple
+
+import numpy as np
+from navgrasp_common.core.pose import Pose2D, wrap_angle
+
+from .approach import ApproachConfig, Ending, choose_ending, turn_clear
+from .costmap import Costmap
+from .footprint import footprint_clear, poses_clear_mask
+from .search import (COARSE_BLOCK, SearchGrid, astar, coarse_components, motion_multiplier, resample, segment_free,
+                     shortcut, smooth)
+
+
+class PlanFailure(enum.Enum):
+    """Why no path: the value is the reason code /navigate/status carries."""
+    INVALID_START = "invalid_start"  # non-finite start pose
+    INVALID_GOAL = "invalid_goal"  # non-finite goal pose
+    OUTSIDE_MAP = "outside_map"  # goal (or start) outside the room
+    GOAL_IN_OBSTACLE = "goal_in_obstacle"  # the footprint at the goal pose hits an obstacle
+    START_BLOCKED = "start_blocked"  # the base is inside the lethal zone and cannot get out
+    NO_PATH = "no_path"  # the goal is not reachable from the start
+    NO_APPROACH = "no_approach"  # the goal pose fits, but no straight approach reaches it
+
+
+@dataclass(frozen=True)
+class SearchConfig:
+    cost_weight: float = 1.0  # motion cost = length (m) x (1 + cost_weight x cost)
+    shortcut_tolerance: float = 0.0  # a shortcut may cost this fraction more than the steps it replaces
+    smoothing_iterations: int = 4  # Chaikin corner-cutting passes
+    smoothing_max_cut: float = 0.30  # m, farthest a corner cut starts from the corner
+    path_spacing: float = 0.05  # m between consecutive path poses
+    start_escape_radius: float = 0.60  # m, a start in the lethal zone may leave it this far
+    footprint_margin: float = 0.01  # m, oriented-footprint clearance required along the path
+    connectivity_check_after: int = 3000  # expansions before a coarse test for an unreachable goal
+    approach: ApproachConfig = field(default_factory=ApproachConfig)
+
+
+@dataclass(frozen=True)
+class Path:
+    poses: np.ndarray  # (N, 3) x, y (m), yaw (rad), see the module doc
+    stops: Tuple[int, ...]  # indices where the base stops and turns in place
+    goal: Pose2D
+    approach_from: Optional[int] = None  # first index of the footprint-checked final leg
+
+    @property
+    def length(self) -> float:
+        """Length (m) of the polyline."""
+        d = np.diff(self.poses[:, :2], axis=0)
+        return float(np.hypot(d[:, 0], d[:, 1]).sum())
+
+    def __len__(self) -> int:
+        return len(self.poses)
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    path: Optional[Path]
+    failure: Optional[PlanFailure] = None
+    message: str = ""
+    expansions: int = 0  # search effort (cells expanded)
+    strict: bool = False  # planned with the circumscribed radius lethal (a pose did not fit)
+
+    @property
+    def ok(self) -> bool:
+        return self.path is not None
+
+
+def _fail(code: PlanFailure, message: str, expansions: int = 0) -> PlanResult:
+    return PlanResult(None, code, message, expansions)
+
+
+def _escape(costmap: Costmap, blocked: np.ndarray, start: Pose2D, radius: float) -> Optional[np.ndarray]:
+    """Nearest (m) cell centre within ``radius`` of the start that is not blocked and is
+    reached by a straight line crossing no occupied cell; the start itself if free."""
+    g = costmap.geometry
+    si, sj = g.world_to_cell(start.x, start.y)
+    if g.contains(si, sj) and not blocked[si, sj]:
+        return np.array([start.x, start.y])
+    r = int(math.ceil(radius / g.resolution))
+    ii, jj = np.meshgrid(np.arange(si - r, si + r + 1), np.arange(sj - r, sj + r + 1), indexing="ij")
+    ii, jj = ii.ravel(), jj.ravel()
+    ok = g.contains(ii, jj)
+    ii, jj = ii[ok], jj[ok]
+    free = ~blocked[ii, jj]
+    ii, jj = ii[free], jj[free]
+    cx, cy = g.cell_to_world(ii, jj)
+    cx, cy = np.atleast_1d(cx), np.atleast_1d(cy)
+    d = np.hypot(cx - start.x, cy - start.y)
+    order = np.argsort(d, kind="stable")
+    occupied = costmap.distance() <= 0.0
+    origin = (g.origin_x, g.origin_y)
+    for k in order:
+        if d[k] > radius:
+            break
+        p = np.array([cx[k], cy[k]])
+        if segment_free(occupied, g.resolution, origin, np.array([start.x, start.y]), p):
+            return p
+    return None
+
+
+def _free_route(costmap: Costmap, cfg: SearchConfig, mult: np.ndarray, start: Pose2D,
+                end: np.ndarray) -> Tuple[Optional[np.ndarray], int, str]:
+    """Smoothed polyline (K, 2) from the start to ``end`` on ``mult``, or (None, expansions,
+    reason code)."""
+    g = costmap.geometry
+    blocked = ~np.isfinite(mult)
+    entry = _escape(costmap, blocked, start, cfg.start_escape_radius)
+    if entry is None:
+        return None, 0, PlanFailure.START_BLOCKED.value
+    s = g.world_to_cell(float(entry[0]), float(entry[1]))
+    e = g.world_to_cell(float(end[0]), float(end[1]))
+    if blocked[e]:
+        return None, 0, PlanFailure.NO_PATH.value
+
+    def connected() -> bool:  # coarse blocks: a cheap proof that no path exists
+        labels = costmap.memo(("components", id(mult)), lambda: coarse_components(blocked))
+        return bool(labels[s[0] // COARSE_BLOCK, s[1] // COARSE_BLOCK]
+                    == labels[e[0] // COARSE_BLOCK, e[1] // COARSE_BLOCK])
+
+    # from the end: a goal in a pocket is exhausted quickly; a start in one is caught
+    # by the connectivity check after a budget of expansions
+    search_grid = costmap.memo(("grid", id(mult)), lambda: SearchGrid.of(mult))
+    res = astar(search_grid, e, s, g.resolution, cfg.connectivity_check_after, connected)
+    if res.cells is None:
+        return None, res.expansions, PlanFailure.NO_PATH.value
+    cells = res.cells[::-1]
+    cx, cy = g.cell_to_world(cells[:, 0], cells[:, 1])
+    pts = np.column_stack([np.atleast_1d(cx), np.atleast_1d(cy)])
+    pts[0], pts[-1] = entry, end
+    origin = (g.origin_x, g.origin_y)
+    pts = shortcut(pts, mult, g.resolution, origin, cfg.shortcut_tolerance)
+    start_xy = np.array([start.x, start.y])
+    if np.hypot(*(entry - start_xy)) > 1e-9:  # escaped from the lethal zone: keep that leg
+        pts = np.vstack([start_xy, pts])
+    pts = smooth(pts, blocked, g.resolution, origin, cfg.smoothing_iterations, cfg.smoothing_max_cut)
+    return pts, res.expansions, ""
+
+
+def _assemble(cfg: SearchConfig, free_pts: np.ndarray, ending: Ending, goal: Pose2D) -> Path:
+    """Free route + straight final leg -> Path."""
+    spacing = cfg.path_spacing
+    free = resample(free_pts, spacing) if len(free_pts) > 1 else np.zeros((0, 3))
+    if ending.staging is None:
+        poses = free if len(free) else np.array([[goal.x, goal.y, goal.yaw]])
+        poses = poses.copy()
+        poses[-1] = (goal.x, goal.y, goal.yaw)
+        return Path(_frozen(poses), (len(poses) - 1,), goal, None)
+    leg = resample(np.array([[ending.staging.x, ending.staging.y], [goal.x, goal.y]]), spacing)
+    leg[:, 2] = goal.yaw
+    if len(free) > 1:
+        head = free[:-1]
+        stop_index = len(head)
+        poses = np.vstack([head, leg])
+        turn = abs(wrap_angle(goal.yaw - float(head[-1, 2])))
+    else:
+        stop_index = 0
+        poses = leg
+        turn = math.pi  # starting the leg: the follower aligns first anyway
+    stops = (stop_index, len(poses) - 1) if turn > cfg.approach.stop_turn_angle else (len(poses) - 1,)
+    return Path(_frozen(poses), stops, goal, stop_index)
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    out = np.array(a, dtype=float)
+    out.setflags(write=False)
+    return out
+
+
+def _poses_fit(costmap: Costmap, poses: np.ndarray, margin: float, skip_until: int = 0) -> bool:
+    return bool(poses_clear_mask(costmap, poses[skip_until:], margin).all())
+
+
+def plan_path(costmap: Costmap, start: Pose2D, goal: Pose2D,
+              cfg: Optional[SearchConfig] = None) -> PlanResult:
+    """A path from ``start`` to ``goal`` (base_link poses in map), or the reason there is none."""
+    cfg = cfg or SearchConfig()
+    if not start.is_finite():
+        return _fail(PlanFailure.INVALID_START, f"start pose is not finite: {start}")
+    if not goal.is_finite():
+        return _fail(PlanFailure.INVALID_GOAL, f"goal pose is not finite: {goal}")
+    if not costmap.in_room(goal.x, goal.y):
+        return _fail(PlanFailure.OUTSIDE_MAP, f"goal ({goal.x:.2f}, {goal.y:.2f}) m is outside the room")
+    if not costmap.in_room(start.x, start.y):
+        return _fail(PlanFailure.OUTSIDE_MAP, f"start ({start.x:.2f}, {start.y:.2f}) m is outside the room")
+    goal = Pose2D(goal.x, goal.y, wrap_angle(goal.yaw))
+    margin = cfg.footprint_margin
+    if not footprint_clear(costmap, goal, margin):
+        inside = costmap.distance_at(goal.x, goal.y) <= 0.0
+        what = "inside an obstacle" if inside else "where the footprint hits an obstacle"
+        return _fail(PlanFailure.GOAL_IN_OBSTACLE, f"goal ({goal.x:.2f}, {goal.y:.2f}, "
+                     f"{math.degrees(goal.yaw):.0f} deg) is {what}")
+    mult = costmap.memo(("mult", cfg.cost_weight),
+                        lambda: motion_multiplier(costmap.cost(), costmap.lethal(), cfg.cost_weight))
+    ending = choose_ending(costmap, start, goal, cfg.approach, margin)
+    if ending is None:
+        return _fail(PlanFailure.NO_APPROACH, f"no straight, clear approach to ({goal.x:.2f}, "
+                     f"{goal.y:.2f}) along its heading {math.degrees(goal.yaw):.0f} deg")
+    if ending.direct_leg:  # the start is on the final leg already
+        leg = resample(np.array([[start.x, start.y], [goal.x, goal.y]]), cfg.path_spacing)
+        leg[:, 2] = goal.yaw
+        return PlanResult(Path(_frozen(leg), (len(leg) - 1,), goal, 0))
+    end = np.array([ending.staging.x, ending.staging.y]) if ending.staging else np.array([goal.x, goal.y])
+    expansions = 0
+    for strict in (False, True):
+        grid = mult
+        if strict:
+            r = costmap.cfg.footprint.circumscribed_radius + costmap.cfg.lethal_margin
+            grid = costmap.memo(("strict", cfg.cost_weight),
+                                lambda: np.where(costmap.distance() < r, np.inf, mult))
+        pts, n, code = _free_route(costmap, cfg, grid, start, end)
+        expansions += n
+        if pts is None:
+            if strict:
+                break
+            reason = PlanFailure(code)
+            where = ("the start is in the lethal zone with no way out"
+                     if reason is PlanFailure.START_BLOCKED else "no route to the goal")
+            return _fail(reason, f"{where} (start ({start.x:.2f}, {start.y:.2f}), goal "
+                         f"({goal.x:.2f}, {goal.y:.2f}))", expansions)
+        path = _assemble(cfg, pts, ending, goal)
+        # a start in the lethal zone: its way out is exempt from the footprint check
+        escape = float(np.hypot(pts[1, 0] - start.x, pts[1, 1] - start.y)) \
+            if costmap.distance_at(start.x, start.y) < costmap.cfg.lethal_radius and len(pts) > 1 else -1.0
+        along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(path.poses[:, :2], axis=0).T))])
+        skip = int(np.searchsorted(along, escape + 1e-9, side="right")) if escape >= 0.0 else 0
+        if _poses_fit(costmap, path.poses, margin, skip_until=skip):
+            return PlanResult(path, expansions=expansions, strict=strict)
+    return _fail(PlanFailure.NO_PATH, f"no route where the footprint fits (start ({start.x:.2f}, "
+                 f"{start.y:.2f}), goal ({goal.x:.2f}, {goal.y:.2f}))", expansions)
+
+
+__all__ = ["PlanFailure", "SearchConfig", "Path", "PlanResult", "plan_path", "turn_clear"]
