@@ -1,14 +1,16 @@
 #!/usr/bin/env bash
 # Benchmarks: scripts/bench.sh [sim_bridge|recorder|localization|localization_core|perception|perception_core] [args]
+# runs bench/bench_<name>.py (see bench/README.md); each writes its figures under results/.
 #   sim_bridge (default): real-time factor, cost split, bridge vs bare PyBullet loop
 #                         [--duration S] [--seed N] [--repeats N]
 #   recorder:             bridge RTF with and without the recorder, its CPU, drops
+#                         [--duration S] [--seed N] [--repeats N]
 #   localization:         particle filter vs ground truth over 20 worlds, baselines,
-#                         recovery, CPU [--worlds N] [--plot]  (about 15 min)
+#                         recovery, CPU [--worlds N] [--plot]  (15-25 min)
 #   localization_core:    one filter update's time [--particles N]
 #   perception:           perception accuracy over 30 worlds vs ground truth, seed-report
 #                         baseline, speed [--seeds N..] [--plot]  (about 40 s)
-#   perception_core:      the perception pipeline's time per frame
+#   perception_core:      the perception pipeline's time per frame [--seeds N..] [--repeats N]
 set -euo pipefail
 # shellcheck disable=SC1091
 source "$(dirname "$0")/_common.sh"
@@ -16,4 +18,4 @@ export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$((60 + $$ % 40))}"
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 which="sim_bridge"
 case "${1:-}" in sim_bridge|recorder|localization|localization_core|perception|perception_core) which="$1"; shift ;; esac
-exec python "$NAVGRASP_ROOT/scripts/bench_$which.py" "$@"
+exec python "$NAVGRASP_ROOT/bench/bench_$which.py" "$@"

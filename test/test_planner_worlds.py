@@ -1,21 +1,15 @@
 """The planner core on generated worlds: from the spawn to the grasp approach pose of 200
 worlds, a path exists and every pose of it keeps the footprint clear of the true
 obstacles (checked here independently of the planner, on world_gen's geometry)."""
-import importlib.util
 import math
-import pathlib
-import sys
 
 import numpy as np
 import pytest
 from navgrasp_common.core.pose import Pose2D
 from sim_bridge.core.world_gen import APPROACH_GAP, CUBE_SIZE, ROOM_HALF, TABLE_SIZE, generate_world
 
-if importlib.util.find_spec("planner") is None:  # not installed with the workspace yet: the source tree
-    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "ros_ws" / "src" / "planner"))
-
-from planner.core.costmap import Costmap  # noqa: E402
-from planner.core.global_planner import plan_path  # noqa: E402
+from planner.core.costmap import Costmap
+from planner.core.global_planner import plan_path
 
 WORLDS = 200
 HALF_LENGTH = 0.25  # m, base_link to the footprint's front and rear faces (wheels included)

@@ -3,9 +3,9 @@
 
 Renders frames with ``sim_bridge.core.sim.Simulation`` (several seeded worlds, the robot
 at 0.6 to 2.5 m from the target, facing it from various bearings with the target's centre
-in plain sight, plus views turned away from it), then times ``perception.core.pipeline.process_frame`` on each: one
-warm-up call, then ``--repeats`` timed calls per frame, the frame's figure being the
-median of its calls. Prints median and p90 over frames of the total and of each stage,
+in plain sight, plus views turned away from it and one view of a cube per world), then
+times ``perception.core.pipeline.process_frame`` on each: one warm-up call, then
+``--repeats`` timed calls per frame, the frame's figure being the median of its calls. Prints median and p90 over frames of the total and of each stage,
 and the target error against the ground truth as a sanity check (not a target here: the
 system benchmark measures accuracy). Writes results/perception_core.json.
 
@@ -15,28 +15,23 @@ it is not, 2 when no frame could be rendered.
 from __future__ import annotations
 
 import argparse
-import json
 import math
-import os
 import statistics
 import sys
 import time
-from pathlib import Path
 from typing import Dict, List
 
+import benchlib
 import numpy as np
+from benchlib import T_map_optical, percentile
+from navgrasp_common.core.pose import quaternion_of_yaw
+from perception.core.geometry import CameraIntrinsics
+from perception.core.pipeline import process_frame
+from sim_bridge.core.sim import SimConfig, Simulation, camera_intrinsics
+from sim_bridge.core.world_gen import ROOM_HALF, generate_world
 
-ROOT = Path(__file__).resolve().parents[1]
-for pkg in ("perception", "sim_bridge"):
-    sys.path.insert(0, str(ROOT / "ros_ws" / "src" / pkg))
-
-from perception.core.geometry import CameraIntrinsics  # noqa: E402
-from perception.core.pipeline import process_frame  # noqa: E402
-from sim_bridge.core.sim import SimConfig, Simulation, camera_intrinsics, yaw_quaternion  # noqa: E402
-from sim_bridge.core.world_gen import generate_world  # noqa: E402
-
-RESULTS_PATH = ROOT / "results" / "perception_core.json"
-TARGET_MEDIAN_MS = 10.0  # issue 5: full core pipeline per 320x240 frame, median
+RESULTS_NAME = "perception_core"
+TARGET_MEDIAN_MS = 10.0  # full core pipeline per 320x240 frame, median
 DEFAULT_SEEDS = (0, 1, 2, 3, 4)
 DISTANCES_M = (0.6, 1.0, 1.5, 2.5)  # base-to-target distances, one view each per seed
 AWAY_VIEWS = 1  # views per seed with the robot turned away from the target
@@ -45,15 +40,9 @@ YAW_JITTER_RAD = 0.15  # heading jitter, keeps the target somewhere in the field
 ROOM_MARGIN_M = 0.45  # base centre kept this far inside the walls (m)
 CUBE_VIEW_M = 1.5  # base-to-cube distance of the cube views (m)
 POSE_TRIES = 30  # bearings tried per view until the target is in plain sight
-
-
-def T_map_optical(sim: Simulation) -> np.ndarray:
-    pos, quat = sim.link_pose("rgbd_camera_link")
-    R_link = np.array(sim.client.getMatrixFromQuaternion(quat)).reshape(3, 3)
-    T = np.eye(4)
-    T[:3, :3] = np.column_stack([-R_link[:, 1], -R_link[:, 2], R_link[:, 0]])
-    T[:3, 3] = pos
-    return T
+DEFAULT_REPEATS = 5  # timed calls per frame
+RNG_SEED = 12345  # the view sampling
+EXIT_NO_FRAMES = 2
 
 
 def target_in_sight(sim: Simulation, target: np.ndarray) -> bool:
@@ -64,7 +53,9 @@ def target_in_sight(sim: Simulation, target: np.ndarray) -> bool:
 
 
 def render_frames(seeds, rng: np.random.Generator):
-    """List of dicts: rgb, depth, T, truth (3,) or None when the target is turned away."""
+    """The frames of worlds ``seeds`` (views drawn with ``rng``) and the camera intrinsics:
+    a list of dicts with seed, distance_m, rgb, depth, T (T_map_optical), truth (target
+    centre (3,), None when turned away or for a cube view) and, for a cube view, cube."""
     sim = Simulation(SimConfig())
     frames = []
     try:
@@ -79,9 +70,9 @@ def render_frames(seeds, rng: np.random.Generator):
                     x = spec.target_xy[0] - dist * math.cos(bearing)
                     y = spec.target_xy[1] - dist * math.sin(bearing)
                     yaw = bearing + turn + rng.uniform(-YAW_JITTER_RAD, YAW_JITTER_RAD)
-                    if max(abs(x), abs(y)) > 5.0 - ROOM_MARGIN_M:
+                    if max(abs(x), abs(y)) > ROOM_HALF - ROOM_MARGIN_M:
                         continue
-                    sim.place_base((x, y, 0.0), yaw_quaternion(yaw))
+                    sim.place_base((x, y, 0.0), quaternion_of_yaw(yaw))
                     if turn != 0.0 or target_in_sight(sim, truth):
                         break
                 else:
@@ -94,7 +85,7 @@ def render_frames(seeds, rng: np.random.Generator):
             bearing = math.atan2(cube.pose.y, cube.pose.x)  # from the room centre outwards
             sim.place_base((cube.pose.x - CUBE_VIEW_M * math.cos(bearing),
                             cube.pose.y - CUBE_VIEW_M * math.sin(bearing), 0.0),
-                           yaw_quaternion(bearing))
+                           quaternion_of_yaw(bearing))
             f = sim.camera()
             frames.append({"seed": seed, "distance_m": CUBE_VIEW_M, "rgb": f.rgb, "depth": f.depth,
                            "T": T_map_optical(sim), "truth": None, "cube": cube})
@@ -105,21 +96,18 @@ def render_frames(seeds, rng: np.random.Generator):
     return frames, intr
 
 
-def pct(values: List[float], q: float) -> float:
-    return float(np.percentile(np.asarray(values), q)) if values else float("nan")
-
-
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(description=benchlib.description(__doc__))
     ap.add_argument("--seeds", type=int, nargs="+", default=list(DEFAULT_SEEDS))
-    ap.add_argument("--repeats", type=int, default=5, help="timed calls per frame")
+    ap.add_argument("--repeats", type=int, default=DEFAULT_REPEATS, help="timed calls per frame")
     ap.add_argument("--target-ms", type=float, default=TARGET_MEDIAN_MS)
     args = ap.parse_args(argv)
+    benchlib.require_positive(ap, args, "repeats")
 
-    frames, intr = render_frames(args.seeds, np.random.default_rng(12345))
+    frames, intr = render_frames(args.seeds, np.random.default_rng(RNG_SEED))
     if not frames:
         print("no frames rendered", file=sys.stderr)
-        return 2
+        return EXIT_NO_FRAMES
     per_frame_total: List[float] = []
     per_stage: Dict[str, List[float]] = {}
     errors_m, detected, false_pos, n_in_view = [], 0, 0, 0
@@ -155,41 +143,40 @@ def main(argv=None) -> int:
     median_ms = statistics.median(per_frame_total)
     ok = median_ms <= args.target_ms
     print(f"perception core: {len(frames)} frames (320x240), {args.repeats} timed calls each, "
-          f"{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f}")
-    print(f"  process_frame total: median {median_ms:.2f} ms, p90 {pct(per_frame_total, 90):.2f} ms, "
+          f"{benchlib.machine_line()}")
+    print(f"  process_frame total: median {median_ms:.2f} ms, p90 {percentile(per_frame_total, 90):.2f} ms, "
           f"max {max(per_frame_total):.2f} ms  (target median <= {args.target_ms:.1f} ms: "
-          f"{'PASS' if ok else 'FAIL'})")
+          f"{benchlib.verdict(ok)})")
     for k, v in per_stage.items():
         if k != "total":
-            print(f"    {k:13s} median {statistics.median(v):6.2f} ms   p90 {pct(v, 90):6.2f} ms")
+            print(f"    {k:13s} median {statistics.median(v):6.2f} ms   p90 {percentile(v, 90):6.2f} ms")
     err_cm = [100 * e for e in errors_m]
     print(f"  sanity: target found in {detected}/{n_in_view} facing views, "
           f"{false_pos} false detections in {len(frames) - n_in_view - n_cube_views} other views; "
-          f"centroid error median {pct(err_cm, 50):.1f} cm, max {max(err_cm) if err_cm else float('nan'):.1f} cm")
+          f"centroid error median {percentile(err_cm, 50):.1f} cm, max {percentile(err_cm, 100):.1f} cm")
 
     cube_cm = [100 * e for e in cube_err_m]
     print(f"  sanity: facing cube found in {cube_found}/{n_cube_views} cube views, position error "
-          f"median {pct(cube_cm, 50):.1f} cm, max {max(cube_cm) if cube_cm else float('nan'):.1f} cm")
+          f"median {percentile(cube_cm, 50):.1f} cm, max {percentile(cube_cm, 100):.1f} cm")
 
-    RESULTS_PATH.parent.mkdir(parents=True, exist_ok=True)
     out = {
         "benchmark": "perception_core", "frames": len(frames), "repeats": args.repeats,
-        "seeds": args.seeds, "distances_m": list(DISTANCES_M), "cpu_count": os.cpu_count(),
-        "load_average_1min": os.getloadavg()[0], "target_median_ms": args.target_ms,
-        "total_ms": {"median": median_ms, "p90": pct(per_frame_total, 90),
+        "seeds": args.seeds, "distances_m": list(DISTANCES_M), "machine": benchlib.machine(),
+        "target_median_ms": args.target_ms,
+        "total_ms": {"median": median_ms, "p90": percentile(per_frame_total, 90),
                      "max": max(per_frame_total), "per_frame": per_frame_total},
-        "stages_ms": {k: {"median": statistics.median(v), "p90": pct(v, 90)}
+        "stages_ms": {k: {"median": statistics.median(v), "p90": percentile(v, 90)}
                       for k, v in per_stage.items() if k != "total"},
         "sanity": {"target_found": detected, "target_in_view": n_in_view,
-                   "false_detections": false_pos, "centroid_error_cm_median": pct(err_cm, 50),
+                   "false_detections": false_pos, "centroid_error_cm_median": percentile(err_cm, 50),
                    "centroid_error_cm_max": max(err_cm) if err_cm else None,
                    "cube_found": cube_found, "cube_views": n_cube_views,
-                   "cube_error_cm_median": pct(cube_cm, 50),
+                   "cube_error_cm_median": percentile(cube_cm, 50),
                    "cube_error_cm_max": max(cube_cm) if cube_cm else None},
         "pass": ok,
     }
-    RESULTS_PATH.write_text(json.dumps(out, indent=2))
-    print(f"results written to {RESULTS_PATH}")
+    path = benchlib.write_results(RESULTS_NAME, out)
+    print(f"results written to {benchlib.shown_path(path)}")
     return 0 if ok else 1
 
 

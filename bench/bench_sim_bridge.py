@@ -20,31 +20,22 @@ Both sides send no motion command: the node, hearing no /cmd_vel, brakes the bas
 from __future__ import annotations
 
 import argparse
-import json
 import os
-import re
 import statistics
-import subprocess
 import sys
-import threading
 import time
 from dataclasses import asdict, dataclass, field
-from pathlib import Path
-from typing import Callable, Dict, List, Optional, Sequence, Tuple
+from typing import Callable, Dict, List, Optional, Tuple
 
+import benchlib
+from benchlib import BridgeResult, Figure, run_bridge
 from sim_bridge.core import robot_model as rm
 from sim_bridge.core.lockstep import control_instant_step, rate_divisor
 from sim_bridge.core.sim import Simulation
 from sim_bridge.core.world_gen import generate_world
-from sim_bridge.params import load_defaults
+from sim_bridge.parameters import PARAMS
 
-ROOT = Path(__file__).resolve().parents[1]
-BRIDGE_EXE = ROOT / "ros_ws" / "install" / "sim_bridge" / "lib" / "sim_bridge" / "sim_bridge_node"
-RESULTS_PATH = ROOT / "results" / "bench_sim_bridge.json"
-
-PACKAGE = "sim_bridge"
-PARAMS_FILE = "sim_bridge.yaml"
-NODE_NAME = "sim_bridge"
+RESULTS_NAME = "bench_sim_bridge"
 
 DEFAULT_DURATION_S = 20.0
 DEFAULT_SEED = 0
@@ -54,19 +45,13 @@ TARGET_MIN_RTF = 3.0  # sim s per wall s of the bridge alone
 TARGET_MAX_RATIO = 1.25  # bridge wall / bare-loop wall
 
 NS_PER_S = 1_000_000_000
-BRIDGE_START_TIMEOUT_S = 60.0  # wall s allowed before "world seed" appears
-BRIDGE_MIN_RTF_FOR_TIMEOUT = 0.2  # kill the bridge if it runs slower than this
 EXIT_TARGET_MISSED = 1
 EXIT_RUN_FAILED = 2
-
-START_MARK = "world seed"
-PARTICIPANTS_MARK = "lockstep participants present"  # with participants: stepping starts here
-FINISH_RE = re.compile(r"finished at t=([0-9.]+) s sim time")
-LOG_STAMP_RE = re.compile(r"\[(\d+\.\d+)\]")  # ROS console format: [LEVEL] [stamp] [node]: msg
 
 # bare-loop categories, in the order the node reads its sensors
 PHYSICS, CAMERA, LIDAR, OTHER = "physics", "camera", "lidar", "other_sensors"
 CATEGORIES = (PHYSICS, CAMERA, LIDAR, OTHER)
+SENSORS = ("camera", "scan", "imu", "joint_states", "touch", "ground_truth", "target_pose", "diagnostics")
 
 
 # ---------------------------------------------------------------------- schedule
@@ -88,12 +73,10 @@ class Schedule:
 
 
 def node_schedule(physics_hz: int) -> Schedule:
-    """The schedule of the bridge with its default parameters (read from its YAML)."""
-    p = load_defaults(PACKAGE, PARAMS_FILE, NODE_NAME)
+    """The schedule of the bridge with its default parameters."""
+    p = PARAMS.defaults()
     control_hz = int(p["control_rate_hz"])
-    names = ("camera", "scan", "imu", "joint_states", "touch", "ground_truth", "target_pose",
-             "diagnostics")
-    every = {n: rate_divisor(control_hz, p[f"{n}_rate_hz"]) for n in names}
+    every = {n: rate_divisor(control_hz, p[f"{n}_rate_hz"]) for n in SENSORS}
     arm = dict(zip(rm.TRAJECTORY_JOINTS, (float(v) for v in p["initial_arm"])))  # stowed
     return Schedule(control_hz, physics_hz, every, arm)
 
@@ -163,97 +146,7 @@ def run_bare(duration_s: float, seed: int) -> BareResult:
         sim.close()
 
 
-# ---------------------------------------------------------------------- bridge
-@dataclass
-class BridgeResult:
-    wall_s: float  # pipe arrival of "finished at" minus pipe arrival of "world seed"
-    sim_s: float  # from the "finished at" line
-    wall_logstamp_s: Optional[float]  # same interval from the log lines' own stamps
-    returncode: int
-
-    @property
-    def rtf(self) -> float:
-        """Real-time factor: sim seconds per wall second."""
-        return self.sim_s / self.wall_s
-
-
-def bridge_command(duration_s: float, seed: int, map_path: str,
-                   extra: Sequence[str] = ()) -> List[str]:
-    """The bridge's command line; ``extra`` are more ``name:=value`` parameters."""
-    params = [f"duration_s:={duration_s}", f"seed:={seed}", f"initial_map_path:={map_path}",
-              "mode:=lockstep", *extra]
-    return [str(BRIDGE_EXE), "--ros-args"] + [a for p in params for a in ("-p", p)]
-
-
-def bridge_env() -> Dict[str, str]:
-    env = dict(os.environ)
-    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    env["RCUTILS_LOGGING_BUFFERED_STREAM"] = "0"  # lines must arrive when logged
-    env["PYTHONUNBUFFERED"] = "1"
-    return env
-
-
-def log_stamp(line: str) -> Optional[float]:
-    m = LOG_STAMP_RE.search(line)
-    return float(m.group(1)) if m else None
-
-
-def watch_bridge(proc: subprocess.Popen, start_mark: str = START_MARK
-                 ) -> Tuple[Dict[str, Tuple[float, str]], List[str]]:
-    """Read the merged output line by line; wall arrival time of the start and finish lines."""
-    marks: Dict[str, Tuple[float, str]] = {}
-    lines: List[str] = []
-    for line in proc.stdout:
-        now = time.perf_counter()
-        lines.append(line.rstrip())
-        if start_mark in line and "start" not in marks:
-            marks["start"] = (now, line)
-        elif FINISH_RE.search(line):
-            marks["finish"] = (now, line)
-    return marks, lines
-
-
-def run_bridge(duration_s: float, seed: int, extra: Sequence[str] = (),
-               start_mark: str = START_MARK) -> BridgeResult:
-    """Start the real executable, time it from ``start_mark`` (default "world seed") to
-    "finished at"."""
-    map_path = f"/tmp/bench_sim_bridge_{os.getpid()}.json"
-    limit = BRIDGE_START_TIMEOUT_S + duration_s / BRIDGE_MIN_RTF_FOR_TIMEOUT
-    proc = subprocess.Popen(bridge_command(duration_s, seed, map_path, extra), env=bridge_env(),
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, bufsize=1)
-    killer = threading.Timer(limit, proc.kill)
-    killer.start()
-    try:
-        marks, lines = watch_bridge(proc, start_mark)
-        rc = proc.wait()
-    finally:
-        killer.cancel()
-        if os.path.exists(map_path):
-            os.remove(map_path)
-    if rc != 0 or "start" not in marks or "finish" not in marks:
-        tail = "\n".join(lines[-20:])
-        raise RuntimeError(f"bridge run failed (rc {rc}, marks {sorted(marks)}):\n{tail}")
-    (t_start, l_start), (t_end, l_end) = marks["start"], marks["finish"]
-    s_start, s_end = log_stamp(l_start), log_stamp(l_end)
-    stamp_wall = s_end - s_start if s_start is not None and s_end is not None else None
-    sim_s = float(FINISH_RE.search(l_end).group(1))
-    return BridgeResult(t_end - t_start, sim_s, stamp_wall, rc)
-
-
 # ---------------------------------------------------------------------- report
-@dataclass
-class Figure:
-    name: str
-    measured: float
-    unit: str
-    target: str = "-"
-    passed: Optional[bool] = None  # None: information only
-
-    @property
-    def verdict(self) -> str:
-        return "info" if self.passed is None else ("PASS" if self.passed else "FAIL")
-
-
 def median_bare_split(bares: List[BareResult]) -> BareResult:
     """The bare run whose wall time is the (lower) median, for a consistent split."""
     ordered = sorted(bares, key=lambda b: b.wall_s)
@@ -261,6 +154,7 @@ def median_bare_split(bares: List[BareResult]) -> BareResult:
 
 
 def figures(bares: List[BareResult], bridges: List[BridgeResult]) -> List[Figure]:
+    """Medians of the runs against the targets, and the bridge's wall time split into shares."""
     bare_wall = statistics.median(b.wall_s for b in bares)
     bridge_wall = statistics.median(b.wall_s for b in bridges)
     sim_s = statistics.median(b.sim_s for b in bridges)
@@ -283,35 +177,16 @@ def figures(bares: List[BareResult], bridges: List[BridgeResult]) -> List[Figure
     return out
 
 
-def print_table(figs: List[Figure]) -> None:
-    width = max(len(f.name) for f in figs)
-    print(f"\n{'figure':<{width}}  {'measured':>10}  {'unit':<17} {'target':<8}  result")
-    for f in figs:
-        print(f"{f.name:<{width}}  {f.measured:>10.3f}  {f.unit:<17} {f.target:<8}  {f.verdict}")
-
-
-def write_json(args: argparse.Namespace, bares: List[BareResult], bridges: List[BridgeResult],
-               figs: List[Figure]) -> None:
-    RESULTS_PATH.parent.mkdir(parents=True, exist_ok=True)
-    doc = {"args": vars(args), "bare_runs": [asdict(b) for b in bares],
-           "bridge_runs": [asdict(b) for b in bridges],
-           "figures": [dict(asdict(f), verdict=f.verdict) for f in figs],
-           "passed": all(f.passed is not False for f in figs)}
-    RESULTS_PATH.write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
-    print(f"\nresults written to {RESULTS_PATH}")
-
-
 # ---------------------------------------------------------------------- main
 def parse_args(argv: Optional[List[str]] = None) -> argparse.Namespace:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(description=benchlib.description(__doc__))
     ap.add_argument("--duration", type=float, default=DEFAULT_DURATION_S,
                     help=f"sim seconds per run (default {DEFAULT_DURATION_S})")
     ap.add_argument("--seed", type=int, default=DEFAULT_SEED, help="world seed")
     ap.add_argument("--repeats", type=int, default=DEFAULT_REPEATS,
                     help=f"bare/bridge pairs, alternated (default {DEFAULT_REPEATS})")
     args = ap.parse_args(argv)
-    if args.duration <= 0 or args.repeats < 1:
-        ap.error("--duration must be > 0 and --repeats >= 1")
+    benchlib.require_positive(ap, args, "duration", "repeats")
     return args
 
 
@@ -323,13 +198,13 @@ def alternate(args: argparse.Namespace) -> Tuple[List[BareResult], List[BridgeRe
     for i in range(args.repeats):
         b = run_bare(args.duration, args.seed)
         bares.append(b)
-        print(f"[{2 * i + 1}/{total}] bare   {b.sim_s:.2f} sim s in {b.wall_s:.2f} wall s "
-              f"(RTF {b.sim_s / b.wall_s:.2f})", flush=True)
+        benchlib.progress(2 * i + 1, total, f"bare   {b.sim_s:.2f} sim s in {b.wall_s:.2f} wall s "
+                          f"(RTF {b.sim_s / b.wall_s:.2f})")
         r = run_bridge(args.duration, args.seed)
         bridges.append(r)
         stamp = f", log stamps {r.wall_logstamp_s:.2f} s" if r.wall_logstamp_s is not None else ""
-        print(f"[{2 * i + 2}/{total}] bridge {r.sim_s:.2f} sim s in {r.wall_s:.2f} wall s "
-              f"(RTF {r.rtf:.2f}{stamp})", flush=True)
+        benchlib.progress(2 * i + 2, total, f"bridge {r.sim_s:.2f} sim s in {r.wall_s:.2f} wall s "
+                          f"(RTF {r.rtf:.2f}{stamp})")
     return bares, bridges
 
 
@@ -337,16 +212,20 @@ def main(argv: Optional[List[str]] = None) -> int:
     args = parse_args(argv)
     print(f"sim_bridge benchmark: lockstep, no participants, {args.duration} sim s, "
           f"seed {args.seed}, {args.repeats} repeat(s); ROS_DOMAIN_ID="
-          f"{os.environ.get('ROS_DOMAIN_ID', '(unset)')}", flush=True)
+          f"{os.environ.get('ROS_DOMAIN_ID', '(unset)')}; {benchlib.machine_line()}", flush=True)
     try:
         bares, bridges = alternate(args)
     except RuntimeError as exc:
         print(f"benchmark run failed: {exc}", file=sys.stderr)
         return EXIT_RUN_FAILED
     figs = figures(bares, bridges)
-    print_table(figs)
-    write_json(args, bares, bridges, figs)
-    missed = [f.name for f in figs if f.passed is False]
+    benchlib.print_figures(figs)
+    missed = benchlib.missed(figs)
+    path = benchlib.write_results(RESULTS_NAME, {
+        "args": vars(args), "machine": benchlib.machine(), "bare_runs": [asdict(b) for b in bares],
+        "bridge_runs": [asdict(b) for b in bridges], "figures": [f.as_dict() for f in figs],
+        "passed": not missed})
+    print(f"\nresults written to {benchlib.shown_path(path)}")
     print("all targets met" if not missed else f"targets missed: {', '.join(missed)}")
     return EXIT_TARGET_MISSED if missed else 0
 

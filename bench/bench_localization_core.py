@@ -21,26 +21,23 @@ results/localization_core.json and exits 1 when the target is missed.
 from __future__ import annotations
 
 import argparse
-import json
 import math
-import os
-import platform
 import sys
 import time
 from pathlib import Path
 from typing import Dict, List
 
+import benchlib
 import numpy as np
-
-ROOT = Path(__file__).resolve().parents[1]
+from localization.core.localizer import LocalizerConfig
 from localization.core.motion import twist_delta
 from localization.core.particle_filter import ParticleFilter
 from localization.core.world_map import WorldMap, expected_ranges
-from localization.particle_filter_node import config_from_parameters
+from localization.parameters import PARAMS
 from sim_bridge.core import world_gen
-from sim_bridge.params import load_defaults
 
-RESULTS_PATH = ROOT / "results" / "localization_core.json"
+RESULTS_NAME = "localization_core"
+RESULTS_PATH = benchlib.RESULTS_DIR / f"{RESULTS_NAME}.json"
 TARGET_TOTAL_MS = 2.0  # median full step, 500 particles, 36 beams, 5 cubes + 4 legs
 DEFAULT_PARTICLES = 500
 DEFAULT_UPDATES = 600
@@ -57,6 +54,7 @@ SPEED = 0.3  # m/s, odometry motion per step
 TURN_RATE = 0.2  # rad/s
 NS_PER_MS = 1e6
 P90 = 90.0  # percentile
+RNG_SEED = 12345  # the scans' noise
 
 
 def route_poses(spec: world_gen.WorldSpec, count: int) -> np.ndarray:
@@ -76,18 +74,19 @@ def route_poses(spec: world_gen.WorldSpec, count: int) -> np.ndarray:
 
 
 def percentiles(samples_ns: List[int]) -> Dict[str, float]:
+    """Median and p90 (ms) and count of durations in ns."""
     a = np.asarray(samples_ns, dtype=float) / NS_PER_MS
     return {"median_ms": float(np.median(a)), "p90_ms": float(np.percentile(a, P90)),
             "n": int(a.size)}
 
 
-def node_config():
-    """The particle filter node's default configuration, from its YAML."""
-    return config_from_parameters(load_defaults("localization", "particle_filter.yaml", "particle_filter"))
+def node_config() -> LocalizerConfig:
+    """The particle filter node's default configuration (its parameter table)."""
+    return PARAMS.config(PARAMS.defaults())
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(description=benchlib.description(__doc__))
     ap.add_argument("--particles", type=int, default=DEFAULT_PARTICLES)
     ap.add_argument("--updates", type=int, default=DEFAULT_UPDATES,
                     help="timed steps in all, split over the seeds (>= 300 recommended)")
@@ -97,11 +96,12 @@ def main(argv=None) -> int:
     ap.add_argument("--target-ms", type=float, default=TARGET_TOTAL_MS)
     ap.add_argument("--output", type=Path, default=RESULTS_PATH)
     args = ap.parse_args(argv)
-    if args.particles < 1 or args.updates < 1:
-        ap.error("--particles and --updates must be positive")
+    benchlib.require_positive(ap, args, "particles", "updates")
+    benchlib.require(ap, bool(args.seeds), "--seeds needs at least one seed")
+    benchlib.require_at_least(ap, args, 0, "brute_every")
 
-    rng = np.random.default_rng(12345)
-    cfg = node_config()  # the node's defaults (config/particle_filter.yaml)
+    rng = np.random.default_rng(RNG_SEED)
+    cfg = node_config()
     model, noise = cfg.beams, cfg.motion
     beams = np.arange(BEAMS) * (2.0 * math.pi / BEAMS)
     delta = twist_delta(SPEED, TURN_RATE, SCAN_DT)
@@ -154,13 +154,12 @@ def main(argv=None) -> int:
     median_total = stats["total"]["median_ms"]
     passed = median_total <= args.target_ms
     print(f"localization core: {args.particles} particles, {BEAMS} beams, "
-          f"{step} timed steps over seeds {args.seeds} (boxes per world {boxes_per_world})")
+          f"{step} timed steps over seeds {args.seeds} (boxes per world {boxes_per_world}); "
+          f"{benchlib.machine_line()}")
     for name, st in stats.items():
         print(f"  {name:<12} median {st['median_ms']:7.3f} ms   p90 {st['p90_ms']:7.3f} ms")
-    verdict = "PASS" if passed else "FAIL"
-    print(f"  median full step {median_total:.3f} ms vs target {args.target_ms:.1f} ms: {verdict}")
-
-    load = os.getloadavg() if hasattr(os, "getloadavg") else None
+    print(f"  median full step {median_total:.3f} ms vs target {args.target_ms:.1f} ms: "
+          f"{benchlib.verdict(passed)}")
     result = {
         "benchmark": "localization_core",
         "particles": args.particles, "beams": BEAMS, "updates": step, "seeds": args.seeds,
@@ -168,14 +167,11 @@ def main(argv=None) -> int:
         "resample": "forced every step",
         "stages": stats, "target_total_ms": args.target_ms,
         "median_total_ms": median_total, "passed": passed,
-        "machine": {"python": platform.python_version(), "numpy": np.__version__,
-                    "cpu_count": os.cpu_count(), "platform": platform.platform(),
-                    "loadavg": list(load) if load else None},
+        "machine": benchlib.machine(),
         "timestamp": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
     }
-    args.output.parent.mkdir(parents=True, exist_ok=True)
-    args.output.write_text(json.dumps(result, indent=2) + "\n")
-    print(f"  wrote {args.output}")
+    path = benchlib.write_results(RESULTS_NAME, result, args.output)
+    print(f"  wrote {benchlib.shown_path(path)}")
     return 0 if passed else 1
 
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Perception accuracy over 30 seeded random worlds (issue 5), against ground truth.
+"""Perception accuracy over 30 seeded random worlds, against ground truth.
 
 For each world (seeds 300-329 by default, not used for tuning) the robot is placed at
 many poses around the table with ``sim_bridge.core.sim.Simulation`` (the renderer and
@@ -24,9 +24,7 @@ ros_ws/src/perception/doc/accuracy.png (with --plot) and an annotated frame
 from __future__ import annotations
 
 import argparse
-import json
 import math
-import os
 import statistics
 import sys
 import time
@@ -34,23 +32,20 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Dict, List, Optional
 
+import benchlib
 import numpy as np
+from benchlib import T_map_optical, percentile
+from navgrasp_common.core.pose import quaternion_of_yaw
+from perception.core.geometry import CameraIntrinsics
+from perception.core.pipeline import annotate, process_frame
+from perception.core.tracking import CHI2_99, EmaTrack, SceneMap
+from sim_bridge.core import robot_model as rm
+from sim_bridge.core.sim import SimConfig, Simulation, camera_intrinsics
+from sim_bridge.core.world_gen import ROOM_HALF, TABLE_HEIGHT, TARGET_HEIGHT, TARGET_RADIUS, generate_world
 
-ROOT = Path(__file__).resolve().parents[1]
-for pkg in ("perception", "sim_bridge"):
-    sys.path.insert(0, str(ROOT / "ros_ws" / "src" / pkg))
-
-from bench_perception_core import T_map_optical  # noqa: E402  (camera optical frame -> map)
-from perception.core.geometry import CameraIntrinsics  # noqa: E402
-from perception.core.pipeline import annotate, process_frame  # noqa: E402
-from perception.core.tracking import CHI2_99, EmaTrack, SceneMap  # noqa: E402
-from sim_bridge.core import robot_model as rm  # noqa: E402
-from sim_bridge.core.sim import SimConfig, Simulation, camera_intrinsics, yaw_quaternion  # noqa: E402
-from sim_bridge.core.world_gen import (ROOM_HALF, TABLE_HEIGHT, TARGET_HEIGHT, TARGET_RADIUS,  # noqa: E402
-                                       generate_world)
-
-RESULTS_PATH = ROOT / "results" / "perception.json"
-DOC_DIR = ROOT / "ros_ws" / "src" / "perception" / "doc"
+RESULTS_NAME = "perception"
+DOC_DIR = benchlib.ROOT / "ros_ws" / "src" / "perception" / "doc"
+DEBUG_FRAME_SCALE = 2  # the annotated frame is written this many times its size
 DEFAULT_SEEDS = tuple(range(300, 330))
 TARGETS = {
     "recall": 0.99,  # detected when >= 30 % visible
@@ -92,6 +87,7 @@ class View:
 
 
 def robot_clear(sim: Simulation) -> bool:
+    """True when the robot is at least COLLISION_MARGIN_M from the table, target and cubes."""
     bodies = [sim.table_id, sim.target_id, *sim.cube_ids]  # walls: ROOM_MARGIN_M; the floor is touched
     return not any(sim.client.getClosestPoints(sim.robot_id, b, COLLISION_MARGIN_M) for b in bodies)
 
@@ -133,9 +129,11 @@ def visible_fraction(sim: Simulation, T: np.ndarray, intr: CameraIntrinsics, cen
 
 
 def place(sim, rng, x, y, yaw) -> bool:
+    """Put the robot's base at (x, y) m heading yaw rad; True when that pose is inside the
+    room's margin and clear of everything."""
     if max(abs(x), abs(y)) > ROOM_HALF - ROOM_MARGIN_M:
         return False
-    sim.place_base((x, y, 0.0), yaw_quaternion(yaw))
+    sim.place_base((x, y, 0.0), quaternion_of_yaw(yaw))
     return robot_clear(sim)
 
 
@@ -173,11 +171,10 @@ def views_of_world(sim: Simulation, spec, rng: np.random.Generator, intr: Camera
                 break
 
 
-def pct(values, q):
-    return float(np.percentile(np.asarray(values, float), q)) if len(values) else float("nan")
-
-
 def run(seeds, rng_seed: int, debug_png: Optional[Path]):
+    """Every view of worlds ``seeds`` (drawn with generator seed ``rng_seed``) through
+    process_frame and the scene map. Returns (views, fused: per world the scene map's and
+    the seed configuration's errors, the annotated frame to write or None)."""
     sim = Simulation(SimConfig())
     cfg = sim.cfg.camera
     intr = CameraIntrinsics(*camera_intrinsics(cfg), cfg.width, cfg.height)
@@ -235,7 +232,7 @@ def run(seeds, rng_seed: int, debug_png: Optional[Path]):
             errs = [100 * v.target_err_m for v in det if v.target_err_m is not None]
             print(f"[{k + 1:2d}/{len(seeds)}] seed {seed}: {len(world_views)} views, target found in "
                   f"{sum(v.detected for v in det)}/{len(det)} >= 30 % visible, per-view error median "
-                  f"{pct(errs, 50):.2f} cm; fused {100 * ours if ours is not None else float('nan'):.2f} cm "
+                  f"{percentile(errs, 50):.2f} cm; fused {100 * ours if ours is not None else float('nan'):.2f} cm "
                   f"(seed config {100 * seeds_est if seeds_est is not None else float('nan'):.2f} cm); "
                   f"cubes fused max {100 * max(cube_fused.values()) if cube_fused else float('nan'):.1f} cm "
                   f"[{time.monotonic() - t_start:.0f} s]", flush=True)
@@ -245,6 +242,7 @@ def run(seeds, rng_seed: int, debug_png: Optional[Path]):
 
 
 def figures(views: List[View], fused: List[Dict]) -> Dict:
+    """The accuracy and speed figures (m, degrees, ms) over all views and worlds."""
     seen = [v for v in views if v.visible >= VISIBLE_FOR_RECALL and v.range_m <= FAR_M]
     beyond = [v for v in views if v.visible >= VISIBLE_FOR_RECALL and v.range_m > FAR_M]
     unseen = [v for v in views if v.visible == 0.0]
@@ -264,6 +262,16 @@ def figures(views: List[View], fused: List[Dict]) -> Dict:
     def errs(vs, attr):
         return [getattr(v, attr) for v in vs]
 
+    def centre_errors(vs):
+        """Median, p95, max of the refined centre's error and median, p95 of the seed's."""
+        return {"n": len(vs), "median_m": percentile(errs(vs, "target_err_m"), 50),
+                "p95_m": percentile(errs(vs, "target_err_m"), 95),
+                "max_m": percentile(errs(vs, "target_err_m"), 100),
+                "seed_median_m": percentile(errs(vs, "seed_err_m"), 50),
+                "seed_p95_m": percentile(errs(vs, "seed_err_m"), 95)}
+
+    cube_errs = [c["err_m"] for c in cubes]
+
     return {
         "views": len(views), "worlds": len(fused),
         "views_by_kind": {k: sum(v.kind == k for v in views) for k in ("around", "away", "cube")},
@@ -275,35 +283,32 @@ def figures(views: List[View], fused: List[Dict]) -> Dict:
             "wrong_place_gt_10cm": len(wrong), "false_detections": sum(v.detected for v in unseen) + len(wrong),
             "occluded_views_30_90": sum(0.3 <= v.visible < 0.9 for v in seen),
             "beyond_3m": len(beyond), "beyond_3m_detected": len(beyond_det),
-            "beyond_3m_median_m": pct(errs(beyond_det, "target_err_m"), 50),
-            "beyond_3m_max_m": pct(errs(beyond_det, "target_err_m"), 100),
+            "beyond_3m_median_m": percentile(errs(beyond_det, "target_err_m"), 50),
+            "beyond_3m_max_m": percentile(errs(beyond_det, "target_err_m"), 100),
             "within_99_gate": sum(v.target_m2 <= CHI2_99[3] for v in calibrated) / max(1, len(calibrated)),
-            "near": {"n": len(near), "median_m": pct(errs(near, "target_err_m"), 50),
-                     "p95_m": pct(errs(near, "target_err_m"), 95), "max_m": pct(errs(near, "target_err_m"), 100),
-                     "seed_median_m": pct(errs(near, "seed_err_m"), 50), "seed_p95_m": pct(errs(near, "seed_err_m"), 95)},
-            "far": {"n": len(far), "median_m": pct(errs(far, "target_err_m"), 50),
-                    "p95_m": pct(errs(far, "target_err_m"), 95), "max_m": pct(errs(far, "target_err_m"), 100),
-                    "seed_median_m": pct(errs(far, "seed_err_m"), 50), "seed_p95_m": pct(errs(far, "seed_err_m"), 95)},
-            "fused": {"median_m": pct(ours, 50), "max_m": pct(ours, 100),
-                      "seed_config_median_m": pct(theirs, 50), "seed_config_max_m": pct(theirs, 100)},
+            "near": centre_errors(near),
+            "far": centre_errors(far),
+            "fused": {"median_m": percentile(ours, 50), "max_m": percentile(ours, 100),
+                      "seed_config_median_m": percentile(theirs, 50), "seed_config_max_m": percentile(theirs, 100)},
         },
         "cubes": {"detections": len(cubes),
                   "color_right": sum(c["color"] == c["nearest"] and c["dist_m"] <= CUBE_MATCH_M for c in cubes)
                   / max(1, len(cubes)),
-                  "median_m": pct([c["err_m"] for c in cubes], 50), "p95_m": pct([c["err_m"] for c in cubes], 95),
-                  "max_m": pct([c["err_m"] for c in cubes], 100),
-                  "fused_n": len(fused_cubes), "fused_max_m": pct(fused_cubes, 100)},
-        "plane": {"frames": len(planes), "tilt_p95_deg": pct([p["tilt_deg"] for p in planes], 95),
-                  "tilt_max_deg": pct([p["tilt_deg"] for p in planes], 100),
-                  "height_p95_m": pct([abs(p["height_err_m"]) for p in planes], 95),
-                  "height_max_m": pct([abs(p["height_err_m"]) for p in planes], 100),
-                  "fused_tilt_max_deg": pct([p["tilt_deg"] for p in fused_planes], 100),
-                  "fused_height_max_m": pct([abs(p["height_err_m"]) for p in fused_planes], 100)},
-        "speed_ms": {"median": statistics.median(v.ms for v in views), "p90": pct([v.ms for v in views], 90)},
+                  "median_m": percentile(cube_errs, 50), "p95_m": percentile(cube_errs, 95),
+                  "max_m": percentile(cube_errs, 100),
+                  "fused_n": len(fused_cubes), "fused_max_m": percentile(fused_cubes, 100)},
+        "plane": {"frames": len(planes), "tilt_p95_deg": percentile([p["tilt_deg"] for p in planes], 95),
+                  "tilt_max_deg": percentile([p["tilt_deg"] for p in planes], 100),
+                  "height_p95_m": percentile([abs(p["height_err_m"]) for p in planes], 95),
+                  "height_max_m": percentile([abs(p["height_err_m"]) for p in planes], 100),
+                  "fused_tilt_max_deg": percentile([p["tilt_deg"] for p in fused_planes], 100),
+                  "fused_height_max_m": percentile([abs(p["height_err_m"]) for p in fused_planes], 100)},
+        "speed_ms": {"median": statistics.median(v.ms for v in views), "p90": percentile([v.ms for v in views], 90)},
     }
 
 
 def verdicts(f: Dict) -> Dict[str, bool]:
+    """Target name -> met, for the figures ``f``."""
     t, c, p = f["target"], f["cubes"], f["plane"]
     return {
         "recall": t["recall"] >= TARGETS["recall"],
@@ -322,14 +327,15 @@ def verdicts(f: Dict) -> Dict[str, bool]:
 
 
 def report(f: Dict, ok: Dict[str, bool]) -> None:
+    """Print the figures with each target's verdict."""
     t, c, p = f["target"], f["cubes"], f["plane"]
 
     def mark(key):
-        return "PASS" if ok[key] else "FAIL"
+        return benchlib.verdict(ok[key])
 
     cm = 100.0
     print(f"\nperception over {f['worlds']} worlds, {f['views']} views {f['views_by_kind']}; "
-          f"{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f}")
+          f"{benchlib.machine_line()}")
     print(f"  target recall (>= 30 % visible, <= {FAR_M} m): {t['detected']}/{t['visible_ge_30']} = "
           f"{t['recall']:.3f} (target >= {TARGETS['recall']}: {mark('recall')}); {t['occluded_views_30_90']} "
           f"of these views show it 30-90 % (cut by the image edge or hidden); farther than {FAR_M} m: "
@@ -368,6 +374,7 @@ def report(f: Dict, ok: Dict[str, bool]) -> None:
 
 
 def plot(views: List[View], path: Path) -> None:
+    """Centre error against range per view and detection rate against visible fraction."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -390,11 +397,11 @@ def plot(views: List[View], path: Path) -> None:
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
-    print(f"plot written to {path.relative_to(ROOT)}")
+    print(f"plot written to {benchlib.shown_path(path)}")
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(description=benchlib.description(__doc__))
     ap.add_argument("--seeds", type=int, nargs="+", default=list(DEFAULT_SEEDS))
     ap.add_argument("--rng-seed", type=int, default=5, help="seed of the view sampling")
     ap.add_argument("--plot", action="store_true", help="write doc/accuracy.png and doc/debug_frame.png")
@@ -408,14 +415,15 @@ def main(argv=None) -> int:
         plot(views, DOC_DIR / "accuracy.png")
         if debug is not None:
             import cv2
-            big = cv2.resize(debug, (debug.shape[1] * 2, debug.shape[0] * 2), interpolation=cv2.INTER_NEAREST)
+            size = (debug.shape[1] * DEBUG_FRAME_SCALE, debug.shape[0] * DEBUG_FRAME_SCALE)
+            big = cv2.resize(debug, size, interpolation=cv2.INTER_NEAREST)
             cv2.imwrite(str(debug_png), cv2.cvtColor(big, cv2.COLOR_RGB2BGR))
-            print(f"annotated frame written to {debug_png.relative_to(ROOT)}")
-    RESULTS_PATH.parent.mkdir(parents=True, exist_ok=True)
-    RESULTS_PATH.write_text(json.dumps({"benchmark": "perception", "seeds": args.seeds, "targets": TARGETS,
-                                        "figures": f, "pass": ok, "fused": fused}, indent=2))
-    print(f"results written to {RESULTS_PATH.relative_to(ROOT)}")
-    print("ALL PASS" if all(ok.values()) else "FAIL: " + ", ".join(k for k, v in ok.items() if not v))
+            print(f"annotated frame written to {benchlib.shown_path(debug_png)}")
+    path = benchlib.write_results(RESULTS_NAME, {"benchmark": "perception", "seeds": args.seeds,
+                                                 "targets": TARGETS, "figures": f, "pass": ok, "fused": fused,
+                                                 "machine": benchlib.machine()})
+    print(f"results written to {benchlib.shown_path(path)}")
+    print(benchlib.summary(ok))
     return 0 if all(ok.values()) else 1
 
 

@@ -2,7 +2,7 @@
 """Benchmark of localization: particle_filter_node against the sim bridge, in lockstep.
 
 For each seeded world the bridge runs in its own process, the particle filter node in
-another, and this script drives the robot along a scripted plan (test/waypoint_drive.py:
+another, and this script drives the robot along a scripted plan (navgrasp_eval.waypoint_drive:
 a route past the cubes with turns in place and arcs, a push that moves a cube out of its
 mapped place, a route to the table). It compares every /localization/pose with
 /ground_truth/odom at the same stamp and prints, per world and over all worlds, position
@@ -33,80 +33,96 @@ error plot of the first world to ros_ws/src/localization/doc/trajectory.png.
 from __future__ import annotations
 
 import argparse
-import json
+import dataclasses
 import math
 import os
+import pickle
 import signal
-import subprocess
 import sys
 import time
 from pathlib import Path
 from types import SimpleNamespace
-from typing import Dict, List
+from typing import Dict, List, Optional
 
+import benchlib
 import numpy as np
+from benchlib import cpu_seconds
+from geometry_msgs.msg import PoseWithCovarianceStamped, TwistStamped
+from localization.core.beam_model import BeamModel
+from localization.core.localizer import (Localizer, LocalizerConfig, pose_covariance_6x6, scan_arrays,
+                                         wheel_velocity)
+from localization.core.motion import MotionNoise
+from localization.core.world_map import WorldMap
+from localization.parameters import PARAMS
+from nav_msgs.msg import Odometry
+from navgrasp_common.core.pose import quaternion_of_yaw, yaw_of_quaternion
+from navgrasp_common.launch import NodeProcess
+from navgrasp_common.stamps import NS_PER_S, ns_of, time_of
+from navgrasp_eval.harness import RELIABLE, bridge, ros_node, run_lockstep, use_own_domain
+from navgrasp_eval.waypoint_drive import WaypointDriver, drive_duration, plan
+from sensor_msgs.msg import Imu, JointState, LaserScan
+from sim_bridge.core.world_gen import generate_world
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "test"))
-
-from geometry_msgs.msg import PoseWithCovarianceStamped, TwistStamped  # noqa: E402
-from localization.core.beam_model import BeamModel  # noqa: E402
-from localization.core.localizer import (Localizer, LocalizerConfig, pose_covariance_6x6,  # noqa: E402
-                                         scan_arrays, wheel_velocity, yaw_of_quaternion)
-from localization.core.motion import MotionNoise  # noqa: E402
-from localization.core.world_map import WorldMap  # noqa: E402
-from localization.particle_filter_node import MOTION_FIELDS, config_from_parameters  # noqa: E402
-from nav_msgs.msg import Odometry  # noqa: E402
-from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
-from bench_recorder import cpu_seconds  # noqa: E402
-from ros_harness import bridge, interrupt, ros_env, ros_node, run_lockstep  # noqa: E402
-from sim_bridge.params import load_defaults  # noqa: E402
-from sensor_msgs.msg import Imu, JointState, LaserScan  # noqa: E402
-from sim_bridge.core.world_gen import generate_world  # noqa: E402
-from sim_bridge.lockstep_participant import ns_of, time_of  # noqa: E402
-from waypoint_drive import WaypointDriver, drive_duration, plan  # noqa: E402
-
-PF_EXE = ROOT / "ros_ws" / "install" / "localization" / "lib" / "localization" / "particle_filter_node"
-RESULTS_PATH = ROOT / "results" / "bench_localization.json"
-PLOT_PATH = ROOT / "ros_ws" / "src" / "localization" / "doc" / "trajectory.png"
-DRIVER = "bench_driver"
-QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-TARGETS = {"pos_rmse": 0.02, "pos_p99": 0.05, "pos_max": 0.10, "yaw_rmse_deg": 1.0}
-RECOVERY_TARGET_S = 10.0
+RESULTS_NAME = "bench_localization"
+PLOT_PATH = benchlib.ROOT / "ros_ws" / "src" / "localization" / "doc" / "trajectory.png"
+DRIVER = "bench_driver"  # this script's lockstep participant name
+TARGETS = {"pos_rmse": 0.02, "pos_p99": 0.05, "pos_max": 0.10, "yaw_rmse_deg": 1.0}  # m, m, m, deg
+RECOVERY_TARGET_S = 10.0  # sim s
 RECOVERY_TOL = 0.05  # m
+RECOVERY_TAIL_S = 5.0  # sim s driven after the recovery window at least
 CORRUPTION = (0.5, math.radians(20.0))  # m (along the robot's left), rad
 CORRUPT_STD = (0.4, 0.4, math.radians(20.0))  # wide covariance of the corrupted /initialpose
+CORRUPT_DELAY_NS = 10_000_000  # the corruption is stamped for the next instant (10 ms later)
 CPU_TARGET = 0.15  # of one core, per real-time second
+POSE_RATE_TARGET_HZ = 19.0  # realtime poses per second (scan rate 20 Hz)
 SCAN_RANGE_MAX = 5.0  # m, the bridge's LiDAR
 REPLAY_TOL = 1e-9  # m, rad
+LOCKSTEP_RUN_TIMEOUT_S = 600.0  # wall s for one world's drive
+LOCKSTEP_TIMEOUT_S = 30.0  # wall s the bridge waits for a participant's ack
+PF_STOP_TIMEOUT_S = 20.0  # wall s for the filter node to exit after SIGINT
+REALTIME_WARMUP_S = 3.0  # wall s of the realtime run before measuring
+REALTIME_COMMAND = (0.2, 0.3)  # m/s, rad/s: a slow circle in the realtime run
+REALTIME_PERIOD_S = 0.05  # wall s between its commands
+LOG_TAIL = 3000  # characters of a failed node's log shown
 DUMP_DIR = os.environ.get("NAVGRASP_BENCH_DUMP", "")  # set: keep each world's inputs (pickle) there
+ESTIMATES = ("node", "odometry", "gyro+odo", "seed_model")  # shown per world and pooled
 
 
 def node_parameters() -> dict:
-    """The particle filter node's parameter defaults (its config/particle_filter.yaml)."""
-    return load_defaults("localization", "particle_filter.yaml", "particle_filter")
+    """The particle filter node's parameter defaults (its parameter table)."""
+    return PARAMS.defaults()
 
 
 def seed_model_config(p: dict) -> LocalizerConfig:
     """The seed report's Module 5: N(0, 0.1 m / 0.05 rad) start, 5 % / 10 % motion noise
-    with floors, walls-only Gaussian sigma 0.3 m on all beams, resampling at every scan."""
+    with floors, walls-only Gaussian sigma 0.3 m on all beams, resampling at every scan,
+    yaw rate from the wheels, none of the node's additions (regularisation, tempering,
+    skid-steer slip, wheel-slip noise). Every field is given, none is left to the core's
+    defaults (those are the node's). ``p``: the node's parameters (for its seed)."""
     motion = MotionNoise(trans_per_m=0.05, trans_per_rad=0.0, lateral_per_m=0.0, lateral_per_rad=0.0,
                          rot_per_rad=0.10, rot_per_m=0.0, trans_floor=0.005, lateral_floor=0.0,
-                         rot_floor=0.01)
-    beams = BeamModel.pure_gaussian(sigma_hit=0.3, range_max=SCAN_RANGE_MAX)
-    return LocalizerConfig(n_particles=500, seed=int(p["seed"]), initial_std=(0.1, 0.1, 0.05),
-                           resample_ess_ratio=1.0, motion=motion, beams=beams, use_gyro=False)
+                         rot_floor=0.01, slip_per_m=0.0)
+    beams = BeamModel(z_hit=1.0, z_short=0.0, z_max=0.0, z_rand=0.0, sigma_hit=0.3, lambda_short=1.0,
+                      range_max=SCAN_RANGE_MAX, beam_exponent=1.0, p_moved=0.0)
+    return LocalizerConfig(n_particles=500, seed=int(p["seed"]), initial_pose=(0.0, 0.0, 0.0),
+                           initial_std=(0.1, 0.1, 0.05), resample_ess_ratio=1.0, regularization=0.0,
+                           min_update_ess_ratio=0.0, motion=motion, beams=beams, use_gyro=False,
+                           use_scans=True, gyro_timeout_s=0.1, sensor_offset=(0.0, 0.0),
+                           max_input_gap_s=1.0, late_tolerance_s=0.5, icr_offset=0.0, wheel_track=0.45)
 
 
 # ---------------------------------------------------------------------- one world
 def run_world(seed: int, corrupt_at: float, params: dict) -> Dict[str, object]:
+    """Drive world ``seed`` in lockstep with the filter node (corrupting its pose through
+    /initialpose after ``corrupt_at`` sim s when > 0) and replay its inputs offline.
+    ``params``: the node's parameters. Returns the figures of every estimate (node,
+    replay, baselines), recovery, CPU, and (keys starting with "_") the series for plots."""
     spec = generate_world(seed)
     legs = plan(spec)
     duration = drive_duration(spec, legs)
     if corrupt_at > 0:
-        duration = max(duration, corrupt_at + RECOVERY_TARGET_S + 5.0)
-    pf = subprocess.Popen([str(PF_EXE), "--ros-args", "-p", "use_sim_time:=true"], env=ros_env(),
-                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        duration = max(duration, corrupt_at + RECOVERY_TARGET_S + RECOVERY_TAIL_S)
+    pf = NodeProcess("localization", "particle_filter_node", {"use_sim_time": True})
     inputs: List[tuple] = []  # (kind, stamp_ns, payload) as received
     truth: Dict[int, np.ndarray] = {}
     live: List[tuple] = []
@@ -117,7 +133,7 @@ def run_world(seed: int, corrupt_at: float, params: dict) -> Dict[str, object]:
     try:
         with ros_node(DRIVER) as (node, executor), bridge(
                 seed=seed, duration_s=duration, lockstep_participants=[DRIVER, "particle_filter"],
-                camera_rate_hz=1.0, ground_truth_rate_hz=100.0, lockstep_timeout_s=30.0) as proc:
+                camera_rate_hz=1.0, ground_truth_rate_hz=100.0, lockstep_timeout_s=LOCKSTEP_TIMEOUT_S) as proc:
             def on_gt(m: Odometry) -> None:
                 q = m.pose.pose.orientation
                 pose = np.array([m.pose.pose.position.x, m.pose.pose.position.y,
@@ -125,21 +141,22 @@ def run_world(seed: int, corrupt_at: float, params: dict) -> Dict[str, object]:
                 truth[ns_of(m.header.stamp)] = pose
                 latest[0] = pose
 
-            subs = [node.create_subscription(Odometry, "/ground_truth/odom", on_gt, QOS)]
-            live_sub = node.create_subscription(PoseWithCovarianceStamped, "/localization/pose", lambda m: live.append(
-                (ns_of(m.header.stamp), m.pose.pose.position.x, m.pose.pose.position.y,
-                 yaw_of_quaternion(m.pose.pose.orientation.x, m.pose.pose.orientation.y,
-                                   m.pose.pose.orientation.z, m.pose.pose.orientation.w))), QOS)
-            subs.append(live_sub)
+            def on_pose(m: PoseWithCovarianceStamped) -> None:
+                q = m.pose.pose.orientation
+                live.append((ns_of(m.header.stamp), m.pose.pose.position.x, m.pose.pose.position.y,
+                             yaw_of_quaternion(q.x, q.y, q.z, q.w)))
+
+            subs = [node.create_subscription(Odometry, "/ground_truth/odom", on_gt, RELIABLE),
+                    node.create_subscription(PoseWithCovarianceStamped, "/localization/pose", on_pose, RELIABLE)]
             subs.append(node.create_subscription(LaserScan, "/scan", lambda m: inputs.append(
-                ("scan", ns_of(m.header.stamp), (np.asarray(m.ranges, dtype=float), _scan_meta(m)))), QOS))
+                ("scan", ns_of(m.header.stamp), (np.asarray(m.ranges, dtype=float), _scan_meta(m)))), RELIABLE))
             subs.append(node.create_subscription(JointState, "/joint_states", lambda m: inputs.append(
                 ("joints", ns_of(m.header.stamp), SimpleNamespace(name=list(m.name),
-                                                                  velocity=list(m.velocity)))), QOS))
+                                                                  velocity=list(m.velocity)))), RELIABLE))
             subs.append(node.create_subscription(Imu, "/imu", lambda m: inputs.append(
-                ("imu", ns_of(m.header.stamp), m.angular_velocity.z)), QOS))
-            cmd = node.create_publisher(TwistStamped, "/cmd_vel", QOS)
-            init = node.create_publisher(PoseWithCovarianceStamped, "/initialpose", QOS)
+                ("imu", ns_of(m.header.stamp), m.angular_velocity.z)), RELIABLE))
+            cmd = node.create_publisher(TwistStamped, "/cmd_vel", RELIABLE)
+            init = node.create_publisher(PoseWithCovarianceStamped, "/initialpose", RELIABLE)
 
             def on_instant(stamp_ns: int) -> None:
                 if not cpu_mark:
@@ -147,7 +164,7 @@ def run_world(seed: int, corrupt_at: float, params: dict) -> Dict[str, object]:
                 if latest[0] is None:
                     return
                 x, y, yaw = latest[0]
-                if corrupt_at > 0 and not corrupted and stamp_ns >= corrupt_at * 1e9:
+                if corrupt_at > 0 and not corrupted and stamp_ns >= corrupt_at * NS_PER_S:
                     corrupted.update(_corrupt(init, stamp_ns, latest[0]))
                 v, w = driver.command(x, y, yaw)
                 msg = TwistStamped()
@@ -157,21 +174,18 @@ def run_world(seed: int, corrupt_at: float, params: dict) -> Dict[str, object]:
 
             wall0 = time.perf_counter()
             # matched first: every input, the truth and the filter's poses reach us
-            run_lockstep(node, executor, proc, on_instant, timeout=600.0, matched=subs)
+            run_lockstep(node, executor, proc, on_instant, timeout=LOCKSTEP_RUN_TIMEOUT_S, matched=subs)
             wall = time.perf_counter() - wall0
             executor.spin_once(timeout_sec=0.2)
-            cpu = (cpu_seconds(pf.pid) - cpu_mark[0][0]) / max(duration - cpu_mark[0][1] / 1e9, 1e-9)
+            cpu = (cpu_seconds(pf.pid) - cpu_mark[0][0]) / max(duration - cpu_mark[0][1] / NS_PER_S, 1e-9)
+        _remove(proc.log_path, proc.map_path)
     finally:
-        pf.send_signal(signal.SIGINT)
-        try:
-            log, _ = pf.communicate(timeout=20)
-        except subprocess.TimeoutExpired:
-            pf.kill()
-            log, _ = pf.communicate()
-    if pf.returncode not in (0, -signal.SIGINT):
-        raise RuntimeError(f"particle_filter_node exited with {pf.returncode}:\n{log[-3000:]}")
+        code = pf.stop(PF_STOP_TIMEOUT_S)
+    if code not in (0, -signal.SIGINT):
+        raise RuntimeError(f"particle_filter_node exited with {code}:\n{pf.log()[-LOG_TAIL:]}")
+    _remove(pf.log_path)
     world = WorldMap.from_semantic_map(spec.semantic_map(), scan_height=params["scan_height"])
-    node_cfg = config_from_parameters(params)
+    node_cfg = PARAMS.config(params)
     runs = {"node": np.array(live)}
     offline = {
         "replay": (node_cfg, world, corrupted),
@@ -193,10 +207,9 @@ def run_world(seed: int, corrupt_at: float, params: dict) -> Dict[str, object]:
     out["replay_count_equal"] = len(runs["node"]) == len(runs["replay"])
     if corrupted:
         out["recovery_s"] = recovery_time(runs["node"], truth, corrupted["stamp_ns"])
-        after = runs["node"][runs["node"][:, 0] > corrupted["stamp_ns"] + RECOVERY_TARGET_S * 1e9]
+        after = runs["node"][runs["node"][:, 0] > corrupted["stamp_ns"] + RECOVERY_TARGET_S * NS_PER_S]
         out["after_recovery"] = errors(after, truth) if len(after) else None
     if DUMP_DIR:
-        import pickle
         Path(DUMP_DIR).mkdir(parents=True, exist_ok=True)
         with open(Path(DUMP_DIR) / f"seed_{seed}.pkl", "wb") as fh:
             pickle.dump({"inputs": inputs,
@@ -207,71 +220,84 @@ def run_world(seed: int, corrupt_at: float, params: dict) -> Dict[str, object]:
     return out
 
 
+def _remove(*paths: str) -> None:
+    """Delete these files where they exist (a finished run's logs and map)."""
+    for path in paths:
+        if os.path.exists(path):
+            os.remove(path)
+
+
 def _scan_meta(msg):
     """The fields of a LaserScan the offline runs use (picklable)."""
     return SimpleNamespace(range_min=msg.range_min, range_max=msg.range_max, angle_min=msg.angle_min,
                            angle_increment=msg.angle_increment)
 
 
-def realtime_cpu(seed: int, seconds: float, warmup: float = 3.0) -> Dict[str, float]:
+def realtime_cpu(seed: int, seconds: float, warmup: float = REALTIME_WARMUP_S) -> Dict[str, float]:
     """The node's CPU share (of one core) in a realtime run: the bridge paced to the wall
     clock, the node outside lockstep handling every scan as it comes, while the base
-    drives a slow circle. Measured over ``seconds`` of wall time after ``warmup``."""
-    pf = subprocess.Popen([str(PF_EXE), "--ros-args", "-p", "use_sim_time:=true", "-p", "lockstep:=false"],
-                          env=ros_env(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    drives a slow circle. Measured over ``seconds`` of wall time after ``warmup``.
+    Returns {"cpu_share": of one core, "pose_rate_hz": poses per wall second}."""
+    pf = NodeProcess("localization", "particle_filter_node", {"use_sim_time": True, "lockstep": False})
     poses: List[int] = []
     try:
         with ros_node(DRIVER) as (node, executor), bridge(seed=seed, mode="realtime",
                                                          camera_rate_hz=1.0) as proc:
             node.create_subscription(PoseWithCovarianceStamped, "/localization/pose",
-                                     lambda m: poses.append(ns_of(m.header.stamp)), QOS)
-            cmd = node.create_publisher(TwistStamped, "/cmd_vel", QOS)
+                                     lambda m: poses.append(ns_of(m.header.stamp)), RELIABLE)
+            cmd = node.create_publisher(TwistStamped, "/cmd_vel", RELIABLE)
             start = time.monotonic()
             mark = None
             while time.monotonic() - start < warmup + seconds:
                 msg = TwistStamped()
                 msg.header.frame_id = "base_link"
-                msg.twist.linear.x, msg.twist.angular.z = 0.2, 0.3
+                msg.twist.linear.x, msg.twist.angular.z = REALTIME_COMMAND
                 cmd.publish(msg)
-                end = time.monotonic() + 0.05
+                end = time.monotonic() + REALTIME_PERIOD_S
                 while time.monotonic() < end:
                     executor.spin_once(timeout_sec=max(0.0, end - time.monotonic()))
                 if mark is None and time.monotonic() - start >= warmup:
                     mark = (cpu_seconds(pf.pid), time.monotonic(), len(poses))
                 if not proc.alive():
-                    raise RuntimeError(f"bridge exited:\n{proc.log()[-2000:]}")
+                    raise RuntimeError(f"bridge exited:\n{proc.log()[-LOG_TAIL:]}")
             cpu, wall = cpu_seconds(pf.pid) - mark[0], time.monotonic() - mark[1]
             rate = (len(poses) - mark[2]) / wall
+        _remove(proc.log_path, proc.map_path)
     finally:
-        interrupt(pf, 20.0)
+        pf.stop(PF_STOP_TIMEOUT_S)
+    _remove(pf.log_path)
     return {"cpu_share": cpu / wall, "pose_rate_hz": rate}
 
 
 def _corrupt(pub, stamp_ns: int, true_pose: np.ndarray) -> Dict[str, object]:
     """Publish /initialpose 0.5 m to the robot's left and 20 degrees off, stamped for the
-    next instant so the node applies it in stamp order."""
+    next instant so the node applies it in stamp order. Returns what the offline replay
+    applies: {"stamp_ns", "mean" (x, y, yaw), "cov" (3 x 3)}."""
     x, y, yaw = true_pose
     d, a = CORRUPTION
     bad = np.array([x - d * math.sin(yaw), y + d * math.cos(yaw), yaw + a])
-    at = stamp_ns + 10_000_000
+    at = stamp_ns + CORRUPT_DELAY_NS
     msg = PoseWithCovarianceStamped()
     msg.header.stamp, msg.header.frame_id = time_of(at), "map"
     msg.pose.pose.position.x, msg.pose.pose.position.y = float(bad[0]), float(bad[1])
-    msg.pose.pose.orientation.z, msg.pose.pose.orientation.w = math.sin(bad[2] / 2), math.cos(bad[2] / 2)
+    _, _, msg.pose.pose.orientation.z, msg.pose.pose.orientation.w = quaternion_of_yaw(float(bad[2]))
     msg.pose.covariance = pose_covariance_6x6(np.diag(np.square(CORRUPT_STD)))
     pub.publish(msg)
     return {"stamp_ns": at, "mean": bad, "cov": np.diag(np.square(CORRUPT_STD))}
 
 
 def _dead_reckoning(cfg: LocalizerConfig, use_gyro: bool) -> LocalizerConfig:
-    import dataclasses
+    """``cfg`` as dead reckoning: no scans, one particle, no spread, no motion noise at all."""
+    no_noise = MotionNoise(**{f.name: 0.0 for f in dataclasses.fields(MotionNoise)})
     return dataclasses.replace(cfg, use_scans=False, use_gyro=use_gyro, n_particles=1,
-                               initial_std=(0.0, 0.0, 0.0),
-                               motion=MotionNoise(**{f: 0.0 for f in MOTION_FIELDS}))
+                               initial_std=(0.0, 0.0, 0.0), motion=no_noise)
 
 
 def _offline(cfg: LocalizerConfig, world: WorldMap, inputs: List[tuple], p: dict,
              corrupted: Dict[str, object]) -> np.ndarray:
+    """The filter core with ``cfg`` on the recorded ``inputs`` in ``world`` (the corruption
+    applied as the node got it); ``p``: the node's parameters (wheel joints and geometry).
+    Returns rows (stamp ns, x, y, yaw) of every pose it outputs."""
     loc = Localizer(cfg, world)
     if corrupted:
         loc.add_initial_pose(corrupted["stamp_ns"], corrupted["mean"], corrupted["cov"])
@@ -293,8 +319,10 @@ def _offline(cfg: LocalizerConfig, world: WorldMap, inputs: List[tuple], p: dict
 
 # ---------------------------------------------------------------------- figures
 def error_series(est: np.ndarray, truth: Dict[int, np.ndarray]):
+    """Estimates (rows stamp ns, x, y, yaw) against the truth at the same stamps: (sim s,
+    position error m, absolute heading error rad) of those with a true pose."""
     rows = [(int(r[0]), r[1:]) for r in est if int(r[0]) in truth]
-    t = np.array([s for s, _ in rows]) / 1e9
+    t = np.array([s for s, _ in rows]) / NS_PER_S
     e = np.array([p for _, p in rows])
     g = np.array([truth[s] for s, _ in rows])
     pos = np.hypot(e[:, 0] - g[:, 0], e[:, 1] - g[:, 1])
@@ -323,28 +351,31 @@ def errors(est: np.ndarray, truth: Dict[int, np.ndarray], after_ns=None) -> Dict
 def recovery_time(est: np.ndarray, truth: Dict[int, np.ndarray], at_ns: int) -> float:
     """Sim seconds from the corruption until the error is under RECOVERY_TOL and stays
     there to the end of the RECOVERY_TARGET_S window (inf: still over at its end)."""
-    window = (est[:, 0] >= at_ns) & (est[:, 0] <= at_ns + RECOVERY_TARGET_S * 1e9)
+    window = (est[:, 0] >= at_ns) & (est[:, 0] <= at_ns + RECOVERY_TARGET_S * NS_PER_S)
     t, pos, _ = error_series(est[window], truth)
     bad = np.nonzero(pos >= RECOVERY_TOL)[0]
     if len(bad) == 0:
         return 0.0
     if bad[-1] == len(pos) - 1:
         return math.inf
-    return float(t[bad[-1] + 1] - at_ns / 1e9)
+    return float(t[bad[-1] + 1] - at_ns / NS_PER_S)
 
 
 def pooled(results: List[dict], name: str) -> Dict[str, float]:
+    """Figures of estimate ``name`` over every world's errors together."""
     return figures(np.concatenate([r[name]["_pos"] for r in results]),
                    np.concatenate([r[name]["_yaw"] for r in results]))
 
 
 def row(label: str, f: Dict[str, float]) -> str:
+    """One report line of figures ``f`` (m and degrees shown as cm and degrees)."""
     return (f"  {label:<9} pos RMSE {100 * f['pos_rmse']:6.2f} cm  p99 {100 * f['pos_p99']:6.2f} cm  "
             f"max {100 * f['pos_max']:6.2f} cm | yaw RMSE {f['yaw_rmse_deg']:5.2f} deg  "
             f"max {f['yaw_max_deg']:6.2f} deg  (n={f['n']})")
 
 
 def plot(result: dict, path: Path) -> None:
+    """Trajectories in the map and position error over time of one world's result."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -383,8 +414,8 @@ def plot(result: dict, path: Path) -> None:
     fig.savefig(path, dpi=90)
 
 
-def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+def parse_args(argv: Optional[List[str]] = None) -> argparse.Namespace:
+    ap = argparse.ArgumentParser(description=benchlib.description(__doc__))
     ap.add_argument("--worlds", type=int, default=20)
     ap.add_argument("--first-seed", type=int, default=100)
     ap.add_argument("--recovery-worlds", type=int, default=3,
@@ -392,10 +423,22 @@ def main() -> int:
     ap.add_argument("--recovery-seed", type=int, default=200)
     ap.add_argument("--corrupt-at", type=float, default=15.0, help="sim s into the drive")
     ap.add_argument("--cpu-seconds", type=float, default=20.0, help="wall s of the realtime CPU run")
-    ap.add_argument("--plot", action="store_true", help=f"write {PLOT_PATH.relative_to(ROOT)}")
-    opts = ap.parse_args()
-    if opts.worlds < 1 or opts.recovery_worlds < 0:
-        ap.error("--worlds must be >= 1 (the accuracy figures pool them) and --recovery-worlds >= 0")
+    ap.add_argument("--plot", action="store_true", help=f"write {benchlib.shown_path(PLOT_PATH)}")
+    args = ap.parse_args(argv)
+    benchlib.require_at_least(ap, args, 1, "worlds")  # the accuracy figures pool them
+    benchlib.require_at_least(ap, args, 0, "recovery_worlds")
+    benchlib.require_positive(ap, args, "cpu_seconds")
+    if args.recovery_worlds:
+        benchlib.require_positive(ap, args, "corrupt_at")
+    return args
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    opts = parse_args(argv)
+    use_own_domain()
+    print(f"localization benchmark: {opts.worlds} worlds from seed {opts.first_seed}, "
+          f"{opts.recovery_worlds} recovery worlds from seed {opts.recovery_seed}; ROS_DOMAIN_ID="
+          f"{os.environ.get('ROS_DOMAIN_ID')}; {benchlib.machine_line()}", flush=True)
     params = node_parameters()
     results, recoveries = [], []
     runs = [(opts.first_seed + k, 0.0) for k in range(opts.worlds)]
@@ -404,16 +447,16 @@ def main() -> int:
         r = run_world(seed, corrupt, params)
         (recoveries if corrupt else results).append(r)
         extra = f", recovered in {r['recovery_s']:.1f} s" if "recovery_s" in r else ""
-        print(f"[{k + 1}/{len(runs)}] seed {seed}: {r['sim_s']:.0f} sim s in {r['wall_s']:.0f} wall s, "
-              f"legs {r['legs_done']}/{r['legs']}, node CPU {100 * r['cpu_per_sim_s']:.1f} % of a core, "
-              f"replay max diff {r['replay_max_diff']:.1e}{extra}", flush=True)
-        for name in ("node", "odometry", "gyro+odo", "seed_model"):
+        benchlib.progress(k + 1, len(runs), f"seed {seed}: {r['sim_s']:.0f} sim s in {r['wall_s']:.0f} wall s, "
+                          f"legs {r['legs_done']}/{r['legs']}, node CPU {100 * r['cpu_per_sim_s']:.1f} % of a core, "
+                          f"replay max diff {r['replay_max_diff']:.1e}{extra}")
+        for name in ESTIMATES:
             print(row(name, r[name]), flush=True)
         if r.get("after_recovery"):
             print(row("node,after", r["after_recovery"]) + "  <- from the end of the recovery window on", flush=True)
     print("\nall worlds (every estimate pooled):")
     total = {name: pooled(results, name) for name in ("node", "replay", "odometry", "gyro+odo", "seed_model")}
-    for name in ("node", "odometry", "gyro+odo", "seed_model"):
+    for name in ESTIMATES:
         print(row(name, total[name]))
     node = total["node"]
     for name in ("odometry", "seed_model"):
@@ -434,18 +477,19 @@ def main() -> int:
     print(f"  node CPU in realtime (bridge at 1x, no lockstep): {100 * rt['cpu_share']:.1f} % of one core, "
           f"poses at {rt['pose_rate_hz']:.1f} Hz (scan rate 20 Hz)")
     checks[f"realtime node CPU <= {100 * CPU_TARGET:.0f} % of a core"] = rt["cpu_share"] <= CPU_TARGET
-    checks["realtime node keeps up with the scan rate (>= 19 Hz)"] = rt["pose_rate_hz"] >= 19.0
+    checks[f"realtime node keeps up with the scan rate (>= {POSE_RATE_TARGET_HZ:g} Hz)"] = \
+        rt["pose_rate_hz"] >= POSE_RATE_TARGET_HZ
     total["realtime"] = rt
-    for name, ok in checks.items():
-        print(f"  {'PASS' if ok else 'FAIL'}  {name}")
+    benchlib.print_checks(checks)
     if opts.plot:
         plot(results[0], PLOT_PATH)
-        print(f"plot: {PLOT_PATH.relative_to(ROOT)}")
-    RESULTS_PATH.parent.mkdir(exist_ok=True)
-    RESULTS_PATH.write_text(json.dumps({
-        "total": total, "checks": checks,
+        print(f"plot: {benchlib.shown_path(PLOT_PATH)}")
+    path = benchlib.write_results(RESULTS_NAME, {
+        "args": vars(opts), "machine": benchlib.machine(), "total": total, "checks": checks,
         "worlds": [{k: (v if not isinstance(v, dict) else {a: b for a, b in v.items() if not a.startswith("_")})
-                    for k, v in r.items() if not k.startswith("_")} for r in results + recoveries]}, indent=2))
+                    for k, v in r.items() if not k.startswith("_")} for r in results + recoveries]})
+    print(f"results written to {benchlib.shown_path(path)}")
+    print(benchlib.summary(checks))
     return 0 if all(checks.values()) else 1
 
 
