@@ -35,7 +35,8 @@ ros2_start PERCEPTION perception perception_node --ros-args -p use_sim_time:=tru
   > "$RUN_DIR/perception.log" 2>&1
 ros2_start OBSERVER navgrasp_eval observer --duration "$DURATION" --summary "$RUN_DIR/summary.json"
 ros2_start BRIDGE sim_bridge sim_bridge_node --ros-args -p seed:="$SEED" -p duration_s:="$DURATION" \
-  -p lockstep_participants:="[observer, recorder, particle_filter, perception]" -p initial_map_path:="$RUN_DIR/initial_map.json" \
+  -p lockstep_participants:="[observer, recorder, particle_filter, perception]" \
+  -p lockstep_followers:="[observer, recorder, particle_filter, perception]" -p initial_map_path:="$RUN_DIR/initial_map.json" \
   > "$RUN_DIR/sim_bridge.log" 2>&1
 stop_all() { kill -TERM "$BRIDGE" "$OBSERVER" "$LOCALIZATION" "$PERCEPTION" "$RECORDER" 2>/dev/null || true; wait 2>/dev/null || true; }
 trap 'echo "[mission] interrupted: stopping nodes, finishing the bag"; stop_all; exit 130' INT TERM

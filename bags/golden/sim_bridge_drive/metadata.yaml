@@ -8,28 +8,6 @@ rosbag2_bagfile_information:
   message_count: 3361
   topics_with_message_count:
   - topic_metadata:
-      name: /clock
-      type: rosgraph_msgs/msg/Clock
-      serialization_format: cdr
-      offered_qos_profiles:
-      - history: unknown
-        depth: 0
-        reliability: reliable
-        durability: volatile
-        deadline:
-          sec: 9223372036
-          nsec: 854775807
-        lifespan:
-          sec: 9223372036
-          nsec: 854775807
-        liveliness: automatic
-        liveliness_lease_duration:
-          sec: 9223372036
-          nsec: 854775807
-        avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
-    message_count: 800
-  - topic_metadata:
       name: /cmd_vel
       type: geometry_msgs/msg/TwistStamped
       serialization_format: cdr
@@ -50,6 +28,28 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_5f0fcd4f81d5d06ad9b4c4c63e3ea51b82d6ae4d0558f1d475229b1121db6f64
+    message_count: 800
+  - topic_metadata:
+      name: /clock
+      type: rosgraph_msgs/msg/Clock
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: unknown
+        depth: 0
+        reliability: reliable
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
     message_count: 800
   - topic_metadata:
       name: /ground_truth/odom

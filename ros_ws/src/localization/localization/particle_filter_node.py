@@ -60,8 +60,8 @@ class ParticleFilterNode(NavgraspNode):
         def sub(msg_type, topic, callback, qos, raw=False):
             return self.create_subscription(msg_type, topic, callback, qos, event_callbacks=warn, raw=raw)
 
-        sub(String, "/semantic_map", self._on_map, qos.LATCHED)
-        sub(PoseWithCovarianceStamped, "/initialpose", self._on_initial_pose, qos.RELIABLE)
+        others = [sub(String, "/semantic_map", self._on_map, qos.LATCHED),
+                  sub(PoseWithCovarianceStamped, "/initialpose", self._on_initial_pose, qos.RELIABLE)]
         # /imu and /joint_states are most of the traffic: taken raw, the few fields read
         # from the CDR bytes (localization.cdr)
         self._inputs = [sub(Imu, "/imu", self._on_imu, sensor_qos, raw=True),
@@ -71,7 +71,8 @@ class ParticleFilterNode(NavgraspNode):
             # join only when every input is matched (and stays so): the bridge starts
             # stepping once it sees our ack publisher, and no input may be missed
             self.lockstep_join = LockstepJoin(
-                self, lambda: LockstepParticipant(self, self._process, name=NODE_NAME),
+                self, lambda: LockstepParticipant(self, self._process, name=NODE_NAME,
+                                                  inputs=[*others, *self._inputs]),
                 inputs=self._inputs, settle_s=p["lockstep_join_settle_s"])
         self.get_logger().info(f"{p['n_particles']} particles around {list(p['initial_pose'])}; "
                                f"yaw rate from {'gyro' if p['use_gyro'] else 'wheels'}")
@@ -158,7 +159,9 @@ class ParticleFilterNode(NavgraspNode):
             self._process(stamp)
 
     # ------------------------------------------------------------------ outputs
-    def _process(self, until_ns: int) -> None:
+    def _process(self, until_ns: int) -> Optional[int]:
+        """Handle every input up to ``until_ns``; the stamp the filter is done up to (None:
+        ``until_ns``; earlier while the inputs wait for the map)."""
         if self.loc.world is None:
             # inputs wait (in order) for the map, so the first scans weigh against it
             # whatever order the map and the first sensors arrived in; only after
@@ -166,13 +169,14 @@ class ParticleFilterNode(NavgraspNode):
             if self._first_input_ns is None:
                 self._first_input_ns = until_ns
             if until_ns - self._first_input_ns < self.p["map_wait_s"] * 1e9:
-                return
+                return self._first_input_ns - 1
             self._warnings.warn("nomap", f"no /semantic_map after {self.p['map_wait_s']} s: dead reckoning only")
         for out in self.loc.process_until(until_ns):
             self._publish(out)
         for kind, text in self.loc.warnings:
             self._warnings.warn(kind, text)
         self.loc.warnings.clear()
+        return None
 
     def _publish(self, out: PoseOutput) -> None:
         est = out.estimate

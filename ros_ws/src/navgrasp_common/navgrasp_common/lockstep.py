@@ -1,8 +1,12 @@
 """Lockstep over ROS 2 (DESIGN.md section 5): the leader's barrier and the participants.
 
-The leader (sim bridge, bag player) publishes an instant's data, then /clock for it, and
-waits for a ``std_msgs/Header`` on ``/lockstep/ack`` (stamp = done up to that instant,
-frame_id = node name) from every participant before stepping on.
+The rule (see :mod:`navgrasp_common.core.lockstep`): a ``std_msgs/Header`` on
+``/lockstep/ack`` (stamp = done up to that instant, frame_id = node name) says the node
+has published everything stamped up to then. The leader (sim bridge, bag player) at
+instant t steps on once every participant has acked t - its lead: actors (nodes that
+command the simulation) the actuation latency, followers (nodes other nodes read) a
+longer lead. A node that reads another participant's outputs waits for that node's acks
+itself, with a fixed input delay. Nothing depends on when a message arrives.
 
 A participant takes part in three steps, the same way in every node:
 
@@ -10,38 +14,72 @@ A participant takes part in three steps, the same way in every node:
 2. the main loop (:func:`navgrasp_common.node_support.spin_node`) polls the join until
    every input is matched and has stayed so (a remote node's endpoints are discovered
    one by one, and the leader starts stepping as soon as it sees our ack publisher);
-3. the join then creates the :class:`LockstepParticipant`, which for each instant lets
-   the executor deliver every message of that instant, calls ``on_instant(stamp_ns)``
-   (where the node publishes its outputs) and acks.
+3. the join then creates the :class:`LockstepParticipant`, which on each /clock instant
+   (and on each ack of an upstream node) first takes every message already received on
+   the node's inputs, then calls ``on_instant(stamp_ns)`` for each instant that may be
+   handled (where the node publishes its outputs) and acks.
 
-The deferral goes through a guard condition: rclpy's single-threaded executor serves
-ready subscriptions before guard conditions, and the leader publishes an instant's data
-before its /clock, so by the time the guard runs the instant's inputs have been handled.
-A consuming-only node (a recorder) instead acks ahead (:class:`~.core.lockstep.AckAhead`).
+Taking the inputs first is what makes the order of events irrelevant: the leader (or the
+upstream node) publishes an instant's data before its /clock (its ack), one writer after
+the other on one participant's transport, so by the time the /clock is taken its data is
+in the node's queues, whichever callback the executor would have served first.
 """
 from __future__ import annotations
 
 import time
-from typing import Callable, Hashable, Iterable, Optional, Sequence
+from typing import Callable, Dict, Hashable, Iterable, Mapping, Optional, Sequence
 
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
-from rclpy.executors import Executor
 from rclpy.node import Node
+from rclpy.subscription import Subscription
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Header
 
 from . import qos
-from .core.lockstep import AckAhead, AckBarrier
+from .core.lockstep import AckAhead, AckBarrier, InstantGate
 from .stamps import ns_of, time_of
 
 ACK_TOPIC = "/lockstep/ack"
 CLOCK_RESEND_S = 0.5  # wall s without all acks before the leader sends /clock again
 DISCOVERY_POLL_S = 0.05  # wall s between the leader's looks at the graph before the start
-WAIT_POLL_S = 0.02  # wall s the leader's executor waits per spin while acks are missing
+WAIT_POLL_S = 0.01  # wall s the leader's executor waits per spin while acks are missing
 
 
 class LockstepTimeout(RuntimeError):
     """A lockstep participant was not discovered, or did not ack, in time."""
+
+
+def take_messages(sub) -> list:
+    """(message, info) of every message ``sub`` has already received, taken from its queue
+    (the executor's own event for the subscription then finds the queue empty); info is
+    rclpy's message info (``source_timestamp``: when the publisher sent it, its clock, ns)."""
+    out = []
+    while True:
+        with sub.handle:
+            got = sub.handle.take_message(sub.msg_type, sub.raw)
+        if got is None:
+            return out
+        out.append(got)
+
+
+def take_pending(subscriptions: Iterable) -> int:
+    """Run each subscription's callback on every message it has already received (in
+    subscription order), with the message info where the callback takes it (as the
+    executor does); the number taken."""
+    taken = 0
+    for sub in subscriptions:
+        with_info = sub._callback_type is Subscription.CallbackType.WithMessageInfo
+        for msg, info in take_messages(sub):
+            if with_info:
+                sub.callback(msg, info)
+            else:
+                sub.callback(msg)
+            taken += 1
+    return taken
+
+
+def _quiet_sub():
+    return SubscriptionEventCallbacks(use_default_callbacks=False)
 
 
 class SettledMatch:
@@ -62,62 +100,85 @@ class SettledMatch:
 
 
 class LockstepParticipant:
-    """Acks each /clock instant. With ``on_instant`` (a node with outputs) the ack follows
-    the instant's callback; with ``ack_ahead_ns`` > 0 (a node that only consumes) each
-    instant is acked on arrival as "done up to stamp + ack_ahead_ns" (see
-    :class:`~.core.lockstep.AckAhead`). ``subscribe_clock=False``: the node already takes
-    every /clock and passes each stamp to :meth:`on_clock` (one reader less for the
-    leader to serve each instant)."""
+    """Acks the leader's instants, after handling them.
 
-    def __init__(self, node: Node, on_instant: Optional[Callable[[int], None]] = None,
-                 name: Optional[str] = None, ack_ahead_ns: int = 0,
+    ``on_instant(stamp_ns)`` handles an instant and returns the stamp the node is done up
+    to (None: the instant itself; less when work is still pending, for example a camera
+    frame waiting for its pose: the node reports later progress with :meth:`report_done`).
+    ``inputs``: the node's subscriptions whose messages are
+    taken before each instant. ``upstream``: node name -> input delay (ns) of the
+    participants whose outputs this node reads (it handles instant s once each has acked
+    s - delay). ``ack_ahead_ns`` > 0 (a node nobody reads, a recorder): each instant is
+    acked on arrival as "done up to stamp + ack_ahead_ns" (:class:`AckAhead`).
+    ``subscribe_clock=False``: the node takes every /clock itself and passes each stamp
+    to :meth:`on_clock` (one reader less for the leader to serve each instant)."""
+
+    def __init__(self, node: Node, on_instant: Optional[Callable[[int], Optional[int]]] = None,
+                 name: Optional[str] = None, inputs: Sequence = (),
+                 upstream: Optional[Mapping[str, int]] = None, ack_ahead_ns: int = 0,
                  subscribe_clock: bool = True) -> None:
         self._node = node
-        self._name = name or node.get_name()
+        self.name = name or node.get_name()
         self._on_instant = on_instant
-        if ack_ahead_ns and on_instant is not None:
-            raise ValueError("a participant with outputs (on_instant) cannot ack ahead")
+        if ack_ahead_ns and (on_instant is not None or upstream):
+            raise ValueError("a participant with outputs or upstream nodes cannot ack ahead")
         self._ahead = AckAhead(ack_ahead_ns) if ack_ahead_ns else None
-        self._pending: list[int] = []  # stamps (ns) waiting for the guard condition
+        self._inputs = list(inputs)
+        self.gate = InstantGate(upstream)
+        self.done_until = -1  # the last stamp acked as done (not for acking ahead)
         # no QoS-event handlers: each is a waitable every executor wait walks
         self._ack_pub = node.create_publisher(Header, ACK_TOPIC, qos.ACK,
                                               event_callbacks=PublisherEventCallbacks(
                                                   use_default_callbacks=False))
-        # acking ahead defers nothing: no guard condition (rclpy's EventsExecutor, which
-        # the recorder spins, does not serve guard conditions)
-        self._guard = None if self._ahead else node.create_guard_condition(self._finish)
+        self._ack_sub = (node.create_subscription(Header, ACK_TOPIC, self._on_ack, qos.ACK,
+                                                  event_callbacks=_quiet_sub()) if upstream else None)
         if subscribe_clock:
             node.create_subscription(Clock, "/clock", lambda msg: self.on_clock(ns_of(msg.clock)),
-                                     qos.CLOCK, event_callbacks=SubscriptionEventCallbacks(
-                                         use_default_callbacks=False))
-        self.last_stamp_ns = -1
+                                     qos.CLOCK, event_callbacks=_quiet_sub())
+        self.last_stamp_ns = -1  # the latest instant seen
 
     def _ack(self, ns: int) -> None:
-        self._ack_pub.publish(Header(stamp=time_of(ns), frame_id=self._name))
+        self._ack_pub.publish(Header(stamp=time_of(ns), frame_id=self.name))
 
     def on_clock(self, ns: int) -> None:
         """One /clock instant: from the participant's own subscription, or, with
         ``subscribe_clock=False``, from the node's (reliable, every sample) /clock callback."""
+        self.last_stamp_ns = ns
         if self._ahead is not None:
             until = self._ahead.on_instant(ns)
             if until is not None:
                 self._ack(until)
-            self.last_stamp_ns = ns
             return
-        if ns in self._pending:
-            return  # a re-sent instant still waiting to be handled: it will be acked then
-        if ns == self.last_stamp_ns:
-            self._ack(ns)  # the leader re-sent an instant it has no ack for: ack, do not redo
+        kind = self.gate.on_clock(ns)
+        if kind == "resent":
+            self._ack(max(self.done_until, 0))  # the leader lost our ack: send it again
             return
-        self._pending.append(ns)
-        self._guard.trigger()
+        if kind == "reset":
+            self.done_until = -1
+        self._run()
 
-    def _finish(self) -> None:
-        while self._pending:
-            ns = self._pending.pop(0)
-            self.last_stamp_ns = ns
-            if self._on_instant is not None:
-                self._on_instant(ns)
+    def _on_ack(self, msg: Header) -> None:
+        if self.gate.on_upstream_ack(msg.frame_id, ns_of(msg.stamp)):
+            self._run()
+
+    def _run(self) -> None:
+        # upstream acks first, then the inputs: whatever an upstream node published before
+        # an ack taken here is then taken too
+        if self._ack_sub is not None:
+            for msg, _ in take_messages(self._ack_sub):
+                self.gate.on_upstream_ack(msg.frame_id, ns_of(msg.stamp))
+        take_pending(self._inputs)
+        for ns in self.gate.ready():
+            done = self._on_instant(ns) if self._on_instant is not None else None
+            self.report_done(ns if done is None else min(done, ns))
+
+    def report_done(self, ns: int) -> None:
+        """The node is done up to ``ns`` (at most the last instant handled): ack it if that
+        is further than the last ack (work pending at an instant, for example a frame
+        waiting for its pose, got done since)."""
+        ns = min(ns, self.gate.last_handled)
+        if ns > self.done_until:
+            self.done_until = ns
             self._ack(ns)
 
 
@@ -160,34 +221,61 @@ def _matched_counts(inputs: Sequence) -> Optional[tuple]:
     return counts if counts and min(counts) > 0 else None
 
 
+def parse_upstream(items: Sequence[str], default_delay_s: float) -> Dict[str, int]:
+    """``["particle_filter", "fsm:0.05"]`` -> {name: input delay ns}; a bare name takes
+    ``default_delay_s``. Raises ValueError on a malformed entry."""
+    out: Dict[str, int] = {}
+    for item in items:
+        name, _, delay = item.partition(":")
+        name = name.strip()
+        if not name:
+            raise ValueError(f"upstream entry {item!r} has no node name")
+        seconds = float(delay) if delay else default_delay_s
+        if not seconds > 0:
+            raise ValueError(f"upstream entry {item!r}: the input delay must be > 0 s")
+        out[name] = int(round(seconds * 1e9))
+    return out
+
+
 class LockstepLeader:
-    """Barrier side of lockstep. Create it after the node's command subscriptions: the
-    executor serves subscriptions in creation order, so a command that arrives together
-    with an ack is handled before the ack completes the instant."""
+    """Barrier side of lockstep. ``participants``: every node that must ack; ``leads_ns``:
+    how far behind the leader's instant each may be (default 0: the instant itself).
+    ``commands``: the leader's command subscriptions, taken before the barrier is looked
+    at, so that everything a participant published before its ack is in."""
 
     def __init__(self, node: Node, participants: Iterable[str], clock_publisher,
-                 timeout_s: float, settle_s: float = 0.0) -> None:
+                 timeout_s: float, settle_s: float = 0.0,
+                 leads_ns: Optional[Mapping[str, int]] = None, commands: Sequence = ()) -> None:
         self._node = node
-        self.barrier = AckBarrier.of(participants)
+        self.barrier = AckBarrier.of(participants, leads_ns)
         self._clock_pub = clock_publisher
         self.timeout_s = timeout_s
         self.settle_s = settle_s
-        node.create_subscription(Header, ACK_TOPIC, self._on_ack, qos.ACK)
+        self._ack_sub = node.create_subscription(Header, ACK_TOPIC, self._on_ack, qos.ACK,
+                                                 event_callbacks=_quiet_sub())
+        self._commands = list(commands)
+        self.waited_s: Dict[str, float] = {n: 0.0 for n in self.barrier.participants}
+        self.wait_total_s = 0.0
+        self.resends = 0
 
     @property
     def participants(self):
         return self.barrier.participants
 
-    def _on_ack(self, msg: Header) -> None:
-        self.barrier.ack(msg.frame_id, ns_of(msg.stamp))
+    def _on_ack(self, msg: Header, info) -> None:
+        self.barrier.ack(msg.frame_id, ns_of(msg.stamp), info["source_timestamp"])
 
-    def wait_for_discovery(self, executor: Executor) -> None:
+    def take_pending(self) -> None:
+        """Acks first, then commands: every command a participant published before an ack
+        taken here is then taken too."""
+        take_pending([self._ack_sub])
+        take_pending(self._commands)
+
+    def wait_for_discovery(self, executor) -> None:
         """Before the first instant: every participant publishes acks and hears /clock,
         and then the graph's topics and endpoint counts stay the same for ``settle_s``
-        wall seconds. A participant joins once its own inputs are matched, but nothing
-        makes its outputs matched by their consumers: what it publishes before that is
-        lost (on a loaded machine the mission's observer and recorder missed perception's
-        first outputs)."""
+        wall seconds (a participant joins once its own inputs are matched, but nothing
+        else makes its outputs matched by their consumers)."""
         names = set(self.barrier.participants)
         if not names:
             return
@@ -208,7 +296,7 @@ class LockstepLeader:
         return tuple(sorted((name, tuple(types), node.count_publishers(name), node.count_subscribers(name))
                             for name, types in node.get_topic_names_and_types()))
 
-    def _settle(self, executor: Executor, deadline: float) -> None:
+    def _settle(self, executor, deadline: float) -> None:
         """Spin until the graph has not changed for ``settle_s`` (at most until ``deadline``)."""
         graph, since = self._graph(), time.monotonic()
         while time.monotonic() - since < self.settle_s:
@@ -222,22 +310,35 @@ class LockstepLeader:
                 graph, since = now, time.monotonic()
 
     def publish_instant(self, stamp_ns: int) -> None:
-        """Publish /clock for an instant (after its data) and open the barrier for it."""
+        """Publish /clock for an instant (after its data); the leader is now at it."""
         self._clock_pub.publish(Clock(clock=time_of(stamp_ns)))
         self.barrier.open(stamp_ns)
 
-    def wait(self, executor: Executor) -> None:
-        """Spin until every participant acked the open instant; /clock is re-sent now and
-        then so that a sample lost to a late match cannot stall the graph."""
-        start = time.monotonic()
+    def wait(self, executor) -> None:
+        """Return once the leader may step on from its instant: every participant has
+        acked the instant minus its lead. /clock is re-sent now and then so that a sample
+        lost to a late match cannot stall the graph. The wall time spent waiting is added
+        to ``waited_s`` of each participant waited for."""
+        self.take_pending()
+        if self.barrier.complete:
+            return
+        start = last = time.monotonic()
         resend = start + CLOCK_RESEND_S
-        while not self.barrier.complete:
+        missing = self.barrier.missing()
+        while missing:
             now = time.monotonic()
+            for n in missing:
+                self.waited_s[n] += now - last
+            self.wait_total_s += now - last
+            last = now
             if now - start > self.timeout_s:
                 raise LockstepTimeout(
-                    f"lockstep: no ack for t={self.barrier.stamp_ns / 1e9:.3f} s from "
-                    f"{sorted(self.barrier.missing())} within {self.timeout_s} s")
+                    f"lockstep: no ack for t={(self.barrier.stamp_ns - self.barrier.lead_of(min(missing))) / 1e9:.3f} s "
+                    f"from {sorted(missing)} within {self.timeout_s} s")
             if now > resend:
                 self._clock_pub.publish(Clock(clock=time_of(self.barrier.stamp_ns)))
+                self.resends += 1
                 resend = now + CLOCK_RESEND_S
             executor.spin_once(timeout_sec=WAIT_POLL_S)
+            self.take_pending()
+            missing = self.barrier.missing()

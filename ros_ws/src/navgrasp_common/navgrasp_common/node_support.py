@@ -15,7 +15,7 @@ import rclpy
 from ament_index_python.packages import get_package_share_directory
 from rclpy.duration import Duration
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 
@@ -91,20 +91,17 @@ def use_leader_profile() -> None:
 
 
 def spin_node(factory: Callable[[], NavgraspNode], args: Optional[List[str]] = None) -> None:
-    """Run the node until SIGINT. A node that will take part in lockstep
-    (``lockstep_join`` set) gets rclpy's SingleThreadedExecutor: the participant defers
-    each instant through a guard condition, which only that executor serves after the
-    instant's messages; the join is polled between spins until it has joined. Otherwise
-    rclpy's EventsExecutor, which does not rebuild a wait set for every message
-    (measured on the particle filter in realtime: 21 % of a core with the
-    single-threaded executor, 12.8-14.9 % with this one); its spin() busy-loops, hence
-    spin_once."""
+    """Run the node until SIGINT in rclpy's EventsExecutor, which does not rebuild a wait
+    set for every message (the particle filter in realtime: 21 % of a core with the
+    single-threaded executor, 13-15 % with this one); its spin() busy-loops, hence
+    spin_once. A node that takes part in lockstep (``lockstep_join`` set) has its join
+    polled between spins until it has joined."""
     rclpy.init(args=args)
     node = None
     try:
         node = factory()
         join = node.lockstep_join
-        executor = SingleThreadedExecutor() if join is not None else EventsExecutor()
+        executor = EventsExecutor()
         executor.add_node(node)
         while rclpy.ok():
             joining = join is not None and not join.joined

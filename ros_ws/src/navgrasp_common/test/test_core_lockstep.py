@@ -1,13 +1,14 @@
-"""The barrier's bookkeeping and the ack-ahead policy, without ROS."""
+"""The barrier's bookkeeping, the participants' gate and the ack-ahead policy, without ROS."""
 import pytest
 
-from navgrasp_common.core.lockstep import AckAhead, AckBarrier
+from navgrasp_common.core.lockstep import AckAhead, AckBarrier, InstantGate
 
 
 def test_barrier_counts_known_acks_up_to_their_stamp():
     b = AckBarrier.of(["a", "b"])
     b.open(100)
-    assert not b.ack("a", 99) and not b.ack("z", 100)
+    assert not b.ack("z", 100)
+    assert b.ack("a", 99) and b.missing() == {"a", "b"}
     assert b.ack("a", 100) and not b.complete and b.missing() == {"b"}
     assert b.ack("b", 150) and b.complete  # b acked ahead, up to 150
     b.open(130)
@@ -21,12 +22,70 @@ def test_barrier_counts_known_acks_up_to_their_stamp():
     assert AckBarrier.of([]).complete
 
 
+def test_leads_let_the_leader_run_ahead_of_each_participant_by_its_own_margin():
+    b = AckBarrier.of(["actor", "follower"], {"actor": 20, "follower": 300})
+    b.ack("actor", 0)
+    b.ack("follower", 0)
+    for t, missing in ((10, set()), (20, set()), (30, {"actor"})):
+        b.open(t)
+        assert b.missing() == missing, t
+    b.ack("actor", 290)
+    b.open(300)
+    assert b.complete
+    b.open(310)
+    assert b.missing() == {"follower"}  # acked 0, may lag 300
+    with pytest.raises(ValueError):
+        AckBarrier.of(["a"], {"a": -1})
+
+
+def test_an_unstamped_message_belongs_to_the_senders_next_ack():
+    b = AckBarrier.of(["arm"])
+    b.ack("arm", 100, sent_ns=1_000)
+    b.ack("arm", 110, sent_ns=1_500)
+    assert b.instant_of("arm", 900) == 100  # published before the ack of 100: computed for 100
+    assert b.instant_of("arm", 1_000) == 100  # same clock reading: still before the ack
+    assert b.instant_of("arm", 1_200) == 110
+    assert b.instant_of("arm", 1_600) is None  # its instant's ack has not arrived yet
+    assert b.instant_of("other", 0) is None
+
+
+def test_gate_without_upstream_hands_out_each_instant_on_arrival():
+    g = InstantGate()
+    assert g.on_clock(10) == "new" and g.ready() == [10]
+    assert g.on_clock(10) == "resent" and g.ready() == []
+    assert g.on_clock(20) == "new" and g.on_clock(30) == "new" and g.ready() == [20, 30]
+    assert g.on_clock(5) == "reset" and g.ready() == [5]
+
+
+def test_gate_waits_for_upstream_acks_minus_the_input_delay():
+    g = InstantGate({"filter": 20, "fsm": 50})
+    for t in (100, 110, 120):
+        g.on_clock(t)
+    assert g.ready() == [] and g.waiting_for() == {"filter", "fsm"}
+    g.on_upstream_ack("filter", 85)
+    g.on_upstream_ack("fsm", 70)
+    assert g.ready() == [100]  # 110 needs the filter at 90
+    assert g.waiting_for() == {"filter"}
+    assert not g.on_upstream_ack("someone_else", 1000)
+    g.on_upstream_ack("filter", 95)
+    assert g.ready() == [110]  # 120 needs the filter at 100
+    g.on_upstream_ack("filter", 200)
+    assert g.ready() == [120] and g.waiting_for() == set()
+    g.on_clock(130)
+    assert g.ready() == []  # needs the fsm at 80
+    assert g.on_clock(130) == "pending"
+    g.on_upstream_ack("fsm", 80)
+    assert g.ready() == [130]
+    assert g.on_clock(130) == "resent"
+    with pytest.raises(ValueError, match="delay"):
+        InstantGate({"a": 0})
+
+
 def test_ack_ahead_acks_once_per_half_lead_and_never_more_than_the_lead_ahead():
     ahead = AckAhead(lead_ns=100)
     sent = {ns: ahead.on_instant(ns) for ns in range(0, 400, 10)}
     acks = {ns: until for ns, until in sent.items() if until is not None}
     assert acks == {0: 100, 60: 160, 120: 220, 180: 280, 240: 340, 300: 400, 360: 460}
-    # the leader never waits: each instant is covered by the latest ack sent before it
     latest = -1
     for ns in range(0, 400, 10):
         latest = acks.get(ns, latest)

@@ -1,37 +1,56 @@
-"""A small lockstep participant that watches the bridge's topics and prints a summary.
+"""A small lockstep participant that watches the graph's topics and prints a summary.
 
-Used by scripts/run_mission.sh (``ros2 run navgrasp_eval observer``); evaluation only: it takes part in the
-barrier, counts what each topic carries (rate in sim time, frame), prints progress every
+Used by scripts/run_mission.sh (``ros2 run navgrasp_eval observer``); evaluation only: it
+may read ground truth. It counts what each topic carries (rate in sim time, frame),
+scores the localization and target estimates against ground truth, prints progress every
 few sim seconds and a one-line summary at the end, and writes the figures as JSON.
+
+It costs the graph little: topics it only counts are taken as raw CDR bytes (the frame
+id read from the header at the front), the camera's frames are counted by their
+camera_info (one per frame, same stamp) instead of the 300 kB images, and it acks ahead
+(nobody reads what it publishes).
 """
 from __future__ import annotations
 
 import argparse
 import json
 import math
+import struct
 from collections import defaultdict
 from typing import Dict, List, Optional
 
 import rclpy
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from nav_msgs.msg import Odometry
+from navgrasp_common import qos
+from navgrasp_common.lockstep import LockstepParticipant
+from navgrasp_common.stamps import ns_of
 from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
-from sensor_msgs.msg import Image, Imu, JointState, LaserScan
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import CameraInfo, Imu, JointState, LaserScan
 from std_msgs.msg import Bool
 from visualization_msgs.msg import MarkerArray
 
-from navgrasp_common.lockstep import LockstepParticipant
-from navgrasp_common.stamps import ns_of
-
-WATCHED = {"/camera/color/image_raw": Image, "/camera/depth/image_raw": Image, "/scan": LaserScan,
-           "/imu": Imu, "/joint_states": JointState, "/gripper/touch": Bool,
-           "/ground_truth/odom": Odometry, "/ground_truth/target_pose": PoseStamped,
-           "/localization/pose": PoseWithCovarianceStamped, "/perception/target_pose": PoseStamped,
-           "/perception/detections": MarkerArray}
+COUNTED = {"/camera/color/camera_info": CameraInfo, "/scan": LaserScan, "/imu": Imu,
+           "/joint_states": JointState, "/gripper/touch": Bool,
+           "/perception/detections": MarkerArray}  # counted from raw bytes
+SCORED = {"/ground_truth/odom": Odometry, "/ground_truth/target_pose": PoseStamped,
+          "/localization/pose": PoseWithCovarianceStamped, "/perception/target_pose": PoseStamped}
+WATCHED = {**COUNTED, **SCORED}
+HEADER_FIRST = set(WATCHED) - {"/gripper/touch", "/perception/detections"}
 GT_KEEP = 200  # ground-truth poses kept by stamp, to score the latest estimate
 PROGRESS_EVERY_S = 5.0
+ACK_LEAD_S = 0.3  # sim s the leader may run ahead of the observer
+
+
+def header_frame_id(data: bytes) -> str:
+    """frame_id of a CDR message that starts with a std_msgs/Header (4-byte encapsulation,
+    int32 sec, uint32 nanosec, uint32 length + characters incl. the terminating NUL)."""
+    order = "<" if data[1] == 1 else ">"
+    (length,) = struct.unpack_from(order + "I", data, 12)
+    return data[16:16 + max(length - 1, 0)].decode("utf-8", "replace")
 
 
 class Observer(Node):
@@ -49,16 +68,22 @@ class Observer(Node):
         self.target_error: Optional[float] = None
         self.last_s = 0.0
         self.next_progress = PROGRESS_EVERY_S
-        qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
-        for topic, msg_type in WATCHED.items():
-            self.create_subscription(msg_type, topic, lambda m, t=topic: self._count(t, m), qos)
-        LockstepParticipant(self, self._on_instant)
+        for topic, msg_type in COUNTED.items():
+            self.create_subscription(msg_type, topic, lambda data, t=topic: self._count_raw(t, data),
+                                     qos.RELIABLE, raw=True)
+        for topic, msg_type in SCORED.items():
+            self.create_subscription(msg_type, topic, lambda m, t=topic: self._score(t, m), qos.RELIABLE)
+        self.create_subscription(Clock, "/clock", self._on_clock, qos.CLOCK)
+        self.lockstep = LockstepParticipant(self, subscribe_clock=False, ack_ahead_ns=int(ACK_LEAD_S * 1e9))
 
-    def _count(self, topic: str, msg) -> None:
+    def _count_raw(self, topic: str, data: bytes) -> None:
         self.counts[topic] += 1
-        header = getattr(msg, "header", None)
-        if header is not None:
-            self.frames[topic] = header.frame_id
+        if topic in HEADER_FIRST and topic not in self.frames:
+            self.frames[topic] = header_frame_id(data)
+
+    def _score(self, topic: str, msg) -> None:
+        self.counts[topic] += 1
+        self.frames[topic] = msg.header.frame_id
         if topic == "/ground_truth/odom":
             self.odom = msg
             self.first_odom = self.first_odom or msg
@@ -78,8 +103,10 @@ class Observer(Node):
             a, b = msg.pose.position, self.target_truth.pose.position
             self.target_error = math.dist((a.x, a.y, a.z), (b.x, b.y, b.z))
 
-    def _on_instant(self, stamp_ns: int) -> None:
-        self.last_s = stamp_ns / 1e9
+    def _on_clock(self, msg: Clock) -> None:
+        ns = ns_of(msg.clock)
+        self.lockstep.on_clock(ns)
+        self.last_s = max(self.last_s, ns / 1e9)
         if self.last_s >= self.next_progress:
             self.next_progress += PROGRESS_EVERY_S
             self.get_logger().info(f"t={self.last_s:.1f}/{self.duration:.0f} s sim, "
@@ -109,9 +136,11 @@ def main(args: Optional[List[str]] = None) -> None:
     opts, ros_args = parser.parse_known_args(args)
     rclpy.init(args=ros_args)
     node = Observer(opts.duration)
+    executor = EventsExecutor()
+    executor.add_node(node)
     try:
         while rclpy.ok() and not node.done:
-            rclpy.spin_once(node, timeout_sec=0.1)
+            executor.spin_once(timeout_sec=0.1)
         s = node.summary()
         for topic, row in s["topics"].items():
             node.get_logger().info(f"{topic:28s} {row['messages']:6d} msgs {row['rate_hz']:7.2f} Hz "

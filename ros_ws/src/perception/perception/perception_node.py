@@ -76,7 +76,7 @@ class PerceptionNode(NavgraspNode):
         def sub(msg_type, topic, callback, qos):
             return self.create_subscription(msg_type, topic, callback, qos, event_callbacks=warn)
 
-        sub(String, "/robot_description", self._on_description, qos.LATCHED)
+        description = sub(String, "/robot_description", self._on_description, qos.LATCHED)
         self._inputs = [sub(Image, "/camera/color/image_raw", self._on_color, images),
                         sub(Image, "/camera/depth/image_raw", self._on_depth, images),
                         sub(CameraInfo, "/camera/color/camera_info", self._on_info, qos.SENSOR),
@@ -86,7 +86,8 @@ class PerceptionNode(NavgraspNode):
             # so): a pose published before its publisher was matched is lost for good, and
             # the frames waiting for it with it
             self.lockstep_join = LockstepJoin(
-                self, lambda: LockstepParticipant(self, lambda _ns: self._process(), name=NODE_NAME),
+                self, lambda: LockstepParticipant(self, self._on_instant, name=NODE_NAME,
+                                                  inputs=[description, *self._inputs]),
                 inputs=self._inputs, settle_s=p["lockstep_join_settle_s"])
         self.get_logger().info("waiting for camera images, camera_info and /localization/pose")
 
@@ -166,6 +167,12 @@ class PerceptionNode(NavgraspNode):
             return
         self.sync.add_pose(ns_of(msg.header.stamp), pos.x, pos.y, yaw)
         self._after_input()
+        join = self.lockstep_join
+        if join is not None and join.joined and self.sync.oldest_pending() is not None:
+            # a frame may have waited for this pose: handle it now, not at the next instant
+            # (the bridge may be waiting for our ack)
+            self._process()
+            join.participant.report_done(self._done_until(join.participant.gate.last_handled))
 
     def _after_input(self) -> None:
         if self.sync.resets:
@@ -176,6 +183,16 @@ class PerceptionNode(NavgraspNode):
             self._process()
 
     # ------------------------------------------------------------------ processing
+    def _on_instant(self, stamp_ns: int) -> int:
+        """Lockstep: handle every complete frame whose pose is known; done up to the instant,
+        or just before the oldest frame still waiting (for its pose)."""
+        self._process()
+        return self._done_until(stamp_ns)
+
+    def _done_until(self, stamp_ns: int) -> int:
+        waiting = self.sync.oldest_pending()
+        return stamp_ns if waiting is None else min(stamp_ns, waiting - 1)
+
     def _process(self) -> None:
         for frame in self.sync.ready():
             self._handle(frame)

@@ -6,6 +6,9 @@ sim_bridge:
     seed: 0
     mode: lockstep
     lockstep_participants: []
+    lockstep_followers: []
+    lockstep_follower_lead_s: 0.3
+    actuation_latency_steps: 2
     lockstep_timeout_s: 10.0
     lockstep_settle_s: 1.0
     duration_s: 0.0
@@ -40,3 +43,4 @@ sim_bridge:
     initial_arm: [0.1, 0.0, -1.5, 2.5, 0.0, 0.0]
     initial_map_path: initial_map.json
     error_throttle_s: 1.0
+    stats_path: ""

@@ -10,9 +10,18 @@ from .core.sim import SimConfig
 PARAMS = ParamTable("sim_bridge", [
     Param("seed", "World seed: table pose, target spot, cubes and all sensor noise derive from it.",
           default=0),
-    Param("mode", "'lockstep' (wait for every participant each control instant) or 'realtime'.",
+    Param("mode", "'lockstep' (step when the participants allow, see the package README) or 'realtime'.",
           default="lockstep"),
-    Param("lockstep_participants", "Node names that must ack each instant on /lockstep/ack.", default=[]),
+    Param("lockstep_participants", "Node names that must ack on /lockstep/ack (done up to an instant): "
+          "each command the simulation (actors) unless also listed in lockstep_followers.", default=[]),
+    Param("lockstep_followers", "Participants that command nothing (their outputs are read by other "
+          "nodes, which wait for their acks): the bridge may run lockstep_follower_lead_s ahead of them.",
+          default=[]),
+    Param("lockstep_follower_lead_s", "How far (sim time) the bridge may run ahead of a follower; "
+          "bounded by the publishers' history (0.5 s at 100 Hz).", "s", default=0.3),
+    Param("actuation_latency_steps", "A command stamped with instant t is applied from control instant "
+          "t + this many control periods on; the bridge runs at most that far ahead of an actor. "
+          "0: the old barrier (every participant acks each instant before the next step).", default=2),
     Param("lockstep_timeout_s", "Wall seconds to wait for a participant's ack before failing loudly.",
           "s", default=10.0),
     Param("lockstep_settle_s", "Before the first instant, wall seconds the graph's topics and endpoint "
@@ -63,6 +72,8 @@ PARAMS = ParamTable("sim_bridge", [
           default="initial_map.json"),
     Param("error_throttle_s", "Minimum wall seconds between repeats of the same input error.", "s",
           default=1.0),
+    Param("stats_path", "At exit, write the run's lockstep and timing figures (JSON) to this file "
+          "('' : none).", default=""),
 ], SimConfig)
 
 PARAMETER_TABLES = (PARAMS,)

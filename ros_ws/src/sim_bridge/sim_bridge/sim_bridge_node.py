@@ -10,6 +10,7 @@ The node is a thin edge: world, robot and sensors live in ``sim_bridge.core``.
 from __future__ import annotations
 
 import array
+import json
 import math
 import os
 import time
@@ -32,10 +33,11 @@ from navgrasp_common import qos
 from navgrasp_common.core.pose import Pose2D
 from navgrasp_common.lockstep import LockstepLeader, LockstepTimeout
 from navgrasp_common.node_support import NavgraspNode, flush_publishers, quiet_publisher, use_leader_profile
-from navgrasp_common.stamps import time_of
+from navgrasp_common.stamps import ns_of, time_of
 
 from .core import robot_model as rm
-from .core.commands import CommandError, Trajectory, check_opening, check_twist, parse_trajectory
+from .core.commands import (CommandError, CommandSchedule, Trajectory, check_opening, check_twist,
+                            parse_trajectory)
 from .core.lockstep import control_instant_step, rate_divisor
 from .core.sim import Simulation, camera_intrinsics
 from .core.world_gen import (ROOM_HALF, ROOM_HEIGHT, TABLE_LEG_SIZE, TABLE_SIZE, TABLE_TOP_THICKNESS,
@@ -71,6 +73,15 @@ class SimBridgeNode(NavgraspNode):
         self.every = {name: rate_divisor(self.control_hz, p[f"{name}_rate_hz"])
                       for name in SENSOR_TOPICS}
         self.poll_every = rate_divisor(self.control_hz, p["free_run_poll_hz"])
+        self.period_ns = 1_000_000_000 // self.control_hz
+        if int(p["actuation_latency_steps"]) < 0:
+            raise ValueError(f"actuation_latency_steps must be >= 0, got {p['actuation_latency_steps']}")
+        self.latency_ns = int(p["actuation_latency_steps"]) * self.period_ns
+        unknown = sorted(set(p["lockstep_followers"]) - set(p["lockstep_participants"]))
+        if unknown:
+            raise ValueError(f"lockstep_followers {unknown} are not in lockstep_participants")
+        self.commands = CommandSchedule(self.latency_ns if p["mode"] == "lockstep" else 0)
+        self._held: List[tuple] = []  # unstamped commands waiting for their sender's ack
         cfg = PARAMS.config(p)
         self.sim = Simulation(cfg)
         self.physics_hz = int(cfg.physics.rate_hz)
@@ -78,6 +89,9 @@ class SimBridgeNode(NavgraspNode):
             raise ValueError(f"initial_arm needs {len(rm.TRAJECTORY_JOINTS)} values "
                              f"({', '.join(rm.TRAJECTORY_JOINTS)})")
         self._last_error: Dict[str, float] = {}
+        self.frames_skipped = 0
+        self.first_instant_unix = 0.0
+        self.stepping_wall_s = 0.0
         self._make_interfaces()
         self._reset_world(int(p["seed"]))
 
@@ -107,15 +121,18 @@ class SimBridgeNode(NavgraspNode):
         self.pub_tf = pub(TransformStamped, "/viz/transforms", qos.STATIC_FRAMES)
         self.pub_diag = pub(DiagnosticArray, "/diagnostics", qos.SENSOR)
         self.pub_scene = pub(MarkerArray, "/viz/scene", qos.SENSOR)
-        # commands first: the executor serves subscriptions in creation order, so a command
-        # that arrives with a lockstep ack is applied before the ack completes the instant
-        self.create_subscription(TwistStamped, "/cmd_vel", self._on_cmd_vel, qos.COMMAND)
-        self.create_subscription(JointTrajectory, "/arm_controller/joint_trajectory",
-                                 self._on_trajectory, qos.COMMAND)
-        self.create_subscription(Float64, "/gripper_controller/command", self._on_gripper,
-                                 qos.COMMAND)
-        self.lockstep = LockstepLeader(self, self.p["lockstep_participants"], self.pub_clock,
-                                       self.p["lockstep_timeout_s"], self.p["lockstep_settle_s"])
+        commands = [self.create_subscription(TwistStamped, "/cmd_vel", self._on_cmd_vel, qos.COMMAND),
+                    self.create_subscription(JointTrajectory, "/arm_controller/joint_trajectory",
+                                             self._on_trajectory, qos.COMMAND),
+                    self.create_subscription(Float64, "/gripper_controller/command", self._on_gripper,
+                                             qos.COMMAND)]
+        p = self.p
+        followers = set(p["lockstep_followers"])
+        follower_lead = int(round(p["lockstep_follower_lead_s"] * 1e9))
+        leads = {n: (follower_lead if n in followers else self.latency_ns) for n in p["lockstep_participants"]}
+        self.lockstep = LockstepLeader(self, p["lockstep_participants"], self.pub_clock,
+                                       p["lockstep_timeout_s"], p["lockstep_settle_s"], leads_ns=leads,
+                                       commands=commands)
         self.create_service(Trigger, "/sim/reset", self._on_reset)
 
     def _reset_world(self, seed: int) -> None:
@@ -124,6 +141,8 @@ class SimBridgeNode(NavgraspNode):
         arm = dict(zip(rm.TRAJECTORY_JOINTS, (float(v) for v in p["initial_arm"])))
         self.sim.build(spec, Pose2D(p["spawn_x"], p["spawn_y"], p["spawn_yaw"]), arm)
         self.instant = 0
+        self.commands.clear()
+        self._held = []
         self.trajectory: Optional[Trajectory] = None
         self.trajectory_start_ns = 0
         self.trajectory_from: Dict[str, float] = {}
@@ -169,16 +188,15 @@ class SimBridgeNode(NavgraspNode):
             self._last_error[key] = now
             self.get_logger().error(text)
 
-    def _on_cmd_vel(self, msg: TwistStamped) -> None:
+    def _on_cmd_vel(self, msg: TwistStamped, info) -> None:
         try:
-            v, w = check_twist(msg.twist.linear.x, msg.twist.angular.z)
+            cmd = check_twist(msg.twist.linear.x, msg.twist.angular.z)
         except CommandError as exc:
             self._throttled_error("cmd_vel", f"/cmd_vel rejected: {exc}")
             return
-        self.cmd = (v, w)
-        self.last_cmd_ns = self.now_ns
+        self._schedule("cmd_vel", cmd, ns_of(msg.header.stamp), "/cmd_vel", info)
 
-    def _on_trajectory(self, msg: JointTrajectory) -> None:
+    def _on_trajectory(self, msg: JointTrajectory, info) -> None:
         points = [(list(pt.positions), pt.time_from_start.sec + pt.time_from_start.nanosec * 1e-9)
                   for pt in msg.points]
         limits = {n: self.sim.limits[n] for n in rm.TRAJECTORY_JOINTS}
@@ -187,17 +205,51 @@ class SimBridgeNode(NavgraspNode):
         except CommandError as exc:
             self._throttled_error("trajectory", f"/arm_controller/joint_trajectory rejected: {exc}")
             return
-        self.trajectory = traj
-        self.trajectory_start_ns = self.now_ns
-        self.trajectory_from = dict(self.sim.arm_targets)
+        self._schedule("trajectory", traj, ns_of(msg.header.stamp), "/arm_controller/joint_trajectory", info)
 
-    def _on_gripper(self, msg: Float64) -> None:
+    def _on_gripper(self, msg: Float64, info) -> None:
         try:
             opening = check_opening(msg.data, self.sim.geometry.opening_range)
         except CommandError as exc:
             self._throttled_error("gripper", f"/gripper_controller/command rejected: {exc}")
             return
-        self.sim.set_gripper_opening(opening)
+        self._schedule("gripper", opening, 0, "/gripper_controller/command", info)
+
+    def _schedule(self, kind: str, value, stamp_ns: int, topic: str, info) -> None:
+        """Hold a command until its instant (see CommandSchedule). A command without a stamp
+        (the gripper's Float64, a header left at 0) from a lone participant publisher
+        belongs to the instant of that node's next ack; from anyone else it is applied at
+        the next step."""
+        now = self.now_ns
+        if self.p["mode"] == "lockstep" and stamp_ns <= 0:
+            sender = self._participant_publisher(topic)
+            if sender is not None:
+                self._held.append((kind, value, sender, info["source_timestamp"]))
+                return
+        if self.commands.push(kind, value, stamp_ns if self.p["mode"] == "lockstep" else 0):
+            self._throttled_error(f"late_{kind}", f"{topic} stamped {stamp_ns / 1e9:.3f} s arrived after its "
+                                  f"instant (+{self.latency_ns / 1e9:.3f} s latency) at {now / 1e9:.3f} s: "
+                                  "applied late; is its node listed among the followers?")
+
+    def _participant_publisher(self, topic: str) -> Optional[str]:
+        """The one node publishing ``topic``, if it is a lockstep participant."""
+        names = {i.node_name for i in self.get_publishers_info_by_topic(topic)}
+        if len(names) == 1:
+            (name,) = names
+            if name in self.lockstep.participants:
+                return name
+        return None
+
+    def _place_held(self) -> None:
+        """Schedule the held unstamped commands whose sender's ack has arrived."""
+        still = []
+        for kind, value, sender, sent_ns in self._held:
+            instant = self.lockstep.barrier.instant_of(sender, sent_ns)
+            if instant is None:
+                still.append((kind, value, sender, sent_ns))
+            else:
+                self.commands.push(kind, value, max(instant, 1))
+        self._held = still
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         seed = int(self.get_parameter("seed").value)
@@ -210,6 +262,18 @@ class SimBridgeNode(NavgraspNode):
         return response
 
     def _apply_commands(self) -> None:
+        """Apply the commands due at this instant, then the watchdog and the trajectory."""
+        self._place_held()
+        for kind, value in self.commands.pop_due(self.now_ns):
+            if kind == "cmd_vel":
+                self.cmd = value
+                self.last_cmd_ns = self.now_ns
+            elif kind == "trajectory":
+                self.trajectory = value
+                self.trajectory_start_ns = self.now_ns
+                self.trajectory_from = dict(self.sim.arm_targets)
+            else:
+                self.sim.set_gripper_opening(value)
         timeout_ns = int(self.p["cmd_vel_timeout_s"] * 1e9)
         if self.last_cmd_ns is not None and self.now_ns - self.last_cmd_ns <= timeout_ns:
             self.sim.set_base_velocity(*self.cmd)
@@ -289,6 +353,11 @@ class SimBridgeNode(NavgraspNode):
                           p=[fx, 0.0, cx, 0.0, 0.0, fy, cy, 0.0, 0.0, 0.0, 1.0, 0.0])
 
     def _publish_camera(self) -> None:
+        """Render and publish the images, only while someone subscribes to them (the
+        camera's noise has its own random stream: skipping frames changes no other sensor)."""
+        if not (self.pub_rgb.get_subscription_count() or self.pub_depth.get_subscription_count()):
+            self.frames_skipped += 1
+            return
         frame = self.sim.camera()
         header = self._header(rm.CAMERA_OPTICAL_FRAME)
         h, w = frame.depth.shape
@@ -396,20 +465,22 @@ class SimBridgeNode(NavgraspNode):
             self.pub_tf.publish(msg)
 
 
-def run(node: SimBridgeNode, executor: SingleThreadedExecutor) -> None:
-    """The main loop (not a callback): advance, then wait for acks or the wall clock."""
+def run(node: SimBridgeNode, executor) -> None:
+    """The main loop (not a callback): advance, then wait for the participants (lockstep)
+    or the wall clock (realtime)."""
     lockstep = node.p["mode"] == "lockstep"
     period = 1.0 / (node.control_hz * node.p["realtime_factor"])
     if lockstep:
         node.lockstep.wait_for_discovery(executor)
-    next_wall = time.monotonic()
+    node.first_instant_unix = time.time()
+    started = time.monotonic()
+    next_wall = started
     while rclpy.ok() and not node.finished:
         node.advance()
-        if lockstep and node.lockstep.participants:
-            node.lockstep.wait(executor)  # commands sent before an ack are served before it
-        elif lockstep:  # free-running: nobody to wait for, take commands now and then
+        if lockstep:
+            node.lockstep.wait(executor)  # acks, then the commands sent before them
             if node.instant % node.poll_every == 0:
-                executor.spin_once(timeout_sec=0.0)
+                executor.spin_once(timeout_sec=0.0)  # services, parameters
         else:
             next_wall += period
             while True:
@@ -419,6 +490,21 @@ def run(node: SimBridgeNode, executor: SingleThreadedExecutor) -> None:
                 executor.spin_once(timeout_sec=remaining)
             if time.monotonic() - next_wall > 1.0:  # far behind: don't try to catch up
                 next_wall = time.monotonic()
+    node.stepping_wall_s = time.monotonic() - started
+
+
+def write_stats(node: SimBridgeNode, path: str) -> None:
+    """The run's figures for benchmarks: sim and wall time, time to the first instant,
+    the wall time waited per participant, late commands, skipped camera frames."""
+    lead = node.lockstep
+    stats = {"sim_s": node.now_ns / 1e9, "wall_s": node.stepping_wall_s,
+             "first_instant_unix": node.first_instant_unix, "instants": node.instant,
+             "wait_total_s": lead.wait_total_s, "waited_s": dict(sorted(lead.waited_s.items())),
+             "clock_resends": lead.resends, "late_commands": node.commands.late,
+             "camera_frames_skipped": node.frames_skipped,
+             "actuation_latency_s": node.latency_ns / 1e9}
+    with open(path, "w", encoding="utf-8") as fh:
+        json.dump(stats, fh, indent=2)
 
 
 def main(args: Optional[List[str]] = None) -> None:
@@ -428,11 +514,22 @@ def main(args: Optional[List[str]] = None) -> None:
     code = 0
     try:
         node = SimBridgeNode()
+        # the single-threaded executor: it spins only while the bridge waits (and for
+        # services); the lockstep takes acks and commands from their subscriptions itself,
+        # with their message info (rclpy's EventsExecutor cannot pass it)
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         run(node, executor)
         flush_publishers(node, node.publishers, node.p["exit_flush_timeout_s"])
-        node.get_logger().info(f"finished at t={node.now_ns / 1e9:.2f} s sim time")
+        lead = node.lockstep
+        node.get_logger().info(
+            f"finished at t={node.now_ns / 1e9:.2f} s sim time in {node.stepping_wall_s:.2f} s wall "
+            f"(real-time factor {node.now_ns / 1e9 / max(node.stepping_wall_s, 1e-9):.2f}); waited "
+            f"{lead.wait_total_s:.2f} s for acks"
+            + (": " + ", ".join(f"{n} {w:.2f} s" for n, w in sorted(lead.waited_s.items())) if lead.waited_s else "")
+            + (f"; {node.commands.late} commands late" if node.commands.late else ""))
+        if node.p["stats_path"]:
+            write_stats(node, node.p["stats_path"])
     except LockstepTimeout as exc:
         if node is not None:
             node.get_logger().fatal(str(exc))

@@ -62,3 +62,25 @@ def test_rates_must_divide_the_control_rate():
     steps = [control_instant_step(i, 240, 100) for i in range(6)]
     assert steps == [0, 3, 5, 8, 10, 12]  # ceil(2.4 i)
     assert control_instant_step(100, 240, 100) == 240
+
+
+def test_commands_wait_for_their_instant_plus_the_latency():
+    from sim_bridge.core.commands import CommandSchedule
+    q = CommandSchedule(latency_ns=20)
+    assert not q.push("cmd_vel", "a", stamp_ns=100)  # computed at 100, due at 120
+    assert not q.push("cmd_vel", "b", stamp_ns=110)
+    assert q.pop_due(110) == [] and len(q) == 2
+    assert q.pop_due(125) == [("cmd_vel", "a")]  # the first instant at or after 120
+    assert q.pop_due(133) == [("cmd_vel", "b")]
+    # due 130 <= 133, an instant already stepped from: late, applied at the next step
+    assert q.push("gripper", 0.05, stamp_ns=110) and q.late == 1
+    assert not q.push("cmd_vel", "c", stamp_ns=114)  # due 134: still on time
+    assert q.pop_due(141) == [("gripper", 0.05), ("cmd_vel", "c")]
+    # stamp 0: as soon as possible, never late; the same instant keeps arrival order
+    assert not q.push("cmd_vel", "x", stamp_ns=0)
+    assert not q.push("trajectory", "y", stamp_ns=130)
+    assert q.pop_due(150) == [("cmd_vel", "x"), ("trajectory", "y")]
+    q.clear()
+    assert not q.push("cmd_vel", "z", stamp_ns=10)  # after a reset nothing is late
+    with pytest.raises(ValueError):
+        CommandSchedule(-1)

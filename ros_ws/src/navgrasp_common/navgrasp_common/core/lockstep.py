@@ -1,51 +1,91 @@
-"""Lockstep bookkeeping (pure): which participant has finished with which instant.
+"""Lockstep bookkeeping (pure): who has finished with which instant, and who may go on.
 
-The leader (sim bridge, bag player) opens an instant after publishing its data and
-/clock for it, records each ``/lockstep/ack`` (stamp, node name), and steps on only when
-:meth:`AckBarrier.complete`. An ack with stamp T means "done with every instant up to
-T": a consumer that needs no waiting for (a recorder) may ack a little ahead of the
-clock (:class:`AckAhead`), and the leader only waits for it once the clock has caught
-up with its ack.
+The barrier rule (DESIGN.md section 5, as this project runs it). The leader (sim bridge,
+bag player) publishes an instant's data, then /clock for it. A participant acks with a
+stamp T meaning "done up to T": everything it will ever publish stamped at or before T
+(outputs, commands) is published. The leader, at instant t and about to step on, waits
+only until every participant P has acked t - lead(P):
+
+- an *actor* (a node that commands the simulation) has lead = the actuation latency: a
+  command stamped s is applied from instant s + latency on, so the leader may run that
+  far ahead of an actor but never further (:class:`AckBarrier`);
+- a *follower* (a node whose outputs only other nodes read) has a longer lead, bounded by
+  the publishers' history; its consumers wait for its acks themselves (:class:`InstantGate`).
+
+Same inputs in the same stamp order give the same outputs whatever the machine's load:
+nothing depends on when a message arrives, only on its stamp.
 """
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass, field
-from typing import Dict, FrozenSet, Iterable, Optional, Set
+from typing import Deque, Dict, FrozenSet, Iterable, List, Mapping, Optional, Set, Tuple
+
+ACK_HISTORY = 256  # acks (with their source times) kept per participant to place unstamped commands
 
 
 @dataclass
 class AckBarrier:
+    """The leader's side. ``leads_ns``: how far (ns) behind the leader's current instant
+    each participant may be when the leader steps on (missing: 0)."""
     participants: FrozenSet[str]
-    stamp_ns: int = -1
+    leads_ns: Dict[str, int] = field(default_factory=dict)
+    stamp_ns: int = -1  # the leader's current instant
     acked_until: Dict[str, int] = field(default_factory=dict)  # name -> latest ack stamp
+    history: Dict[str, Deque[Tuple[int, int]]] = field(default_factory=dict)  # name -> (sent at, stamp)
 
     @classmethod
-    def of(cls, names: Iterable[str]) -> "AckBarrier":
-        return cls(frozenset(n for n in names if n))
+    def of(cls, names: Iterable[str], leads_ns: Optional[Mapping[str, int]] = None) -> "AckBarrier":
+        names = frozenset(n for n in names if n)
+        leads = {n: int(v) for n, v in (leads_ns or {}).items() if n in names}
+        if any(v < 0 for v in leads.values()):
+            raise ValueError(f"lockstep leads must be >= 0 ns, got {leads}")
+        return cls(names, leads)
 
     def open(self, stamp_ns: int) -> None:
-        """Open an instant; a stamp before the previous one (a world reset) forgets acks."""
+        """The leader is at instant ``stamp_ns``; a stamp before the previous one (a world
+        reset, a bag loop) forgets every ack."""
         if stamp_ns < self.stamp_ns:
             self.acked_until = {}
+            self.history = {}
         self.stamp_ns = stamp_ns
 
-    def ack(self, name: str, stamp_ns: int) -> bool:
-        """Record an ack; True if it counted (known participant, covers the open instant)."""
+    def ack(self, name: str, stamp_ns: int, sent_ns: int = 0) -> bool:
+        """Record an ack (``sent_ns``: when its sender published it, by the sender's clock);
+        True if it came from a participant."""
         if name not in self.participants:
             return False
         self.acked_until[name] = max(stamp_ns, self.acked_until.get(name, -1))
-        return stamp_ns >= self.stamp_ns
+        self.history.setdefault(name, deque(maxlen=ACK_HISTORY)).append((sent_ns, stamp_ns))
+        return True
+
+    def instant_of(self, name: str, sent_ns: int) -> Optional[int]:
+        """The instant a message that participant ``name`` published at ``sent_ns`` (its
+        clock) belongs to: the stamp of its first ack published at or after it (a node acks
+        an instant after publishing what it computed for it). None while that ack has not
+        arrived."""
+        for ack_sent, stamp in self.history.get(name, ()):
+            if ack_sent >= sent_ns:
+                return stamp
+        return None
+
+    def lead_of(self, name: str) -> int:
+        return self.leads_ns.get(name, 0)
+
+    def missing(self) -> Set[str]:
+        """The participants the leader must wait for before stepping on from its instant."""
+        return {n for n in self.participants
+                if self.acked_until.get(n, -1) < self.stamp_ns - self.lead_of(n)}
 
     @property
     def complete(self) -> bool:
+        """True when the leader may step on from its current instant."""
         return not self.missing()
-
-    def missing(self) -> Set[str]:
-        return {n for n in self.participants if self.acked_until.get(n, -1) < self.stamp_ns}
 
 
 class AckAhead:
-    """When a consuming-only participant acks, and up to which stamp.
+    """When a consuming-only participant (a recorder: nobody reads what it publishes)
+    acks, and up to which stamp.
 
     Each instant ``ns`` may be acked as "done up to ``ns + lead_ns``", so the leader steps
     on while the node works, yet never more than ``lead_ns`` ahead of it. To spare the
@@ -71,3 +111,64 @@ class AckAhead:
             out = self.acked_until
         self.last_ns = ns
         return out
+
+
+class InstantGate:
+    """A participant's side: which instants it may handle now.
+
+    An instant ``s`` (a /clock stamp) may be handled once every upstream node U it reads
+    has acked ``s - delay(U)``: then every output U published stamped at or before that is
+    in, and the node handles exactly those (it reads U's outputs ``delay(U)`` late, a fixed
+    input latency). With no upstream nodes every instant is ready on arrival. Instants are
+    handled in stamp order; a re-sent instant (the leader lost an ack) is answered with the
+    last ack again; an instant before the last handled one (a reset) starts over.
+    """
+
+    def __init__(self, upstream_delays_ns: Optional[Mapping[str, int]] = None) -> None:
+        self.delays_ns = {n: int(d) for n, d in (upstream_delays_ns or {}).items()}
+        if any(d <= 0 for d in self.delays_ns.values()):
+            raise ValueError(f"upstream input delays must be > 0 ns (a cycle of nodes waiting for "
+                             f"each other needs some delay), got {self.delays_ns}")
+        self.upstream_acked: Dict[str, int] = {n: -1 for n in self.delays_ns}
+        self.pending: List[int] = []  # instants received, not yet handled, ascending
+        self.last_handled = -1
+
+    def on_clock(self, ns: int) -> str:
+        """Record an instant: 'new', 'resent' (already handled: ack again), 'reset' (time
+        went back: state cleared, the instant is pending) or 'pending' (already waiting)."""
+        if ns == self.last_handled:
+            return "resent"
+        if ns < self.last_handled:
+            self.pending = [ns]
+            self.last_handled = -1
+            self.upstream_acked = {n: -1 for n in self.delays_ns}
+            return "reset"
+        if ns in self.pending:
+            return "pending"
+        self.pending.append(ns)
+        self.pending.sort()
+        return "new"
+
+    def on_upstream_ack(self, name: str, ns: int) -> bool:
+        """Record an upstream node's ack; True if it was one of ours."""
+        if name not in self.upstream_acked:
+            return False
+        self.upstream_acked[name] = max(self.upstream_acked[name], ns)
+        return True
+
+    def ready(self) -> List[int]:
+        """Pop and return the pending instants that may be handled now, in order."""
+        out: List[int] = []
+        while self.pending and all(self.upstream_acked[n] >= self.pending[0] - d
+                                   for n, d in self.delays_ns.items()):
+            out.append(self.pending.pop(0))
+        if out:
+            self.last_handled = out[-1]
+        return out
+
+    def waiting_for(self) -> Set[str]:
+        """Upstream nodes the oldest pending instant still waits for."""
+        if not self.pending:
+            return set()
+        s = self.pending[0]
+        return {n for n, d in self.delays_ns.items() if self.upstream_acked[n] < s - d}

@@ -115,6 +115,12 @@ class FrameSync:
         self.handed_ns = -1
 
     # ------------------------------------------------------------------ outputs
+    def oldest_pending(self) -> Optional[int]:
+        """Stamp (ns) of the oldest complete frame not handed out yet: one waiting for its
+        pose (None: none is)."""
+        complete = [s for s, f in self._frames.items() if f.complete]
+        return min(complete) if complete else None
+
     def pose_at(self, stamp_ns: int) -> Tuple[Optional[Tuple[float, float, float]], str]:
         """(pose, '') at the stamp; (None, 'wait') when no pose at or after it yet;
         (None, reason) when there never will be one."""

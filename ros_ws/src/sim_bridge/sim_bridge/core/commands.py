@@ -91,3 +91,60 @@ def parse_trajectory(joint_names: Sequence[str], points: Sequence[Tuple[Sequence
         times.append(float(t))
         rows.append(tuple(float(q) for q in positions))
     return Trajectory(names, tuple(times), tuple(rows))
+
+
+@dataclass
+class _Scheduled:
+    due_ns: int
+    seq: int  # arrival order among commands due at the same instant
+    kind: str
+    value: object
+
+
+class CommandSchedule:
+    """Commands held until their control instant: the fixed actuation latency.
+
+    A command computed for instant s (its stamp) is applied at the first control instant
+    at or after s + ``latency_ns`` (instants need not be evenly spaced). The leader steps
+    on from instant t only when every commanding participant is done up to t - latency,
+    so a command is always in by the time it is due; one that arrives after its instant
+    was stepped from (a node that commands but was not declared an actor) is applied at
+    the next step and counted in ``late``. A stamp of 0 means "as soon as possible" (a
+    user's command line), never late.
+    """
+
+    def __init__(self, latency_ns: int) -> None:
+        if latency_ns < 0:
+            raise ValueError(f"actuation latency must be >= 0 ns, got {latency_ns}")
+        self.latency_ns = latency_ns
+        self._queue: list = []
+        self._seq = 0
+        self._popped_ns = -1  # the last instant whose due commands were applied
+        self.late = 0
+
+    def push(self, kind: str, value: object, stamp_ns: int) -> bool:
+        """Hold ``value`` (a command of ``kind``) computed for ``stamp_ns``; True if it is
+        late (the instant it was due at has been stepped from)."""
+        due = -1 if stamp_ns <= 0 else stamp_ns + self.latency_ns
+        late = stamp_ns > 0 and due <= self._popped_ns
+        if late:
+            self.late += 1
+        self._seq += 1
+        self._queue.append(_Scheduled(due, self._seq, kind, value))
+        return late
+
+    def pop_due(self, now_ns: int) -> list:
+        """(kind, value) of every command due at instant ``now_ns`` (or earlier), in (due,
+        arrival) order: the last of a kind is the one that stays in force."""
+        due = sorted((c for c in self._queue if c.due_ns <= now_ns), key=lambda c: (c.due_ns, c.seq))
+        self._queue = [c for c in self._queue if c.due_ns > now_ns]
+        self._popped_ns = max(self._popped_ns, now_ns)
+        return [(c.kind, c.value) for c in due]
+
+    def clear(self) -> None:
+        """Forget every held command (a world reset)."""
+        self._queue = []
+        self._popped_ns = -1
+
+    def __len__(self) -> int:
+        return len(self._queue)

@@ -95,6 +95,21 @@ class JointReading:
     effort: np.ndarray
 
 
+@dataclass
+class SensorStreams:
+    """One random stream per sensor, so that a sensor read less often (a camera frame not
+    rendered because nobody subscribes) changes no other sensor's noise."""
+    camera: np.random.Generator
+    lidar: np.random.Generator
+    imu: np.random.Generator
+    joints: np.random.Generator
+
+
+def _sensor_streams(seed: int) -> SensorStreams:
+    children = np.random.SeedSequence([seed, 0x6E6F]).spawn(4)
+    return SensorStreams(*(np.random.default_rng(c) for c in children))
+
+
 def camera_intrinsics(cfg: CameraConfig) -> Tuple[float, float, float, float]:
     """(fx, fy, cx, cy) in pixels of the pinhole the renderer uses (ROS convention: pixel
     centres at integer coordinates).
@@ -136,7 +151,7 @@ class Simulation:
         self.limits = self.geometry.joint_limits()
         self.dt = 1.0 / self.cfg.physics.rate_hz
         self.spec: Optional[WorldSpec] = None
-        self.rng = np.random.default_rng(0)
+        self.rng = _sensor_streams(0)
 
     # ------------------------------------------------------------------ building
     def build(self, spec: WorldSpec, spawn: Pose2D = Pose2D(0.0, 0.0, 0.0),
@@ -150,7 +165,7 @@ class Simulation:
                                     erp=phys.erp, contactERP=phys.erp, frictionERP=phys.erp,
                                     enableConeFriction=1, deterministicOverlappingPairs=1)
         self.spec = spec
-        self.rng = np.random.default_rng(np.random.SeedSequence([int(spec.seed), 0x6E6F]))  # noise
+        self.rng = _sensor_streams(int(spec.seed))
         self.step_count = 0
         self.room_id = self._build_room()
         self.table_id = self._build_table(spec.table)
@@ -374,7 +389,7 @@ class Simulation:
         span = cfg.range_max - g.lidar_min_range
         ranges = np.array([g.lidar_min_range + h[2] * span if h[0] >= 0 else np.inf for h in hits])
         valid = np.isfinite(ranges)
-        ranges[valid] += self.rng.normal(0.0, cfg.noise, int(valid.sum()))
+        ranges[valid] += self.rng.lidar.normal(0.0, cfg.noise, int(valid.sum()))
         ranges[valid] = np.clip(ranges[valid], g.lidar_min_range, cfg.range_max)
         return ranges
 
@@ -391,7 +406,7 @@ class Simulation:
             flags=pybullet.ER_NO_SEGMENTATION_MASK)
         rgb = np.asarray(rgba, dtype=np.uint8).reshape(cfg.height, cfg.width, 4)[:, :, :3]
         buf = np.asarray(depth_buf, dtype=np.float64).reshape(cfg.height, cfg.width)
-        noisy = np.clip(buf + self.rng.normal(0.0, cfg.depth_buffer_noise, buf.shape), 0.0, 1.0)
+        noisy = np.clip(buf + self.rng.camera.normal(0.0, cfg.depth_buffer_noise, buf.shape), 0.0, 1.0)
         noisy[buf >= 1.0] = 1.0  # nothing hit stays nothing hit
         return CameraFrame(np.ascontiguousarray(rgb), linearize_depth(noisy, cfg.near, cfg.far))
 
@@ -409,8 +424,8 @@ class Simulation:
         self._imu_prev_velocity, self._imu_prev_time = vel, now
         specific = accel_world + np.array([0.0, 0.0, GRAVITY])
         n = self.cfg.noise
-        return ImuReading(rot.T @ ang + self.rng.normal(0.0, n.gyro, 3),
-                          rot.T @ specific + self.rng.normal(0.0, n.accel, 3))
+        return ImuReading(rot.T @ ang + self.rng.imu.normal(0.0, n.gyro, 3),
+                          rot.T @ specific + self.rng.imu.normal(0.0, n.accel, 3))
 
     def joint_states(self) -> JointReading:
         states = self.client.getJointStates(self.robot_id, self.actuated_ids)
@@ -418,8 +433,8 @@ class Simulation:
         vel = np.array([s[1] for s in states])
         eff = np.array([s[3] for s in states])
         n = self.cfg.noise
-        pos = pos + self.rng.normal(0.0, n.joint_position, pos.shape)
-        vel = vel + self.rng.normal(0.0, n.joint_velocity, vel.shape)
+        pos = pos + self.rng.joints.normal(0.0, n.joint_position, pos.shape)
+        vel = vel + self.rng.joints.normal(0.0, n.joint_velocity, vel.shape)
         return JointReading(list(self.actuated), pos, vel, eff)
 
     def true_joint_positions(self, names: Sequence[str]) -> np.ndarray:
