@@ -26,7 +26,7 @@ THIRD_PARTY = {  # per package, what its core may import besides the standard li
     "navgrasp_common": {"numpy"},
     "sim_bridge": {"numpy", "pybullet", "pybullet_utils", "navgrasp_common"},
     "localization": {"numpy", "navgrasp_common"},
-    "perception": {"numpy", "cv2", "filterpy", "navgrasp_common"},
+    "perception": {"numpy", "cv2", "navgrasp_common"},
     "navgrasp_bag": {"mcap", "rosidl_parser", "yaml"},
     "navgrasp_cli": {"yaml", "numpy", "rosidl_parser"},
     "planner": {"numpy", "navgrasp_common"},

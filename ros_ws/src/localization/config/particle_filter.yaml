@@ -40,7 +40,7 @@ particle_filter:
     p_moved: 0.5
     beam_exponent: 1.0
     lockstep: true
-    lockstep_join_settle_s: 0.5
+    lockstep_join_settle_s: 0.2
     reliable_inputs: true
     particles_every_n_scans: 10
     particles_max: 250

@@ -71,7 +71,7 @@ PARAMS = ParamTable(NODE_NAME, [
           "correlated beams).", field="beams.beam_exponent"),
     Param("lockstep", "Take part in the sim bridge's lockstep barrier as node 'particle_filter'.", default=True),
     Param("lockstep_join_settle_s", "Wall time the inputs must stay matched before joining the lockstep.",
-          "s", default=0.5),
+          "s", default=0.2),
     Param("reliable_inputs", "Subscribe to sensors with reliable QoS (lockstep determinism needs every "
           "message); false: sensor-data QoS (best effort, REP 2003).", default=True),
     Param("particles_every_n_scans", "Publish /localization/particles every n-th scan (0: never).", default=10),

@@ -6,7 +6,7 @@ recorder:
     output: ""
     topics: []
     exclude_regex: ""
-    discovery_period_s: 0.5
+    discovery_period_s: 0.1
     chunk_size: 1048576
     queue_depth: 1000
     lockstep: false

@@ -6,7 +6,7 @@ PARAMS = ParamTable("recorder", [
           default=""),
     Param("topics", "Topics to record; empty records every topic (also ones that appear later).", default=[]),
     Param("exclude_regex", "Topics matching this regular expression are not recorded.", default=""),
-    Param("discovery_period_s", "Wall seconds between looks for new topics.", "s", default=0.5),
+    Param("discovery_period_s", "Wall seconds between looks for new topics.", "s", default=0.1),
     Param("chunk_size", "Bytes of messages per compressed MCAP chunk (also the most lost on SIGKILL).",
           "bytes", default=1048576),
     Param("queue_depth", "Subscription queue depth per topic.", default=1000),

@@ -29,7 +29,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from navgrasp_common import qos
 from navgrasp_common.lockstep import LockstepLeader, LockstepTimeout
-from navgrasp_common.node_support import flush_publishers, use_leader_profile
+from navgrasp_common.node_support import flush_publishers, use_fastdds_profile
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
@@ -147,7 +147,7 @@ def parse_args(argv: Optional[List[str]]) -> tuple:
 def main(argv: Optional[List[str]] = None) -> None:
     import sys
     opts, ros_args = parse_args(sys.argv[1:] if argv is None else argv)
-    use_leader_profile()  # fast repair of a sample lost on the way (a leader's writers)
+    use_fastdds_profile(leader=True)  # fast repair of a sample lost on the way (a leader's writers)
     rclpy.init(args=["player"] + ros_args)
     node = None
     code = 0

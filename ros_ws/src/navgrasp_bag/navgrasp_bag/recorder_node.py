@@ -19,7 +19,7 @@ from typing import Dict, List, Optional
 import rclpy
 from navgrasp_common import qos
 from navgrasp_common.lockstep import LockstepJoin, LockstepParticipant
-from navgrasp_common.node_support import JOIN_PERIOD_S, NavgraspNode
+from navgrasp_common.node_support import JOIN_PERIOD_S, NavgraspNode, use_fastdds_profile
 from navgrasp_common.stamps import ns_of
 from rclpy.clock import Clock as RosClock, ClockType
 from rclpy.event_handler import SubscriptionEventCallbacks
@@ -32,7 +32,7 @@ from rosgraph_msgs.msg import Clock
 from .core.bagfile import BagWriter, QosProfile
 from .parameters import PARAMS
 
-JOIN_SETTLE_S = 0.5  # wall s the set of matched topics must stay the same before joining
+JOIN_SETTLE_S = 0.2  # wall s the set of matched topics must stay the same before joining
 STOP_CHECK_S = 0.1  # wall s an idle spin waits: how late SIGINT/SIGTERM may be noticed
 # No default QoS-event handlers: each adds waitables that every executor wait walks
 # (measured: most of the recorder's CPU); the QoS is matched to the publishers anyway.
@@ -187,6 +187,7 @@ def _interrupt(signum, frame) -> None:
 
 def main(args: Optional[List[str]] = None) -> None:
     # own SIGINT/SIGTERM handling: the bag is finished while the node can still log
+    use_fastdds_profile()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     signal.signal(signal.SIGINT, _interrupt)
     signal.signal(signal.SIGTERM, _interrupt)

@@ -1,12 +1,24 @@
 <?xml version="1.0" encoding="UTF-8" ?>
-<!-- Fast DDS profile of the lockstep leaders' processes, the sim bridge and the bag
-     player (navgrasp_common.node_support.use_leader_profile, unless
-     FASTRTPS_DEFAULT_PROFILES_FILE is already set). Reliable writers announce their
-     samples every 50 ms instead of every 3 s, so readers ack, and a sample lost on the
-     way (measured: a replayed camera_info) is repaired, within 50 ms instead of up to
-     3 s; the bridge's final flush (every sample acked before it exits) takes tens of
-     milliseconds. -->
+<!-- Fast DDS profile of the lockstep leaders' processes, the sim bridge and the bag player
+     (navgrasp_common.node_support.use_fastdds_profile(leader=True)): the discovery settings
+     of fastdds.xml, and reliable writers that announce their samples every 50 ms instead of
+     every 3 s, so readers ack, and a sample lost on the way is repaired, within 50 ms; the
+     bridge's final flush (every sample acked before it exits) takes tens of milliseconds. -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <participant profile_name="navgrasp_leader_participant" is_default_profile="true">
+    <rtps>
+      <builtin>
+        <discovery_config>
+          <leaseDuration><sec>10</sec></leaseDuration>
+          <leaseAnnouncement><sec>0</sec><nanosec>200000000</nanosec></leaseAnnouncement>
+          <initialAnnouncements>
+            <count>10</count>
+            <period><sec>0</sec><nanosec>50000000</nanosec></period>
+          </initialAnnouncements>
+        </discovery_config>
+      </builtin>
+    </rtps>
+  </participant>
   <data_writer profile_name="navgrasp_leader_writers" is_default_profile="true">
     <times>
       <heartbeatPeriod>

@@ -82,12 +82,22 @@ def flush_publishers(node: Node, publishers: Iterable, timeout_s: float) -> None
         node.get_logger().warning(f"samples not acknowledged within {timeout_s} s on {late}")
 
 
-def use_leader_profile() -> None:
-    """Before rclpy.init in a lockstep leader (bridge, player): load
-    navgrasp_common's config/fastdds_leader.xml (writer heartbeats every 50 ms), unless a
-    Fast DDS profile is already chosen."""
-    os.environ.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", os.path.join(
-        get_package_share_directory("navgrasp_common"), "config", "fastdds_leader.xml"))
+PROFILE_VARIABLE = "FASTRTPS_DEFAULT_PROFILES_FILE"
+
+
+def _profile_path(leader: bool) -> str:
+    return os.path.join(get_package_share_directory("navgrasp_common"), "config",
+                        "fastdds_leader.xml" if leader else "fastdds.xml")
+
+
+def use_fastdds_profile(leader: bool = False) -> None:
+    """Before rclpy.init: load navgrasp_common's Fast DDS profile (fast discovery; for a
+    lockstep leader also writer heartbeats every 50 ms), unless the environment names a
+    profile of someone else's."""
+    ours = {_profile_path(False), _profile_path(True)}
+    current = os.environ.get(PROFILE_VARIABLE)
+    if current is None or current in ours:
+        os.environ[PROFILE_VARIABLE] = _profile_path(leader)
 
 
 def spin_node(factory: Callable[[], NavgraspNode], args: Optional[List[str]] = None) -> None:
@@ -96,6 +106,7 @@ def spin_node(factory: Callable[[], NavgraspNode], args: Optional[List[str]] = N
     single-threaded executor, 13-15 % with this one); its spin() busy-loops, hence
     spin_once. A node that takes part in lockstep (``lockstep_join`` set) has its join
     polled between spins until it has joined."""
+    use_fastdds_profile()
     rclpy.init(args=args)
     node = None
     try:

@@ -15,6 +15,7 @@ from typing import Callable, Dict, List, Optional, Sequence
 import rclpy
 from navgrasp_common.launch import NodeProcess, ros_env
 from navgrasp_common.lockstep import LockstepParticipant
+from navgrasp_common.node_support import use_fastdds_profile
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -68,6 +69,7 @@ def stamp_s(header) -> float:
 @contextmanager
 def ros_node(name: str = DRIVER):
     """(node, executor) in a context of their own, shut down on exit."""
+    use_fastdds_profile()
     context = rclpy.Context()
     rclpy.init(context=context)
     node = Node(name, context=context)

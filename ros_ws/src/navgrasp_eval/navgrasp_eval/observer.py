@@ -24,6 +24,7 @@ from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from nav_msgs.msg import Odometry
 from navgrasp_common import qos
 from navgrasp_common.lockstep import LockstepParticipant
+from navgrasp_common.node_support import use_fastdds_profile
 from navgrasp_common.stamps import ns_of
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
@@ -134,6 +135,7 @@ def main(args: Optional[List[str]] = None) -> None:
     parser.add_argument("--duration", type=float, required=True, help="sim seconds to watch")
     parser.add_argument("--summary", help="write the figures as JSON here")
     opts, ros_args = parser.parse_known_args(args)
+    use_fastdds_profile()
     rclpy.init(args=ros_args)
     node = Observer(opts.duration)
     executor = EventsExecutor()

@@ -33,7 +33,7 @@ perception:
     max_pending_frames: 5
     late_tolerance_s: 0.5
     lockstep: true
-    lockstep_join_settle_s: 0.5
+    lockstep_join_settle_s: 0.2
     reliable_inputs: true
     marker_lifetime_s: 0.0
     warn_throttle_s: 2.0

@@ -111,7 +111,7 @@ PARAMS = ParamTable(NODE_NAME, [
           "loop): the node forgets its frames, poses and scene map.", "s", field="sync.late_tolerance_s"),
     Param("lockstep", "Take part in the sim bridge's lockstep barrier as node 'perception'.", default=True),
     Param("lockstep_join_settle_s", "Wall time the inputs must stay matched before joining the lockstep.",
-          "s", default=0.5),
+          "s", default=0.2),
     Param("reliable_inputs", "Subscribe to the images with reliable QoS (lockstep determinism needs "
           "every frame); false: sensor-data QoS (best effort).", default=True),
     Param("marker_lifetime_s", "Lifetime of the detection markers (0: until replaced).", "s", default=0.0),

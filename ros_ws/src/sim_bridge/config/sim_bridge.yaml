@@ -10,13 +10,14 @@ sim_bridge:
     lockstep_follower_lead_s: 0.3
     actuation_latency_steps: 2
     lockstep_timeout_s: 10.0
-    lockstep_settle_s: 1.0
+    lockstep_settle_s: 0.3
     duration_s: 0.0
     exit_flush_timeout_s: 2.0
     realtime_factor: 1.0
     control_rate_hz: 100
     free_run_poll_hz: 20.0
     camera_rate_hz: 10.0
+    camera_render_unsubscribed: false
     scan_rate_hz: 20.0
     imu_rate_hz: 100.0
     joint_states_rate_hz: 50.0

@@ -25,7 +25,7 @@ PARAMS = ParamTable("sim_bridge", [
     Param("lockstep_timeout_s", "Wall seconds to wait for a participant's ack before failing loudly.",
           "s", default=10.0),
     Param("lockstep_settle_s", "Before the first instant, wall seconds the graph's topics and endpoint "
-          "counts must stay unchanged (every output matched by its consumers).", "s", default=1.0),
+          "counts must stay unchanged (every output matched by its consumers).", "s", default=0.3),
     Param("duration_s", "Sim seconds to run, then exit cleanly; 0 runs until shutdown.", "s", default=0.0),
     Param("exit_flush_timeout_s", "At the end of duration_s, wait up to this long (wall s) for every "
           "reliable reader to acknowledge every sample, so none is lost at exit.", "s", default=2.0),
@@ -35,6 +35,8 @@ PARAMS = ParamTable("sim_bridge", [
     Param("free_run_poll_hz", "Lockstep without participants: how often (sim Hz) incoming commands "
           "are taken; each executor poll costs about 0.3 ms of wall time.", "Hz", default=20.0),
     Param("camera_rate_hz", "Color + depth image rate.", "Hz", default=10.0),
+    Param("camera_render_unsubscribed", "Render camera frames also while nobody subscribes to the images "
+          "(benchmarks: the bridge's full load without readers).", default=False),
     Param("scan_rate_hz", "LaserScan rate.", "Hz", default=20.0),
     Param("imu_rate_hz", "Imu rate.", "Hz", default=100.0),
     Param("joint_states_rate_hz", "JointState rate.", "Hz", default=50.0),

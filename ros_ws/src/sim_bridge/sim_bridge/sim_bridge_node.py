@@ -32,7 +32,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 from navgrasp_common import qos
 from navgrasp_common.core.pose import Pose2D
 from navgrasp_common.lockstep import LockstepLeader, LockstepTimeout
-from navgrasp_common.node_support import NavgraspNode, flush_publishers, quiet_publisher, use_leader_profile
+from navgrasp_common.node_support import NavgraspNode, flush_publishers, quiet_publisher, use_fastdds_profile
 from navgrasp_common.stamps import ns_of, time_of
 
 from .core import robot_model as rm
@@ -355,7 +355,8 @@ class SimBridgeNode(NavgraspNode):
     def _publish_camera(self) -> None:
         """Render and publish the images, only while someone subscribes to them (the
         camera's noise has its own random stream: skipping frames changes no other sensor)."""
-        if not (self.pub_rgb.get_subscription_count() or self.pub_depth.get_subscription_count()):
+        if not (self.p["camera_render_unsubscribed"] or self.pub_rgb.get_subscription_count()
+                or self.pub_depth.get_subscription_count()):
             self.frames_skipped += 1
             return
         frame = self.sim.camera()
@@ -508,7 +509,7 @@ def write_stats(node: SimBridgeNode, path: str) -> None:
 
 
 def main(args: Optional[List[str]] = None) -> None:
-    use_leader_profile()
+    use_fastdds_profile(leader=True)
     rclpy.init(args=args)
     node = None
     code = 0

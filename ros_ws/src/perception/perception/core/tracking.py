@@ -1,6 +1,6 @@
 """Fusing detections over frames in the map frame.
 
-:class:`PositionTrack` is a Kalman filter (filterpy) with a static-position model: the
+:class:`PositionTrack` is a Kalman filter with a static-position model: the
 state is the object's position (m), the motion model is the identity plus a small
 process noise (the object may be nudged), and each detection is a direct measurement
 with its own covariance. A detection whose squared Mahalanobis distance exceeds the
@@ -22,7 +22,6 @@ from dataclasses import dataclass, field
 from typing import Dict, List, Optional, Tuple
 
 import numpy as np
-from filterpy.kalman import KalmanFilter
 
 from .cubes import CubeDetection, QUARTER_TURN, wrap_quarter
 from .plane import Plane
@@ -74,32 +73,38 @@ class PositionTrack:
         return R + self.params.min_measurement_std_m ** 2 * np.eye(self.dim)
 
     def _start(self, z: np.ndarray, R: np.ndarray) -> None:
-        kf = KalmanFilter(dim_x=self.dim, dim_z=self.dim)
-        kf.x = z.reshape(self.dim, 1).copy()
-        kf.P = R.copy()
-        kf.F = np.eye(self.dim)
-        kf.H = np.eye(self.dim)
-        kf.Q = self.params.process_noise_m ** 2 * np.eye(self.dim)
-        kf.R = R.copy()
-        self.kf = kf
+        self.x = z.reshape(self.dim, 1).copy()  # m, a column
+        self.P = R.copy()  # m^2
+        self.Q = self.params.process_noise_m ** 2 * np.eye(self.dim)  # m^2 per update
         self.n_updates = 1
         self._pending = []
 
     @property
     def position(self) -> np.ndarray:
         """Estimated position (dim,) m."""
-        return self.kf.x.reshape(-1).copy()
+        return self.x.reshape(-1).copy()
 
     @property
     def covariance(self) -> np.ndarray:
         """Estimate covariance (dim, dim) m^2."""
-        return self.kf.P.copy()
+        return self.P.copy()
 
     def mahalanobis2(self, z: np.ndarray, R: np.ndarray) -> float:
         """Squared Mahalanobis distance of a detection from the predicted estimate."""
         y = np.asarray(z, dtype=float).reshape(-1) - self.position
-        S = self.kf.P + self.kf.Q + self._floor(R)
+        S = self.P + self.Q + self._floor(R)
         return float(y @ np.linalg.solve(S, y))
+
+    def _fuse(self, z: np.ndarray, R: np.ndarray) -> None:
+        """One Kalman step of the static-position model (state and measurement are the
+        position: F = H = I): predict P + Q, then update with the Joseph form
+        P = (I - K) P (I - K)' + K R K', numerically stable for any gain."""
+        self.P = self.P + self.Q
+        y = z.reshape(self.dim, 1) - self.x
+        K = np.dot(self.P, np.linalg.inv(self.P + R))
+        self.x = self.x + np.dot(K, y)
+        I_K = np.eye(self.dim) - K
+        self.P = np.dot(np.dot(I_K, self.P), I_K.T) + np.dot(np.dot(K, R), K.T)
 
     def update(self, z: np.ndarray, R: np.ndarray) -> UpdateOutcome:
         """Fuse detection ``z`` (dim,) m with covariance ``R`` (dim, dim) m^2."""
@@ -119,8 +124,7 @@ class PositionTrack:
                     return UpdateOutcome.REINITIALISED
             return UpdateOutcome.REJECTED
         self._pending = []
-        self.kf.predict()
-        self.kf.update(z.reshape(self.dim, 1), R=R)
+        self._fuse(z, R)
         self.n_updates += 1
         return UpdateOutcome.ACCEPTED
 
