@@ -15,7 +15,7 @@ import rclpy
 from ament_index_python.packages import get_package_share_directory
 from rclpy.duration import Duration
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 
@@ -82,29 +82,37 @@ def flush_publishers(node: Node, publishers: Iterable, timeout_s: float) -> None
         node.get_logger().warning(f"samples not acknowledged within {timeout_s} s on {late}")
 
 
-def use_leader_profile() -> None:
-    """Before rclpy.init in a lockstep leader (bridge, player): load
-    navgrasp_common's config/fastdds_leader.xml (writer heartbeats every 50 ms), unless a
-    Fast DDS profile is already chosen."""
-    os.environ.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", os.path.join(
-        get_package_share_directory("navgrasp_common"), "config", "fastdds_leader.xml"))
+PROFILE_VARIABLE = "FASTRTPS_DEFAULT_PROFILES_FILE"
+
+
+def _profile_path(leader: bool) -> str:
+    return os.path.join(get_package_share_directory("navgrasp_common"), "config",
+                        "fastdds_leader.xml" if leader else "fastdds.xml")
+
+
+def use_fastdds_profile(leader: bool = False) -> None:
+    """Before rclpy.init: load navgrasp_common's Fast DDS profile (fast discovery; for a
+    lockstep leader also writer heartbeats every 50 ms), unless the environment names a
+    profile of someone else's."""
+    ours = {_profile_path(False), _profile_path(True)}
+    current = os.environ.get(PROFILE_VARIABLE)
+    if current is None or current in ours:
+        os.environ[PROFILE_VARIABLE] = _profile_path(leader)
 
 
 def spin_node(factory: Callable[[], NavgraspNode], args: Optional[List[str]] = None) -> None:
-    """Run the node until SIGINT. A node that will take part in lockstep
-    (``lockstep_join`` set) gets rclpy's SingleThreadedExecutor: the participant defers
-    each instant through a guard condition, which only that executor serves after the
-    instant's messages; the join is polled between spins until it has joined. Otherwise
-    rclpy's EventsExecutor, which does not rebuild a wait set for every message
-    (measured on the particle filter in realtime: 21 % of a core with the
-    single-threaded executor, 12.8-14.9 % with this one); its spin() busy-loops, hence
-    spin_once."""
+    """Run the node until SIGINT in rclpy's EventsExecutor, which does not rebuild a wait
+    set for every message (the particle filter in realtime: 21 % of a core with the
+    single-threaded executor, 13-15 % with this one); its spin() busy-loops, hence
+    spin_once. A node that takes part in lockstep (``lockstep_join`` set) has its join
+    polled between spins until it has joined."""
+    use_fastdds_profile()
     rclpy.init(args=args)
     node = None
     try:
         node = factory()
         join = node.lockstep_join
-        executor = SingleThreadedExecutor() if join is not None else EventsExecutor()
+        executor = EventsExecutor()
         executor.add_node(node)
         while rclpy.ok():
             joining = join is not None and not join.joined

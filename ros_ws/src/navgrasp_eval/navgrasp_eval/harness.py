@@ -15,6 +15,7 @@ from typing import Callable, Dict, List, Optional, Sequence
 import rclpy
 from navgrasp_common.launch import NodeProcess, ros_env
 from navgrasp_common.lockstep import LockstepParticipant
+from navgrasp_common.node_support import use_fastdds_profile
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -68,6 +69,7 @@ def stamp_s(header) -> float:
 @contextmanager
 def ros_node(name: str = DRIVER):
     """(node, executor) in a context of their own, shut down on exit."""
+    use_fastdds_profile()
     context = rclpy.Context()
     rclpy.init(context=context)
     node = Node(name, context=context)
@@ -102,16 +104,17 @@ def spin_for(executor: SingleThreadedExecutor, seconds: float) -> None:
 
 def run_lockstep(node: Node, executor: SingleThreadedExecutor, proc: NodeProcess,
                  on_instant: Callable[[int], None], timeout: float = 240.0,
-                 matched: Sequence = ()) -> None:
+                 matched: Sequence = (), upstream: Optional[Dict[str, int]] = None) -> None:
     """Take part in the bridge's lockstep (as ``node``'s name) until the bridge process
     ``proc`` exits (duration_s reached). The bridge steps once every participant is
     there, so subscriptions in ``matched`` are first waited for until each has a
-    publisher: none of their messages is missed. Raises AssertionError when the bridge
-    exits with an error."""
+    publisher: none of their messages is missed. ``upstream``: participants whose outputs
+    the node reads, with their input delays (ns; see LockstepParticipant). Raises
+    AssertionError when the bridge exits with an error."""
     if matched:
         spin_until(executor, lambda: all(s.get_publisher_count() > 0 for s in matched), 30.0, proc,
                    "the subscriptions to match their publishers")
         spin_for(executor, MATCH_SETTLE_S)  # the publishers' side of the match may lag a little
-    LockstepParticipant(node, on_instant)
+    LockstepParticipant(node, on_instant, inputs=list(node.subscriptions), upstream=upstream)
     spin_until(executor, lambda: not proc.alive(), timeout, proc, "the bridge to finish")
     assert proc.proc.returncode == 0, f"bridge exited with {proc.proc.returncode}\n{proc.log()[-3000:]}"

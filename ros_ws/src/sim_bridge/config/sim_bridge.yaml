@@ -6,14 +6,18 @@ sim_bridge:
     seed: 0
     mode: lockstep
     lockstep_participants: []
+    lockstep_followers: []
+    lockstep_follower_lead_s: 0.3
+    actuation_latency_steps: 2
     lockstep_timeout_s: 10.0
-    lockstep_settle_s: 1.0
+    lockstep_settle_s: 0.3
     duration_s: 0.0
     exit_flush_timeout_s: 2.0
     realtime_factor: 1.0
     control_rate_hz: 100
     free_run_poll_hz: 20.0
     camera_rate_hz: 10.0
+    camera_render_unsubscribed: false
     scan_rate_hz: 20.0
     imu_rate_hz: 100.0
     joint_states_rate_hz: 50.0
@@ -40,3 +44,4 @@ sim_bridge:
     initial_arm: [0.1, 0.0, -1.5, 2.5, 0.0, 0.0]
     initial_map_path: initial_map.json
     error_throttle_s: 1.0
+    stats_path: ""
