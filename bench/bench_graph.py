@@ -25,7 +25,7 @@ import tempfile
 import threading
 import time
 from dataclasses import dataclass, field
-from typing import Dict, List, Optional
+from typing import Dict, List
 
 from navgrasp_common.launch import NodeProcess
 
@@ -54,6 +54,7 @@ NODES: Dict[str, NodeSpec] = {
     "observer": NodeSpec("navgrasp_eval", "observer", args=("--duration", "{duration}")),
     "recorder": NodeSpec("navgrasp_bag", "recorder_node",
                          {"output": "{out}", "lockstep": True, "use_sim_time": True}),
+    "planner": NodeSpec("planner", "planner_node", {"use_sim_time": True}, follower=False),
 }
 DEFAULT_NODES = ("particle_filter", "perception", "observer", "recorder")
 

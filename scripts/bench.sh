@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
-# Benchmarks: scripts/bench.sh [sim_bridge|recorder|localization|localization_core|perception|perception_core] [args]
+# Benchmarks: scripts/bench.sh [sim_bridge|graph|recorder|localization|localization_core|perception|perception_core] [args]
 # runs bench/bench_<name>.py (see bench/README.md); each writes its figures under results/.
 #   sim_bridge (default): real-time factor, cost split, bridge vs bare PyBullet loop
 #                         [--duration S] [--seed N] [--repeats N]
+#   graph:                the mission graph in lockstep: RTF, start-up, CPU and waits per node,
+#                         alone / plain barrier / pipelined [--seeds N..] [--duration S] [--nodes ..]
 #   recorder:             bridge RTF with and without the recorder, its CPU, drops
 #                         [--duration S] [--seed N] [--repeats N]
 #   localization:         particle filter vs ground truth over 20 worlds, baselines,
@@ -17,5 +19,5 @@ source "$(dirname "$0")/_common.sh"
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$((60 + $$ % 40))}"
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 which="sim_bridge"
-case "${1:-}" in sim_bridge|recorder|localization|localization_core|perception|perception_core) which="$1"; shift ;; esac
+case "${1:-}" in sim_bridge|graph|recorder|localization|localization_core|perception|perception_core) which="$1"; shift ;; esac
 exec python "$NAVGRASP_ROOT/bench/bench_$which.py" "$@"

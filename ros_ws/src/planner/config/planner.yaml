@@ -82,6 +82,9 @@ planner:
     status_period_s: 1.0
     goal_timeout_s: 180.0
     pose_timeout_s: 0.5
+    pose_delay_s: 0.02
+    actuation_latency_s: 0.02
+    goal_sources: []
     predict_pose: true
     use_live_layer: true
     cmd_frame_id: base_link

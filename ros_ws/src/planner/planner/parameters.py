@@ -167,6 +167,15 @@ PARAMS = ParamTable(NODE_NAME, [
           "(0: never).", "s", default=180.0),
     Param("pose_timeout_s", "Sim seconds without a pose estimate after which the base is stopped.", "s",
           default=0.5),
+    Param("pose_delay_s", "Lockstep: the particle filter's poses are read this late (a pose stamped s "
+          "is used from instant s + pose_delay_s on; the planner waits for the filter's acks).", "s",
+          default=0.02),
+    Param("actuation_latency_s", "A /cmd_vel stamped t acts from t + this (the bridge's "
+          "actuation_latency_steps x its control period): the pose is predicted to then.", "s", default=0.02),
+    Param("goal_sources", "Lockstep participants that publish /navigate/goal, as 'name' or 'name:delay_s' "
+          "(delay default pose_delay_s): a goal stamped s is taken at instant s + delay, after that node's "
+          "ack (deterministic). Empty: a goal is taken at the first instant after it arrived (stamped "
+          "goals not before their stamp).", default=[]),
     Param("predict_pose", "Carry the latest pose estimate forward with the commands sent since its "
           "stamp (the pose comes with each scan, at 20 Hz).", default=True),
     Param("use_live_layer", "Feed /scan into the costmap's live layer (marks unmapped obstacles, clears "

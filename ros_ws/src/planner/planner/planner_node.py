@@ -1,0 +1,312 @@
+"""planner_node: drive the base to /navigate/goal along a planned path, on /cmd_vel.
+
+A thin edge around :mod:`planner.core` (the goal's life is
+:class:`~planner.core.navigator.Navigator`): messages become stamps (integer ns), poses
+and arrays here and are queued; each control instant (``on_instant``) takes what its
+stamp allows and the navigator computes the command, which is published stamped with the
+instant. In lockstep (the default) the instants are the bridge's, the filter's poses are
+read ``pose_delay_s`` late (after its acks), goals from ``goal_sources`` after theirs:
+every output is a function of stamped inputs only. Without lockstep a 100 Hz timer on
+the node's clock (sim time with use_sim_time) makes the instants.
+
+Status JSON on /navigate/status: see the package README.
+"""
+from __future__ import annotations
+
+import array
+import json
+import math
+from collections import deque
+from typing import Deque, List, Optional, Tuple
+
+import numpy as np
+from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped, TwistStamped
+from nav_msgs.msg import OccupancyGrid, Path as PathMsg
+from navgrasp_common import qos
+from navgrasp_common.core.pose import DegenerateQuaternion, Pose2D, quaternion_of_yaw, yaw_of_quaternion
+from navgrasp_common.core.semantic_map import SemanticMapError, parse_semantic_map
+from navgrasp_common.lockstep import LockstepJoin, LockstepParticipant, parse_upstream
+from navgrasp_common.node_support import (NavgraspNode, ThrottledWarnings, quiet_publisher, spin_node,
+                                          warn_incompatible_qos)
+from navgrasp_common.stamps import ns_of, time_of
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import LaserScan
+from std_msgs.msg import Empty, String
+
+from .core.navigator import GOAL_NAN, UNKNOWN_FRAME, NavigatorConfig, Navigator, Status
+from .parameters import NODE_NAME, PARAMS
+
+CONTROL_RATE_HZ = 100.0  # the bridge's control rate: one command per instant
+POSE_HISTORY_NS = 2_000_000_000  # poses kept to place scans and predict
+MAP_FRAMES = ("map", "")
+#: /navigate/status: the current status reaches a late subscriber
+STATUS_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def status_json(status: Status, stamp_ns: int) -> str:
+    """The /navigate/status text at instant ``stamp_ns`` (fields in the package README)."""
+    goal = status.goal
+    doc = {
+        "stamp": stamp_ns,
+        "state": status.state.value,
+        "reason": status.reason,
+        "message": status.message,
+        "goal_stamp": status.goal_stamp_ns,
+        "goal": None if goal is None or not goal.is_finite() else [round(goal.x, 4), round(goal.y, 4),
+                                                                   round(goal.yaw, 4)],
+        "distance": None if status.distance is None else round(status.distance, 4),
+        "heading_error": None if status.heading_error is None else round(status.heading_error, 5),
+        "replans": status.replans,
+        "recoveries": status.recoveries,
+        "retries": status.retries,
+    }
+    return json.dumps(doc, separators=(",", ":"))
+
+
+class PlannerNode(NavgraspNode):
+    def __init__(self) -> None:
+        super().__init__(PARAMS)
+        p = self.p
+        self.nav = Navigator(PARAMS.config(p), NavigatorConfig(
+            replan_period_s=p["replan_period_s"], goal_timeout_s=p["goal_timeout_s"],
+            pose_timeout_s=p["pose_timeout_s"], predict_pose=p["predict_pose"],
+            actuation_latency_s=p["actuation_latency_s"]))
+        self._warnings = ThrottledWarnings(self, p["warn_throttle_s"])
+        self._lockstep = bool(p["lockstep"])
+        self._pose_delay_ns = int(round(p["pose_delay_s"] * 1e9)) if self._lockstep else 0
+        sources = parse_upstream(list(p["goal_sources"]), p["pose_delay_s"]) if self._lockstep else {}
+        self._goal_delay_ns = max(sources.values()) if sources else 0
+        self._poses: Deque[Tuple[int, Pose2D]] = deque()
+        self._scans: List[Tuple[int, np.ndarray, np.ndarray, float, float]] = []
+        self._goals: List[Tuple[int, int, PoseStamped]] = []  # (stamp, arrival order, msg)
+        self._goal_count = 0
+        self._cancels = 0
+        self._last_status_key = None
+        self._last_status_ns: Optional[int] = None
+        self._last_costmap_ns: Optional[int] = None
+        self._costmap_dirty = False
+        self._last_ns = 0
+
+        quiet, warn = quiet_publisher(), warn_incompatible_qos(self)
+        self.pub_cmd = self.create_publisher(TwistStamped, "/cmd_vel", qos.COMMAND, event_callbacks=quiet)
+        self.pub_status = self.create_publisher(String, "/navigate/status", STATUS_QOS, event_callbacks=quiet)
+        self.pub_path = self.create_publisher(PathMsg, "/planner/path", qos.RELIABLE, event_callbacks=quiet)
+        self.pub_costmap = self.create_publisher(OccupancyGrid, "/planner/costmap", qos.LATCHED,
+                                                 event_callbacks=quiet)
+        sensor_qos = qos.RELIABLE if p["reliable_inputs"] else qos.SENSOR_DATA
+
+        def sub(msg_type, topic, callback, profile):
+            return self.create_subscription(msg_type, topic, callback, profile, event_callbacks=warn)
+
+        self._pose_sub = sub(PoseWithCovarianceStamped, "/localization/pose", self._on_pose, qos.RELIABLE)
+        self._scan_sub = sub(LaserScan, "/scan", self._on_scan, sensor_qos)
+        self._map_sub = sub(String, "/semantic_map", self._on_map, qos.LATCHED)
+        inputs = [self._map_sub, self._pose_sub, self._scan_sub,
+                  sub(PoseStamped, "/navigate/goal", self._on_goal, qos.RELIABLE),
+                  sub(Empty, "/navigate/cancel", self._on_cancel, qos.RELIABLE)]
+        self._publish_status(force=True)
+        if self._lockstep:
+            upstream = {"particle_filter": self._pose_delay_ns, **sources}
+            self.lockstep_join = LockstepJoin(
+                self, lambda: LockstepParticipant(self, self.on_instant, name=NODE_NAME, inputs=inputs,
+                                                  upstream=upstream),
+                inputs=[self._pose_sub, self._scan_sub, self._map_sub], settle_s=p["lockstep_join_settle_s"])
+        else:
+            self.create_timer(1.0 / CONTROL_RATE_HZ, self._on_timer)
+        self.get_logger().info(f"planner: lockstep={self._lockstep}, pose delay {self._pose_delay_ns / 1e6:.0f} ms, "
+                               f"goal sources {sorted(sources) or 'none'}")
+
+    # ------------------------------------------------------------------ inputs
+    def _on_map(self, msg: String) -> None:
+        try:
+            semantic_map = parse_semantic_map(msg.data)
+        except SemanticMapError as exc:
+            self._warnings.warn("map", f"semantic map ignored: {exc}")
+            return
+        self.nav.set_map(semantic_map)
+        self._costmap_dirty = True
+        self.get_logger().info(f"semantic map: {len(semantic_map.obstacles)} cubes")
+
+    def _on_pose(self, msg: PoseWithCovarianceStamped) -> None:
+        if msg.header.frame_id not in MAP_FRAMES:
+            self._warnings.warn("pose", f"pose in frame '{msg.header.frame_id}' ignored: only 'map'")
+            return
+        q, pos = msg.pose.pose.orientation, msg.pose.pose.position
+        try:
+            yaw = yaw_of_quaternion(q.x, q.y, q.z, q.w)
+        except DegenerateQuaternion as exc:
+            self._warnings.warn("pose", f"pose ignored: {exc}")
+            return
+        pose = Pose2D(float(pos.x), float(pos.y), yaw)
+        if not pose.is_finite():
+            self._warnings.warn("pose", "non-finite pose ignored")
+            return
+        stamp = ns_of(msg.header.stamp)
+        if self._poses and stamp < self._poses[-1][0]:  # time went back (a reset): start over
+            self._poses.clear()
+        self._poses.append((stamp, pose))
+        while self._poses and self._poses[0][0] < stamp - POSE_HISTORY_NS:
+            self._poses.popleft()
+
+    def _on_scan(self, msg: LaserScan) -> None:
+        if not self.p["use_live_layer"]:
+            return
+        n = len(msg.ranges)
+        if n == 0 or not (math.isfinite(msg.angle_min) and math.isfinite(msg.angle_increment)):
+            self._warnings.warn("scan", "scan without beams or with a non-finite angle layout ignored")
+            return
+        ranges = np.asarray(msg.ranges, dtype=float)
+        angles = msg.angle_min + msg.angle_increment * np.arange(n)
+        self._scans.append((ns_of(msg.header.stamp), ranges, angles, float(msg.range_max),
+                            float(msg.range_min)))
+
+    def _on_goal(self, msg: PoseStamped) -> None:
+        self._goal_count += 1
+        self._goals.append((ns_of(msg.header.stamp), self._goal_count, msg))
+
+    def _on_cancel(self, _msg: Empty) -> None:
+        self._cancels += 1
+
+    # ------------------------------------------------------------------ the instant
+    def _on_timer(self) -> None:
+        now = self.get_clock().now().nanoseconds
+        if now > 0 and now != self._last_ns:  # 0: no /clock yet
+            self.on_instant(now)
+
+    def _usable_pose(self, until_ns: int) -> Tuple[Optional[Pose2D], int]:
+        """The latest pose stamped at or before ``until_ns`` (None, -1: none)."""
+        for stamp, pose in reversed(self._poses):
+            if stamp <= until_ns:
+                return pose, stamp
+        return None, -1
+
+    def on_instant(self, stamp_ns: int) -> None:
+        """Handle control instant ``stamp_ns``: inputs its stamp allows, one command."""
+        if stamp_ns < self._last_ns:  # a world reset: forget the old world's inputs
+            self._poses.clear()
+            self._scans.clear()
+        self._last_ns = stamp_ns
+        pose, pose_ns = self._usable_pose(stamp_ns - self._pose_delay_ns)
+
+        # scans, each placed with the pose at or just before its stamp, once that is usable
+        if self._scans and pose is not None:
+            keep = []
+            for scan in sorted(self._scans, key=lambda s: s[0]):
+                if scan[0] > pose_ns:
+                    keep.append(scan)
+                    continue
+                at, _ = self._usable_pose(scan[0])
+                if at is not None:
+                    self.nav.scan(at, scan[1], scan[2], scan[3], scan[4])
+            self._scans = keep
+
+        if self._cancels:
+            self._cancels = 0
+            self.nav.cancel()
+            self.get_logger().info("goal canceled")
+        if self._goals:
+            due = [g for g in self._goals if g[0] <= stamp_ns - self._goal_delay_ns]
+            if due:
+                self._goals = [g for g in self._goals if g[0] > stamp_ns - self._goal_delay_ns]
+                due.sort(key=lambda g: (g[0], g[1]))
+                for goal_stamp, _, msg in due:  # the latest replaces the others
+                    self._start_goal(msg, goal_stamp, stamp_ns, pose)
+
+        v, w = self.nav.step(stamp_ns, pose, pose_ns)
+        cmd = TwistStamped()
+        cmd.header.stamp, cmd.header.frame_id = time_of(stamp_ns), self.p["cmd_frame_id"]
+        cmd.twist.linear.x, cmd.twist.angular.z = float(v), float(w)
+        self.pub_cmd.publish(cmd)
+
+        for key, text in self.nav.warnings:
+            self._warnings.warn(key, text)
+        self.nav.warnings.clear()
+        if self.nav.new_path:
+            self.nav.new_path = False
+            self._publish_path(stamp_ns)
+        self._publish_status(stamp_ns)
+        self._maybe_publish_costmap(stamp_ns)
+
+    def _start_goal(self, msg: PoseStamped, goal_stamp: int, now_ns: int, pose: Optional[Pose2D]) -> None:
+        frame = msg.header.frame_id
+        pos, q = msg.pose.position, msg.pose.orientation
+        values = (pos.x, pos.y, q.x, q.y, q.z, q.w)
+        if not all(math.isfinite(v) for v in values):
+            self.nav.reject(GOAL_NAN, f"goal with a non-finite value {list(values)}", goal_stamp)
+        elif frame not in MAP_FRAMES:
+            self.nav.reject(UNKNOWN_FRAME, f"goal in frame '{frame}': only 'map' is known", goal_stamp)
+        else:
+            try:
+                yaw = yaw_of_quaternion(q.x, q.y, q.z, q.w)
+            except DegenerateQuaternion as exc:
+                self.nav.reject(GOAL_NAN, f"goal orientation: {exc}", goal_stamp)
+            else:
+                self.nav.set_goal(Pose2D(float(pos.x), float(pos.y), yaw), goal_stamp, now_ns, pose)
+        st = self.nav.status
+        if st.reason:
+            self.get_logger().warning(f"goal refused ({st.reason}): {st.message}")
+        else:
+            g = st.goal
+            self.get_logger().info(f"goal ({g.x:.3f}, {g.y:.3f}, {math.degrees(g.yaw):.1f} deg): "
+                                   f"path of {self.nav.path.length:.2f} m")
+
+    # ------------------------------------------------------------------ outputs
+    def _publish_status(self, stamp_ns: Optional[int] = None, force: bool = False) -> None:
+        st = self.nav.status
+        key = st.key()
+        period_ns = self.p["status_period_s"] * 1e9
+        due = (stamp_ns is not None and period_ns > 0
+               and (self._last_status_ns is None or stamp_ns - self._last_status_ns >= period_ns))
+        if force or key != self._last_status_key or due:
+            if key != self._last_status_key and st.state.value in ("succeeded", "failed", "canceled"):
+                self.get_logger().info(f"navigation {st.state.value}"
+                                       f"{' (' + st.reason + ')' if st.reason else ''}")
+            self._last_status_key = key
+            if stamp_ns is not None:
+                self._last_status_ns = stamp_ns
+            self.pub_status.publish(String(data=status_json(st, self._last_ns if stamp_ns is None else stamp_ns)))
+
+    def _publish_path(self, stamp_ns: int) -> None:
+        path = self.nav.path
+        msg = PathMsg()
+        msg.header.stamp, msg.header.frame_id = time_of(stamp_ns), "map"
+        poses = []
+        for x, y, yaw in np.asarray(path.poses) if path is not None else ():
+            ps = PoseStamped()
+            ps.header = msg.header
+            ps.pose.position.x, ps.pose.position.y = float(x), float(y)
+            _, _, ps.pose.orientation.z, ps.pose.orientation.w = quaternion_of_yaw(float(yaw))
+            poses.append(ps)
+        msg.poses = poses
+        self.pub_path.publish(msg)
+
+    def _maybe_publish_costmap(self, stamp_ns: int) -> None:
+        costmap = self.nav.costmap
+        if costmap is None:
+            return
+        period_ns = self.p["costmap_publish_period_s"] * 1e9
+        due = period_ns > 0 and (self._last_costmap_ns is None or stamp_ns - self._last_costmap_ns >= period_ns)
+        if not (due or self._costmap_dirty):
+            return
+        self._costmap_dirty = False
+        self._last_costmap_ns = stamp_ns
+        g = costmap.geometry
+        msg = OccupancyGrid()
+        msg.header.stamp, msg.header.frame_id = time_of(stamp_ns), "map"
+        msg.info.map_load_time = msg.header.stamp
+        msg.info.resolution = float(g.resolution)
+        msg.info.width, msg.info.height = int(g.nx), int(g.ny)
+        msg.info.origin.position.x = float(g.origin_x)
+        msg.info.origin.position.y = float(g.origin_y)
+        msg.info.origin.orientation.w = 1.0
+        msg.data = array.array("b", costmap.occupancy_values().ravel().tobytes())
+        self.pub_costmap.publish(msg)
+
+
+def main(args: Optional[List[str]] = None) -> None:
+    spin_node(PlannerNode, args)
+
+
+if __name__ == "__main__":
+    main()

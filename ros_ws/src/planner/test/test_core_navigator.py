@@ -1,0 +1,109 @@
+"""The goal's life (planner.core.navigator) on a hand-built map, no ROS: bad goals are
+refused without motion, a goal is reached on an ideal base with the node's latency and
+20 Hz poses, a base that never moves ends failed 'stuck' after the recoveries, and the
+command history carries a pose forward like the base moves."""
+import math
+
+import pytest
+from maps import box, room_map
+from navgrasp_common.core.pose import Pose2D
+
+from planner.core.config import PlannerConfig
+from planner.core.follower import predict_pose
+from planner.core.navigator import (NO_POSE, OUTSIDE_ROOM, STUCK, CommandHistory, Event, NavigatorConfig,
+                                    Navigator, NavState, next_state)
+
+NS = 1_000_000_000
+STEP_NS = 10_000_000  # 100 Hz
+LATENCY = 2  # control periods between a command and the base applying it
+POSE_EVERY = 5  # a pose every 5 instants (20 Hz) ...
+POSE_DELAY = 2  # ... used 2 instants after its stamp
+
+
+def navigator():
+    nav = Navigator(PlannerConfig(), NavigatorConfig())
+    nav.set_map(room_map(obstacles=[box("c0", 1.5, 1.5)]))
+    return nav
+
+
+def drive(nav, start: Pose2D, seconds: float, moves: bool = True):
+    """Run the navigator against an ideal unicycle about the turning point (the node's
+    timing: latency, 20 Hz poses read late); the base's true poses."""
+    icr = nav.cfg.follower.icr_offset
+    pose, queue, poses = start, [(0.0, 0.0)] * LATENCY, {}
+    for k in range(int(seconds * 100)):
+        now = k * STEP_NS
+        if k % POSE_EVERY == 0:
+            poses[now] = pose
+        usable = max((s for s in poses if s <= now - POSE_DELAY * STEP_NS), default=None)
+        v, w = nav.step(now, poses.get(usable), -1 if usable is None else usable)
+        queue.append((v, w))
+        applied = queue.pop(0)
+        if moves:
+            pose = predict_pose(pose, applied[0], applied[1], STEP_NS / NS, icr)
+        if nav.status.state is not NavState.ACTIVE:
+            break
+    return pose
+
+
+def test_transitions():
+    assert next_state(NavState.IDLE, Event.GOAL) is NavState.ACTIVE
+    assert next_state(NavState.ACTIVE, Event.REACHED) is NavState.SUCCEEDED
+    assert next_state(NavState.ACTIVE, Event.CANCEL) is NavState.CANCELED
+    assert next_state(NavState.SUCCEEDED, Event.CANCEL) is NavState.IDLE
+    assert next_state(NavState.FAILED, Event.REACHED) is NavState.FAILED
+
+
+@pytest.mark.parametrize("goal, pose, reason", [
+    (Pose2D(math.nan, 0.0, 0.0), Pose2D(0, 0, 0), "goal_nan"),
+    (Pose2D(7.0, 0.0, 0.0), Pose2D(0, 0, 0), OUTSIDE_ROOM),
+    (Pose2D(1.0, 0.0, 0.0), None, NO_POSE),
+    (Pose2D(1.5, 1.5, 0.0), Pose2D(0, 0, 0), "goal_in_obstacle"),
+])
+def test_bad_goals_fail_with_their_reason_and_the_base_stays(goal, pose, reason):
+    nav = navigator()
+    nav.set_goal(goal, 5, 0, pose)
+    assert nav.status.state is NavState.FAILED and nav.status.reason == reason
+    assert nav.status.goal_stamp_ns == 5
+    assert nav.step(STEP_NS, Pose2D(0, 0, 0), 0) == (0.0, 0.0)
+
+
+def test_reaches_a_goal_around_a_cube_with_latency_and_late_poses():
+    nav = navigator()
+    goal = Pose2D(2.5, 2.5, math.pi / 2)
+    nav.set_goal(goal, 1, 0, Pose2D(0.0, 0.0, 0.0))
+    assert nav.status.state is NavState.ACTIVE
+    end = drive(nav, Pose2D(0.0, 0.0, 0.0), 60.0)
+    assert nav.status.state is NavState.SUCCEEDED, nav.status
+    assert end.distance_to(goal) < 0.015 and abs(end.heading_error_to(goal)) < math.radians(1.0)
+    assert nav.step(int(61 * NS), end, int(61 * NS)) == (0.0, 0.0)
+
+
+def test_a_base_that_never_moves_fails_stuck_after_the_recoveries():
+    nav = navigator()  # blocked by something the map does not show: commanded to drive, no travel
+    nav.set_goal(Pose2D(-2.5, 0.0, math.pi), 1, 0, Pose2D(0.0, 0.0, math.pi))
+    drive(nav, Pose2D(0.0, 0.0, math.pi), 60.0, moves=False)
+    assert nav.status.state is NavState.FAILED and nav.status.reason == STUCK
+    assert nav.status.recoveries == nav.cfg.progress.max_recoveries
+
+
+def test_cancel():
+    nav = navigator()
+    nav.set_goal(Pose2D(2.0, 0.0, 0.0), 1, 0, Pose2D(0.0, 0.0, 0.0))
+    nav.cancel()
+    assert nav.status.state is NavState.CANCELED and nav.status.goal_stamp_ns == 1
+    assert nav.step(STEP_NS, Pose2D(0, 0, 0), 0) == (0.0, 0.0)
+
+
+def test_history_prediction_applies_each_command_after_the_latency():
+    hist = CommandHistory()
+    for k in range(10):
+        hist.add(k * STEP_NS, 0.2, 0.5 if k >= 5 else 0.0)
+    start = Pose2D(1.0, 2.0, 0.3)
+    got = hist.predict(start, 0, 10 * STEP_NS, 2 * STEP_NS, 0.1)
+    expected = start
+    for k in range(10):  # instant k runs the command of instant k - 2
+        j = k - 2
+        v, w = (0.0, 0.0) if j < 0 else (0.2, 0.5 if j >= 5 else 0.0)
+        expected = predict_pose(expected, v, w, STEP_NS / NS, 0.1)
+    assert got.distance_to(expected) < 1e-9 and abs(got.heading_error_to(expected)) < 1e-9
