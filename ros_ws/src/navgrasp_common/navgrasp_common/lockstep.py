@@ -314,6 +314,19 @@ class LockstepLeader:
         self._clock_pub.publish(Clock(clock=time_of(stamp_ns)))
         self.barrier.open(stamp_ns)
 
+    def finish(self, executor, timeout_s: float) -> None:
+        """At the end of a run: wait (at most ``timeout_s`` wall s, then a warning) until
+        every participant is done with the last instant, whatever its lead, so that what
+        the followers compute up to the end is published before the leader exits."""
+        leads, self.barrier.leads_ns = self.barrier.leads_ns, {}
+        timeout, self.timeout_s = self.timeout_s, timeout_s
+        try:
+            self.wait(executor)
+        except LockstepTimeout as exc:
+            self._node.get_logger().warning(f"at the end: {exc}")
+        finally:
+            self.barrier.leads_ns, self.timeout_s = leads, timeout
+
     def wait(self, executor) -> None:
         """Return once the leader may step on from its instant: every participant has
         acked the instant minus its lead. /clock is re-sent now and then so that a sample

@@ -7,8 +7,9 @@ few sim seconds and a one-line summary at the end, and writes the figures as JSO
 
 It costs the graph little: topics it only counts are taken as raw CDR bytes (the frame
 id read from the header at the front), the camera's frames are counted by their
-camera_info (one per frame, same stamp) instead of the 300 kB images, and it acks ahead
-(nobody reads what it publishes).
+camera_info (one per frame, same stamp) instead of the 300 kB images, the 50-100 Hz
+streams (/imu, /joint_states, /gripper/touch) are not watched at all (the recorder has
+them), and it acks ahead (nobody reads what it publishes).
 """
 from __future__ import annotations
 
@@ -16,6 +17,7 @@ import argparse
 import json
 import math
 import struct
+import time
 from collections import defaultdict
 from typing import Dict, List, Optional
 
@@ -30,20 +32,20 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import CameraInfo, Imu, JointState, LaserScan
-from std_msgs.msg import Bool
+from sensor_msgs.msg import CameraInfo, LaserScan
 from visualization_msgs.msg import MarkerArray
 
-COUNTED = {"/camera/color/camera_info": CameraInfo, "/scan": LaserScan, "/imu": Imu,
-           "/joint_states": JointState, "/gripper/touch": Bool,
+COUNTED = {"/camera/color/camera_info": CameraInfo, "/scan": LaserScan,
            "/perception/detections": MarkerArray}  # counted from raw bytes
 SCORED = {"/ground_truth/odom": Odometry, "/ground_truth/target_pose": PoseStamped,
           "/localization/pose": PoseWithCovarianceStamped, "/perception/target_pose": PoseStamped}
 WATCHED = {**COUNTED, **SCORED}
-HEADER_FIRST = set(WATCHED) - {"/gripper/touch", "/perception/detections"}
+HEADER_FIRST = set(WATCHED) - {"/perception/detections"}
 GT_KEEP = 200  # ground-truth poses kept by stamp, to score the latest estimate
 PROGRESS_EVERY_S = 5.0
 ACK_LEAD_S = 0.3  # sim s the leader may run ahead of the observer
+END_WAIT_S = 30.0  # wall s to wait at the end for the bridge to finish (every node done)
+IN_FLIGHT_S = 0.3  # wall s after the bridge is gone for the last messages in flight
 
 
 def header_frame_id(data: bytes) -> str:
@@ -143,6 +145,14 @@ def main(args: Optional[List[str]] = None) -> None:
     try:
         while rclpy.ok() and not node.done:
             executor.spin_once(timeout_sec=0.1)
+        # the followers may still be finishing the last instants: the bridge exits once
+        # every participant is done with the last one, then what they sent is in flight
+        deadline = time.monotonic() + END_WAIT_S
+        while rclpy.ok() and node.count_publishers("/clock") and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        end = time.monotonic() + IN_FLIGHT_S
+        while rclpy.ok() and time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
         s = node.summary()
         for topic, row in s["topics"].items():
             node.get_logger().info(f"{topic:28s} {row['messages']:6d} msgs {row['rate_hz']:7.2f} Hz "

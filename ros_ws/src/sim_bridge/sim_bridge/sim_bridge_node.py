@@ -521,6 +521,8 @@ def main(args: Optional[List[str]] = None) -> None:
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         run(node, executor)
+        if node.p["mode"] == "lockstep" and node.finished:
+            node.lockstep.finish(executor, node.p["exit_flush_timeout_s"])  # every node done with the end
         flush_publishers(node, node.publishers, node.p["exit_flush_timeout_s"])
         lead = node.lockstep
         node.get_logger().info(
