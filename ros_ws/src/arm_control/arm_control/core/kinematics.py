@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 from typing import Dict, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
+from navgrasp_common.core.pose import rpy_matrix
 
 BASE_LINK = "base_link"
 TCP_LINK = "gripper_grasp_link"
@@ -82,16 +83,6 @@ class UrdfModel:
 
 
 # ---------------------------------------------------------------- rotations
-def rpy_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    """3 x 3 rotation of URDF rpy: Rz(yaw) @ Ry(pitch) @ Rx(roll)."""
-    cr, sr = math.cos(roll), math.sin(roll)
-    cp, sp = math.cos(pitch), math.sin(pitch)
-    cy, sy = math.cos(yaw), math.sin(yaw)
-    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-                     [-sp, cp * sr, cp * cr]])
-
-
 def transform(rotation: Optional[np.ndarray] = None, translation=None) -> np.ndarray:
     """4 x 4 homogeneous transform from a 3 x 3 rotation and a (3,) translation."""
     T = np.eye(4)

@@ -86,6 +86,16 @@ class Pose2D:
         return all(math.isfinite(v) for v in (self.x, self.y, self.yaw))
 
 
+def rpy_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """3 x 3 rotation of URDF roll-pitch-yaw (rad): Rz(yaw) @ Ry(pitch) @ Rx(roll), fixed axes."""
+    cr, sr = math.cos(roll), math.sin(roll)
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+                     [-sp, cp * sr, cp * cr]])
+
+
 def planar_pose_matrix(x: float, y: float, yaw: float) -> np.ndarray:
     """4 x 4 homogeneous transform of a planar pose (z = 0, roll = pitch = 0)."""
     c, s = math.cos(yaw), math.sin(yaw)

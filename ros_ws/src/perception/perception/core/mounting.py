@@ -12,21 +12,12 @@ import xml.etree.ElementTree as ET
 from typing import Dict, Sequence, Tuple
 
 import numpy as np
+from navgrasp_common.core.pose import rpy_matrix
 
 from .errors import InvalidInputError
 from .geometry import make_transform
 
 MAX_CHAIN = 64  # joints walked before a URDF is taken as cyclic
-
-
-def rpy_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    """URDF rotation: R = Rz(yaw) @ Ry(pitch) @ Rx(roll) (fixed axes x, y, z)."""
-    cr, sr = math.cos(roll), math.sin(roll)
-    cp, sp = math.cos(pitch), math.sin(pitch)
-    cy, sy = math.cos(yaw), math.sin(yaw)
-    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-                     [-sp, cp * sr, cp * cr]])
 
 
 def transform_from_xyz_rpy(xyz: Sequence[float], rpy: Sequence[float]) -> np.ndarray:
