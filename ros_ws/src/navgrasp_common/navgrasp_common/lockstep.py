@@ -135,7 +135,6 @@ class LockstepParticipant:
         if subscribe_clock:
             node.create_subscription(Clock, "/clock", lambda msg: self.on_clock(ns_of(msg.clock)),
                                      qos.CLOCK, event_callbacks=_quiet_sub())
-        self.last_stamp_ns = -1  # the latest instant seen
 
     def _ack(self, ns: int) -> None:
         self._ack_pub.publish(Header(stamp=time_of(ns), frame_id=self.name))
@@ -143,7 +142,6 @@ class LockstepParticipant:
     def on_clock(self, ns: int) -> None:
         """One /clock instant: from the participant's own subscription, or, with
         ``subscribe_clock=False``, from the node's (reliable, every sample) /clock callback."""
-        self.last_stamp_ns = ns
         if self._ahead is not None:
             until = self._ahead.on_instant(ns)
             if until is not None:
