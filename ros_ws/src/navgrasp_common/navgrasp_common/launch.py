@@ -41,8 +41,8 @@ def param_text(value) -> str:
         return "true" if value else "false"
     if isinstance(value, (list, tuple)):
         return "[" + ",".join(param_text(v) for v in value) + "]"
-    if isinstance(value, str):
-        return value if value else "''"
+    if isinstance(value, str):  # a YAML single-quoted scalar: JSON text stays a string
+        return "'" + value.replace("'", "''") + "'"
     return repr(value)
 
 

@@ -44,4 +44,5 @@ sim_bridge:
     initial_arm: [0.1, 0.0, -1.5, 2.5, 0.0, 0.0]
     initial_map_path: initial_map.json
     error_throttle_s: 1.0
+    world_edits: ""
     stats_path: ""

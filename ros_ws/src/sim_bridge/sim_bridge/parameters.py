@@ -74,6 +74,9 @@ PARAMS = ParamTable("sim_bridge", [
           default="initial_map.json"),
     Param("error_throttle_s", "Minimum wall seconds between repeats of the same input error.", "s",
           default=1.0),
+    Param("world_edits", "Test-only world changes, one JSON object ('' : none): cubes moved in map "
+          "and physics, unmapped_cubes moved in physics only (the map lies), target_moves "
+          "[[t_s, dx, dy]] (see sim_bridge/core/world_edits.py).", default=""),
     Param("stats_path", "At exit, write the run's lockstep and timing figures (JSON) to this file "
           "('' : none).", default=""),
 ], SimConfig)

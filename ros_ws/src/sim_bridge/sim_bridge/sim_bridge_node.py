@@ -40,6 +40,7 @@ from .core.commands import (CommandError, CommandSchedule, Trajectory, check_ope
                             parse_trajectory)
 from .core.lockstep import control_instant_step, rate_divisor
 from .core.sim import Simulation, camera_intrinsics
+from .core.world_edits import apply_edits, parse_world_edits
 from .core.world_gen import (ROOM_HALF, ROOM_HEIGHT, TABLE_LEG_SIZE, TABLE_SIZE, TABLE_TOP_THICKNESS,
                               TARGET_HEIGHT, TARGET_RADIUS, generate_world)
 from .parameters import PARAMS
@@ -88,6 +89,7 @@ class SimBridgeNode(NavgraspNode):
         if len(p["initial_arm"]) != len(rm.TRAJECTORY_JOINTS):
             raise ValueError(f"initial_arm needs {len(rm.TRAJECTORY_JOINTS)} values "
                              f"({', '.join(rm.TRAJECTORY_JOINTS)})")
+        self.edits = parse_world_edits(p["world_edits"])
         self._last_error: Dict[str, float] = {}
         self.frames_skipped = 0
         self.first_instant_unix = 0.0
@@ -137,9 +139,10 @@ class SimBridgeNode(NavgraspNode):
 
     def _reset_world(self, seed: int) -> None:
         p = self.p
-        spec = generate_world(seed)
+        spec, physical = apply_edits(generate_world(seed), self.edits)
         arm = dict(zip(rm.TRAJECTORY_JOINTS, (float(v) for v in p["initial_arm"])))
-        self.sim.build(spec, Pose2D(p["spawn_x"], p["spawn_y"], p["spawn_yaw"]), arm)
+        self.sim.build(physical, Pose2D(p["spawn_x"], p["spawn_y"], p["spawn_yaw"]), arm)
+        self.target_moves = list(self.edits.target_moves)
         self.instant = 0
         self.commands.clear()
         self._held = []
@@ -159,7 +162,8 @@ class SimBridgeNode(NavgraspNode):
         self.get_logger().info(
             f"world seed {seed}: table at ({spec.table.x:.2f}, {spec.table.y:.2f}, "
             f"yaw {spec.table.yaw:.2f}), {len(spec.cubes)} cubes, layout attempt {spec.attempts}; "
-            f"mode {p['mode']}, participants {sorted(self.lockstep.participants) or 'none'}")
+            f"mode {p['mode']}, participants {sorted(self.lockstep.participants) or 'none'}"
+            + ("" if self.edits.empty else f"; test-only world_edits {p['world_edits']}"))
         self._publish_static_frames()
 
     # ------------------------------------------------------------------ loop
@@ -264,6 +268,9 @@ class SimBridgeNode(NavgraspNode):
     def _apply_commands(self) -> None:
         """Apply the commands due at this instant, then the watchdog and the trajectory."""
         self._place_held()
+        while self.target_moves and self.now_ns >= int(self.target_moves[0][0] * 1e9):
+            _, dx, dy = self.target_moves.pop(0)
+            self.sim.move_target(dx, dy)
         for kind, value in self.commands.pop_due(self.now_ns):
             if kind == "cmd_vel":
                 self.cmd = value

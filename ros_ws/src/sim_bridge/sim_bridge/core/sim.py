@@ -286,6 +286,13 @@ class Simulation:
         self._imu_prev_time = 0.0
         self.imu_link = self.link_index[rm.IMU_LINK]
 
+    def move_target(self, dx: float, dy: float) -> None:
+        """Teleport the cylinder by (dx, dy) in the world frame and leave it at rest."""
+        position, orientation = self.client.getBasePositionAndOrientation(self.target_id)
+        self.client.resetBasePositionAndOrientation(
+            self.target_id, (position[0] + dx, position[1] + dy, position[2]), orientation)
+        self.client.resetBaseVelocity(self.target_id, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+
     def place_base(self, position, quat) -> None:
         """Teleport the robot so that base_link (not its centre of mass) is at the pose."""
         rot = np.array(self.client.getMatrixFromQuaternion(quat)).reshape(3, 3)
