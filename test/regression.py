@@ -14,6 +14,7 @@ Regenerate a golden bag on purpose (and commit it):
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import os
 import shutil
@@ -334,6 +335,88 @@ def replay_perception(golden: str) -> Dict[str, list]:
                      {"/perception/detections": MarkerArray, "/perception/target_pose": PoseStamped}, want)
 
 
+# -- the planner driving to the approach pose: poses, scans, map and the goal played into
+#    a fresh planner that waits for the player's acks instead of the filter's
+PLANNER_SEED = 3
+PLANNER_DURATION = 20.0
+PLANNER_GOAL_NS = 500_000_000
+PLANNER_ARM = [0.45, 0.0, -1.5, 2.5, 0.0, 0.0]  # lift up: the stowed forearm clears the table edge
+PLANNER_INPUTS = ("/localization/pose", "/scan", "/semantic_map", "/navigate/goal", "/clock")
+PLANNER_OUTPUTS = {  # the planner is deterministic given its inputs: a replay is exact
+    "/cmd_vel": Tolerance({"": 0.0}),
+    "/navigate/status": Tolerance({"": 0.0}),
+    "/planner/path": Tolerance({"": 0.0}),
+}
+
+
+def start_planner(**params) -> NodeProcess:
+    return NodeProcess("planner", "planner_node", {"use_sim_time": True, **params})
+
+
+def record_planner(out_dir: str) -> None:
+    """Bridge, particle filter, planner and recorder in lockstep; the driver sends the
+    world's approach pose at PLANNER_GOAL_NS."""
+    from geometry_msgs.msg import PoseStamped
+    from navgrasp_common.core.pose import quaternion_of_yaw
+    from navgrasp_common.stamps import time_of
+    from sim_bridge.core.world_gen import generate_world
+    goal = generate_world(PLANNER_SEED).approach
+    rec = start_recorder(out_dir, [*PLANNER_INPUTS, *PLANNER_OUTPUTS, "/ground_truth/odom"])
+    pf, planner = start_filter(), start_planner(goal_sources=[DRIVER])
+    try:
+        with ros_node() as (node, executor), bridge(
+                seed=PLANNER_SEED, duration_s=PLANNER_DURATION, camera_rate_hz=1.0, initial_arm=PLANNER_ARM,
+                lockstep_participants=[DRIVER, "recorder", "particle_filter", "planner"],
+                lockstep_followers=["particle_filter", DRIVER]) as proc:
+            pub = node.create_publisher(PoseStamped, "/navigate/goal", QOS)
+            msg = PoseStamped()
+            msg.header.stamp, msg.header.frame_id = time_of(PLANNER_GOAL_NS), "map"
+            msg.pose.position.x, msg.pose.position.y = goal.x, goal.y
+            o = msg.pose.orientation
+            o.x, o.y, o.z, o.w = quaternion_of_yaw(goal.yaw)
+            sent = []
+
+            def on_instant(stamp_ns: int) -> None:
+                if stamp_ns >= PLANNER_GOAL_NS and not sent:
+                    sent.append(stamp_ns)
+                    pub.publish(msg)
+
+            run_lockstep(node, executor, proc, on_instant)
+    finally:
+        stop_all(planner, pf, rec)
+
+
+def _planner_stamped(msgs: Dict[str, list], last_ns: int) -> Dict[str, list]:
+    """The outputs of instants 1 ns .. last_ns: what both a live run and a replay (which
+    ends with a closing instant after the last) computed. Statuses from the goal on: the
+    idle ones before it depend on the first instant (the bridge's first is 12.5 ms, a
+    replay's the log time of the latched map, 0)."""
+    def stamp(topic, m):
+        return json.loads(m.data)["stamp"] if topic == "/navigate/status" else ns_of(m.header.stamp)
+    first = {"/navigate/status": PLANNER_GOAL_NS}
+    return {t: [m for m in ms if max(1, first.get(t, 1)) <= stamp(t, m) <= last_ns] for t, ms in msgs.items()}
+
+
+def _last_clock(golden: str) -> int:
+    return max(m.log_time_ns for m in read_messages(golden, ["/clock"]))
+
+
+def golden_planner(golden: str) -> Dict[str, list]:
+    return _planner_stamped(load(golden, PLANNER_OUTPUTS), _last_clock(golden))
+
+
+def replay_planner(golden: str) -> Dict[str, list]:
+    from geometry_msgs.msg import TwistStamped
+    from nav_msgs.msg import Path
+    from std_msgs.msg import String
+    last = _last_clock(golden)
+    want = len(golden_planner(golden)["/cmd_vel"])
+    got = play_into(golden, start_planner(pose_source="player", goal_sources=["player"]), "planner",
+                    PLANNER_INPUTS, {"/cmd_vel": TwistStamped, "/navigate/status": String,
+                                     "/planner/path": Path}, want + 1)
+    return _planner_stamped(got, last)
+
+
 CASES: Dict[str, Case] = {c.name: c for c in (
     Case("sim_bridge_drive", SIM_BRIDGE_OUTPUTS, record_sim_bridge, replay_sim_bridge,
          counts={"/ground_truth/odom": int(SIM_BRIDGE_DURATION * 50)}),
@@ -342,6 +425,9 @@ CASES: Dict[str, Case] = {c.name: c for c in (
     Case("perception_view", PERCEPTION_OUTPUTS, record_perception, replay_perception,
          counts={"/perception/detections": int(PERCEPTION_DURATION * PERCEPTION_CAMERA_HZ)},
          nonempty=("/perception/target_pose",)),
+    Case("planner_drive", PLANNER_OUTPUTS, record_planner, replay_planner,
+         counts={"/cmd_vel": int(PLANNER_DURATION * 100)}, nonempty=("/planner/path", "/navigate/status"),
+         golden=golden_planner),
 )}
 
 

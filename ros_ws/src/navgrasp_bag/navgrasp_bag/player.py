@@ -7,7 +7,11 @@ Messages sharing a log_time form one instant: they are published, then /clock fo
 At ``--rate R`` instants are paced to R x the recorded time line. With lockstep
 participants the player goes as fast as the consumers allow: after each instant it
 waits for every participant's ack, like the sim bridge, so a node under test sees the
-same inputs in the same order on every replay.
+same inputs in the same order on every replay. It also acks each instant on
+/lockstep/ack as node ``player`` ("published everything up to it"), so a node that waits
+for an upstream node's acks can name the player as that node in a replay. The recorded
+/clock is not republished, but its times are instants too (when /clock is among the
+played topics, as by default): a node under test runs at the recorded control rate.
 
 At the end the player waits until every reader has acknowledged every sample
 (``--exit-flush-timeout``): an exiting process takes its unacknowledged samples with it
@@ -28,10 +32,12 @@ import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from navgrasp_common import qos
-from navgrasp_common.lockstep import LockstepLeader, LockstepTimeout
+from navgrasp_common.lockstep import ACK_TOPIC, LockstepLeader, LockstepTimeout
 from navgrasp_common.node_support import flush_publishers, use_fastdds_profile
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from navgrasp_common.stamps import time_of
 from rosgraph_msgs.msg import Clock
+from std_msgs.msg import Header
 
 from .core.bagfile import read_messages, read_topics
 from .recorder_node import message_class
@@ -70,14 +76,20 @@ class Player(Node):
         unknown = wanted - set(topics)
         if unknown:
             raise ValueError(f"topics not in the bag: {sorted(unknown)}")
+        # the player's own /clock replaces the recorded one; the recorded clock's times are
+        # still instants (a node under test then runs at the recorded control rate)
+        self.clock_instants = opts.clock and "/clock" in wanted
         if opts.clock:
-            wanted.discard("/clock")  # the player's own clock replaces the recorded one
+            wanted.discard("/clock")
         self.topics = sorted(wanted)
         self.pubs = {t: self.create_publisher(message_class(topics[t].type), remaps.get(t, t),
                                               playback_qos(topics[t])) for t in self.topics}
         self.clock_pub = self.create_publisher(Clock, "/clock", qos.CLOCK)
         self.lockstep = LockstepLeader(self, opts.lockstep_participants, self.clock_pub,
                                        LOCKSTEP_TIMEOUT_S, opts.settle)
+        # "done up to" acks under the player's name: a node under test that waits for an
+        # upstream node's acks (the planner for the filter's) names the player instead
+        self.ack_pub = self.create_publisher(Header, ACK_TOPIC, qos.ACK)
         self.published = 0
         self.last_ns: Optional[int] = None  # log_time of the last instant played
 
@@ -88,7 +100,7 @@ class Player(Node):
         else:
             self._wait_for_subscribers(executor)
         start_wall, start_log = time.monotonic(), None
-        messages = read_messages(self.opts.bag, self.topics)
+        messages = read_messages(self.opts.bag, self.topics + (["/clock"] if self.clock_instants else []))
         for log_ns, group in itertools.groupby(messages, key=lambda m: m.log_time_ns):
             if not rclpy.ok():
                 return
@@ -99,8 +111,11 @@ class Player(Node):
                 while rclpy.ok() and time.monotonic() < due:
                     executor.spin_once(timeout_sec=max(0.0, due - time.monotonic()))
             for m in group:
-                self.pubs[m.topic].publish(m.data)  # raw bytes, as recorded
-                self.published += 1
+                if m.topic in self.pubs:
+                    self.pubs[m.topic].publish(m.data)  # raw bytes, as recorded
+                    self.published += 1
+            if lockstep:
+                self.ack_pub.publish(Header(stamp=time_of(log_ns), frame_id=self.get_name()))
             if self.opts.clock:
                 self.lockstep.publish_instant(log_ns)
             if lockstep:
@@ -109,8 +124,9 @@ class Player(Node):
     def finish(self, executor: SingleThreadedExecutor) -> None:
         """Wait until every reader has every sample, then (lockstep) publish the closing
         instant and wait for its acks."""
-        flush_publishers(self, [*self.pubs.values(), self.clock_pub], self.opts.exit_flush_timeout)
+        flush_publishers(self, [*self.pubs.values(), self.clock_pub, self.ack_pub], self.opts.exit_flush_timeout)
         if self.last_ns is not None and self.lockstep.participants and self.opts.clock:
+            self.ack_pub.publish(Header(stamp=time_of(self.last_ns + 1), frame_id=self.get_name()))
             self.lockstep.publish_instant(self.last_ns + 1)
             self.lockstep.wait(executor)
 

@@ -83,6 +83,7 @@ planner:
     goal_timeout_s: 180.0
     pose_timeout_s: 0.5
     pose_delay_s: 0.02
+    pose_source: particle_filter
     actuation_latency_s: 0.02
     goal_sources: []
     predict_pose: true

@@ -170,6 +170,8 @@ PARAMS = ParamTable(NODE_NAME, [
     Param("pose_delay_s", "Lockstep: the particle filter's poses are read this late (a pose stamped s "
           "is used from instant s + pose_delay_s on; the planner waits for the filter's acks).", "s",
           default=0.02),
+    Param("pose_source", "Lockstep: the node whose acks say its /localization/pose is published (a "
+          "replay names the bag player, 'player').", default="particle_filter"),
     Param("actuation_latency_s", "A /cmd_vel stamped t acts from t + this (the bridge's "
           "actuation_latency_steps x its control period): the pose is predicted to then.", "s", default=0.02),
     Param("goal_sources", "Lockstep participants that publish /navigate/goal, as 'name' or 'name:delay_s' "

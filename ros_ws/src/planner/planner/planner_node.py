@@ -107,7 +107,7 @@ class PlannerNode(NavgraspNode):
                   sub(Empty, "/navigate/cancel", self._on_cancel, qos.RELIABLE)]
         self._publish_status(force=True)
         if self._lockstep:
-            upstream = {"particle_filter": self._pose_delay_ns, **sources}
+            upstream = {p["pose_source"]: self._pose_delay_ns, **sources}
             self.lockstep_join = LockstepJoin(
                 self, lambda: LockstepParticipant(self, self.on_instant, name=NODE_NAME, inputs=inputs,
                                                   upstream=upstream),
