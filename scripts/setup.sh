@@ -34,6 +34,22 @@ if [ ! -x "$VENV/bin/python" ]; then
   "$PY" -m venv "$VENV"
 fi
 
+# SWI-Prolog, the fsm's knowledge base (through pyswip): a Debian package
+if ! command -v swipl >/dev/null 2>&1; then
+  if [ "$(id -u)" = 0 ]; then
+    SUDO=()
+  elif command -v sudo >/dev/null 2>&1 && sudo -n true 2>/dev/null; then
+    SUDO=(sudo)
+  else
+    echo "[setup] error: SWI-Prolog is missing and this user can install no Debian package;" \
+         "run: sudo apt-get install -y --no-install-recommends swi-prolog-nox" >&2
+    exit 1
+  fi
+  log "installing the Debian package swi-prolog-nox (SWI-Prolog, for the fsm's knowledge base)"
+  apt_install() { DEBIAN_FRONTEND=noninteractive "${SUDO[@]}" apt-get install -y -q --no-install-recommends swi-prolog-nox >/dev/null; }
+  apt_install || { "${SUDO[@]}" apt-get update -q >/dev/null && apt_install; }
+fi
+
 req_hash="$(sha256sum requirements.txt | cut -c1-16)"
 if [ "$(cat "$VENV/.requirements.sha" 2>/dev/null)" != "$req_hash" ]; then
   log "installing requirements.txt (first time: several minutes, pybullet compiles)"

@@ -1,0 +1,29 @@
+"""The mission state machine's settings (defaults are the node's parameter defaults)."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class FsmConfig:
+    mission_budget_s: float = 150.0  # s of sim time for the whole mission, then a final FAILURE
+    idle_timeout_s: float = 20.0  # s in IDLE without a pose estimate and the map
+    search_timeout_s: float = 90.0  # s in SEARCH
+    navigate_timeout_s: float = 75.0  # s in NAVIGATE
+    approach_timeout_s: float = 40.0  # s in APPROACH
+    grasp_timeout_s: float = 40.0  # s in GRASP
+    lift_timeout_s: float = 20.0  # s in LIFT
+    place_timeout_s: float = 40.0  # s in PLACE
+    search_distance_m: float = 1.6  # m, viewpoints around the table: this far from its centre
+    search_dwell_s: float = 2.0  # s, at a reached viewpoint, looking before the next one
+    room_margin_m: float = 0.6  # m, a viewpoint stays this far inside the walls
+    approach_standoff_m: float = 0.4  # m, NAVIGATE stops this far behind the base goal
+    goal_resend_m: float = 0.05  # m, a moved base goal is sent again beyond this
+    goal_resend_rad: float = math.radians(3.0)  # rad, or beyond this heading change
+    approach_max_adjust: int = 2  # base goals sent again in APPROACH after the first
+    approach_look_s: float = 3.0  # s at the base goal waiting for can_grasp, then unreachable
+    recovery_pause_s: float = 1.5  # s in FAILURE before the recovery transition
+    max_failures_without_progress: int = 5  # then a structured reset (back to SEARCH, counters cleared)
+    place_shift_m: float = 0.15  # m, the place spot: this far from the pick spot along the table
+    place_edge_margin_m: float = 0.12  # m, the place spot stays this far inside the table top

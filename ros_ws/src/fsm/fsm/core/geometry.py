@@ -1,0 +1,51 @@
+"""Where the robot looks, stops short and puts the cylinder down: poses from the table
+in the semantic map (pure functions, map frame, m and rad)."""
+from __future__ import annotations
+
+import math
+from typing import List, Sequence, Tuple
+
+from navgrasp_common.core.pose import Pose2D, wrap_angle
+from navgrasp_common.core.semantic_map import Table, Walls
+
+
+def facing(x: float, y: float, tx: float, ty: float) -> Pose2D:
+    """The pose at (x, y) looking at (tx, ty)."""
+    return Pose2D(x, y, math.atan2(ty - y, tx - x))
+
+
+def search_viewpoints(table: Table, walls: Walls, robot: Pose2D, distance: float,
+                      margin: float) -> List[Pose2D]:
+    """The poses SEARCH visits, in order: where the robot stands, turned to the table; then
+    the four sides of the table at ``distance`` from its centre, facing it, nearest first,
+    those within ``margin`` of a wall left out."""
+    cx, cy = table.pose.x, table.pose.y
+    sides = []
+    for k in range(4):
+        a = table.pose.yaw + k * math.pi / 2
+        x, y = cx + distance * math.cos(a), cy + distance * math.sin(a)
+        if walls.contains(x, y, margin):
+            sides.append(facing(x, y, cx, cy))
+    sides.sort(key=lambda p: math.hypot(p.x - robot.x, p.y - robot.y))
+    return [facing(robot.x, robot.y, cx, cy)] + sides
+
+
+def standoff(goal: Pose2D, distance: float) -> Pose2D:
+    """``goal`` moved back ``distance`` along its heading (the pose before the last, straight
+    approach)."""
+    return Pose2D(goal.x - distance * math.cos(goal.yaw), goal.y - distance * math.sin(goal.yaw), goal.yaw)
+
+
+def moved(a: Pose2D, b: Pose2D, metres: float, radians: float) -> bool:
+    """True when ``a`` and ``b`` differ by more than ``metres`` or ``radians``."""
+    return math.hypot(a.x - b.x, a.y - b.y) > metres or abs(wrap_angle(a.yaw - b.yaw)) > radians
+
+
+def place_spot(table: Table, picked: Sequence[float], shift: float, margin: float) -> Tuple[float, float]:
+    """Where to put the cylinder down: ``shift`` from where it was picked (map x, y) along the
+    table's long side, towards the table's centre, kept ``margin`` inside the top."""
+    lx, ly = table.to_local(picked[0], picked[1])
+    half_x, half_y = table.size[0] / 2 - margin, table.size[1] / 2 - margin
+    lx = lx - math.copysign(shift, lx) if abs(lx) > 1e-9 else lx + shift
+    lx, ly = min(max(lx, -half_x), half_x), min(max(ly, -half_y), half_y)
+    return table.to_world(lx, ly)

@@ -1,0 +1,48 @@
+"""The fsm node's parameters, defined once (see navgrasp_common.core.params).
+
+Core parameters set fields of :class:`~fsm.core.config.FsmConfig` (whose defaults are
+these parameters' defaults)."""
+from navgrasp_common.core.params import Param, ParamTable
+
+from .core.config import FsmConfig
+
+NODE_NAME = "fsm"
+
+PARAMS = ParamTable(NODE_NAME, [
+    Param("mission_budget_s", "Sim seconds for the whole mission; then FAILURE (final) with reason "
+          "mission_timeout.", "s", field="mission_budget_s"),
+    Param("idle_timeout_s", "Sim seconds in IDLE waiting for the pose estimate and the map.", "s",
+          field="idle_timeout_s"),
+    Param("search_timeout_s", "Sim seconds in SEARCH.", "s", field="search_timeout_s"),
+    Param("navigate_timeout_s", "Sim seconds in NAVIGATE.", "s", field="navigate_timeout_s"),
+    Param("approach_timeout_s", "Sim seconds in APPROACH.", "s", field="approach_timeout_s"),
+    Param("grasp_timeout_s", "Sim seconds in GRASP.", "s", field="grasp_timeout_s"),
+    Param("lift_timeout_s", "Sim seconds in LIFT.", "s", field="lift_timeout_s"),
+    Param("place_timeout_s", "Sim seconds in PLACE.", "s", field="place_timeout_s"),
+    Param("search_distance_m", "SEARCH viewpoints beside the table's four sides: this far from its "
+          "centre.", "m", field="search_distance_m"),
+    Param("search_dwell_s", "Sim seconds looking from a reached viewpoint before the next.", "s",
+          field="search_dwell_s"),
+    Param("room_margin_m", "A viewpoint stays this far inside the walls (others are left out).", "m",
+          field="room_margin_m"),
+    Param("approach_standoff_m", "NAVIGATE stops this far behind the base goal; APPROACH drives the rest.",
+          "m", field="approach_standoff_m"),
+    Param("goal_resend_m", "A base goal that moved farther than this is sent to the planner again.", "m",
+          field="goal_resend_m"),
+    Param("goal_resend_rad", "... or turned more than this.", "rad", field="goal_resend_rad"),
+    Param("approach_max_adjust", "Base goals sent again in APPROACH (the closer look refines it).",
+          field="approach_max_adjust"),
+    Param("approach_look_s", "Sim seconds at the base goal waiting for can_grasp; then FAILURE "
+          "unreachable.", "s", field="approach_look_s"),
+    Param("recovery_pause_s", "Sim seconds in FAILURE before the recovery transition.", "s",
+          field="recovery_pause_s"),
+    Param("max_failures_without_progress", "FAILURE entries without getting further than before, "
+          "then a structured reset (counters and search cleared, arm stowed, SEARCH).",
+          field="max_failures_without_progress"),
+    Param("place_shift_m", "The place spot: this far from where the cylinder was picked, along the "
+          "table's long side towards its centre.", "m", field="place_shift_m"),
+    Param("place_edge_margin_m", "The place spot stays this far inside the table top's edges.", "m",
+          field="place_edge_margin_m"),
+], FsmConfig)
+
+PARAMETER_TABLES = (PARAMS,)

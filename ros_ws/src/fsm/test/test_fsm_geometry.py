@@ -1,0 +1,46 @@
+"""Search viewpoints, the standoff before the approach and the place spot."""
+import math
+
+from navgrasp_common.core.pose import Pose2D, wrap_angle
+from navgrasp_common.core.semantic_map import Table, Walls
+
+from fsm.core.geometry import moved, place_spot, search_viewpoints, standoff
+
+WALLS = Walls(-5.0, 5.0, -5.0, 5.0)
+
+
+def test_viewpoints_face_the_table_from_inside_the_room_nearest_first():
+    table = Table(Pose2D(-3.8, 0.5, math.radians(20)), (1.5, 0.8), 0.625, 0.05, 0.06, ())
+    robot = Pose2D(0.0, 0.0, 0.0)
+    views = search_viewpoints(table, WALLS, robot, 1.6, 0.6)
+    assert (views[0].x, views[0].y) == (0.0, 0.0)
+    for v in views:
+        assert abs(wrap_angle(math.atan2(table.pose.y - v.y, table.pose.x - v.x) - v.yaw)) < 1e-9
+        assert WALLS.contains(v.x, v.y, 0.6)
+    sides = views[1:]
+    assert len(sides) == 3  # the side towards the -x wall is left out
+    dist = [math.hypot(v.x - robot.x, v.y - robot.y) for v in sides]
+    assert dist == sorted(dist)
+    assert all(math.isclose(math.hypot(v.x - table.pose.x, v.y - table.pose.y), 1.6) for v in sides)
+
+
+def test_standoff_is_behind_the_goal_along_its_heading():
+    s = standoff(Pose2D(1.0, 2.0, math.pi / 2), 0.4)
+    assert math.isclose(s.x, 1.0, abs_tol=1e-12) and math.isclose(s.y, 1.6) and s.yaw == math.pi / 2
+
+
+def test_moved_thresholds():
+    a = Pose2D(0.0, 0.0, 0.0)
+    assert not moved(a, Pose2D(0.04, 0.0, 0.04), 0.05, 0.05)
+    assert moved(a, Pose2D(0.06, 0.0, 0.0), 0.05, 0.05)
+    assert moved(a, Pose2D(0.0, 0.0, -0.06), 0.05, 0.05)
+
+
+def test_place_spot_moves_towards_the_centre_and_stays_on_the_top():
+    table = Table(Pose2D(1.0, 1.0, math.radians(-40)), (1.5, 0.8), 0.625, 0.05, 0.06, ())
+    for lx, ly in [(0.6, 0.3), (-0.6, -0.3), (0.0, 0.0), (0.2, -0.1)]:
+        picked = table.to_world(lx, ly)
+        x, y = place_spot(table, picked, 0.15, 0.12)
+        px, py = table.to_local(x, y)
+        assert abs(px) <= 0.75 - 0.12 + 1e-9 and abs(py) <= 0.4 - 0.12 + 1e-9
+        assert math.hypot(x - picked[0], y - picked[1]) >= 0.1
