@@ -22,6 +22,7 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
+            "fsm_node = fsm.fsm_node:main",
         ],
     },
 )

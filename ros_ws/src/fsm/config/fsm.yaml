@@ -23,3 +23,22 @@ fsm:
     max_failures_without_progress: 5
     place_shift_m: 0.15
     place_edge_margin_m: 0.12
+    gripper_closed_m: 0.03
+    gripper_open_m: 0.11
+    reach_tolerance_m: 0.05
+    reach_tolerance_rad: 0.0523599
+    on_table_tolerance_m: 0.2
+    step_period_s: 0.05
+    pose_source: particle_filter
+    target_source: perception
+    nav_source: planner
+    arm_source: arm_control
+    pose_delay_s: 0.1
+    target_delay_s: 0.2
+    status_delay_s: 0.02
+    state_period_s: 1.0
+    knowledge_period_s: 1.0
+    run_dir: ""
+    lockstep: true
+    lockstep_join_settle_s: 0.5
+    warn_throttle_s: 2.0

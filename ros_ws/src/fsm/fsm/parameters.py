@@ -43,6 +43,37 @@ PARAMS = ParamTable(NODE_NAME, [
           "table's long side towards its centre.", "m", field="place_shift_m"),
     Param("place_edge_margin_m", "The place spot stays this far inside the table top's edges.", "m",
           field="place_edge_margin_m"),
+    # ---- knowledge base
+    Param("gripper_closed_m", "Pad opening when closed: an object must be wider (fits_gripper).", "m",
+          default=0.03),
+    Param("gripper_open_m", "Pad opening when open: an object must be narrower (fits_gripper).", "m",
+          default=0.11),
+    Param("reach_tolerance_m", "reachable: the base within this of arm_control's base goal.", "m", default=0.05),
+    Param("reach_tolerance_rad", "reachable: ... and its heading within this.", "rad", default=0.0523599),
+    Param("on_table_tolerance_m", "on(X, table): the object's centre at most this above the table top.", "m",
+          default=0.2),
+    # ---- node
+    Param("step_period_s", "Sim seconds between steps of the state machine.", "s", default=0.05),
+    Param("pose_source", "Lockstep: the node publishing /localization/pose (a replay names 'player').",
+          default="particle_filter"),
+    Param("target_source", "Lockstep: the node publishing /perception/target_pose and detections.",
+          default="perception"),
+    Param("nav_source", "Lockstep: the node publishing /navigate/status.", default="planner"),
+    Param("arm_source", "Lockstep: the node publishing /arm/status and /arm/base_goal.", default="arm_control"),
+    Param("pose_delay_s", "Lockstep: a pose stamped s is used from instant s + this, after its source's ack.",
+          "s", default=0.1),
+    Param("target_delay_s", "Lockstep: a target estimate stamped s is used from s + this.", "s", default=0.2),
+    Param("status_delay_s", "Lockstep: planner and arm statuses and base goals stamped s are used from "
+          "s + this.", "s", default=0.02),
+    Param("state_period_s", "Sim seconds between repeats of /fsm/state (it is also sent on every change).",
+          "s", default=1.0),
+    Param("knowledge_period_s", "Sim seconds between /fsm/knowledge messages (0: none).", "s", default=1.0),
+    Param("run_dir", "Directory for fsm_history.json and fsm_knowledge.json at the end ('' : none).",
+          default=""),
+    Param("lockstep", "Take part in the sim bridge's lockstep barrier as node 'fsm'.", default=True),
+    Param("lockstep_join_settle_s", "Wall time the inputs must stay matched before joining the lockstep.",
+          "s", default=0.5),
+    Param("warn_throttle_s", "Wall seconds between repeats of the same warning.", "s", default=2.0),
 ], FsmConfig)
 
 PARAMETER_TABLES = (PARAMS,)

@@ -54,6 +54,7 @@ class KnowledgeBase:
         if not os.path.isfile(rules):
             raise KnowledgeBaseUnavailable(f"the rules file {rules} does not exist")
         self._prolog.consult(rules)
+        self.rules = rules
         for spec in DYNAMIC:
             name, arity = spec.split("/")
             self._run(f"retractall({name}({', '.join(['_'] * int(arity))}))")
