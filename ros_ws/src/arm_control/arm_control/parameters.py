@@ -169,12 +169,34 @@ PARAMS = ParamTable(NODE_NAME, [
     Param("base_goal_topic", "Base goals out (geometry_msgs/PoseStamped, map).", default="/arm/base_goal"),
     Param("goal_topic", "Grasp goals in (geometry_msgs/PoseStamped: the cylinder's centre, map or base_link).",
           default="/arm/goal"),
-    Param("command_topic", "Command words in (std_msgs/String JSON {\"command\": stow|release|cancel}).",
-          default="/arm/command"),
+    Param("command_topic", "Command words in (std_msgs/String JSON {\"command\": grasp|stow|release|abort, "
+          "\"stamp\": ns}; cancel = abort; see the package README).", default="/arm/command"),
     Param("target_topic", "Perceived target in (geometry_msgs/PoseStamped, map).", default="/perception/target_pose"),
     Param("pose_topic", "Base pose in (geometry_msgs/PoseWithCovarianceStamped, map).",
           default="/localization/pose"),
+    Param("placement_delay_s", "A base goal asked for at instant t (a target estimate that needs one) is "
+          "published at t + this (sim time): the placement runs meanwhile, off the control loop; in lockstep "
+          "the node waits there for it if it is late, so what is published never depends on the CPU.", "s",
+          default=3.0),
+    Param("placement_worker", "Run base placements in a worker process (false: in the instant of the "
+          "request, blocking the control loop for 0.6-2.4 s; the same goals at the same instants).",
+          default=True),
+    Param("placement_timeout_s", "Wall seconds to wait for a late placement before giving it up (logged).",
+          "s", default=60.0),
     Param("lockstep", "Take part in the sim bridge's lockstep barrier as node 'arm_control'.", default=True),
+    Param("pose_sources", "Lockstep: participants publishing /localization/pose, 'name' or 'name:delay_s' "
+          "(delay default pose_delay_s): a pose stamped s is used from instant s + delay on, after that "
+          "node's ack.", default=["particle_filter"]),
+    Param("pose_delay_s", "Lockstep: default input delay of pose_sources.", "s", default=0.1),
+    Param("target_sources", "Lockstep: participants publishing /perception/target_pose ('name' or "
+          "'name:delay_s', delay default target_delay_s).", default=["perception"]),
+    Param("target_delay_s", "Lockstep: default input delay of target_sources (perception waits for the "
+          "filter's pose of each frame: a longer delay lets the graph run in parallel).", "s", default=0.2),
+    Param("goal_sources", "Lockstep participants that publish /arm/goal and /arm/command ('name' or "
+          "'name:delay_s', delay default goal_delay_s): a request stamped s is taken at instant s + delay, "
+          "after that node's ack (deterministic). Empty: at the first instant after it arrived (stamped "
+          "requests not before their stamp).", default=[]),
+    Param("goal_delay_s", "Lockstep: default input delay of goal_sources.", "s", default=0.02),
     Param("lockstep_join_settle_s", "Wall time the inputs must stay matched before joining the lockstep.",
           "s", default=0.5),
     Param("reliable_inputs", "Subscribe to sensors with reliable QoS (lockstep determinism); false: "

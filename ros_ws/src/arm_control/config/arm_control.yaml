@@ -80,7 +80,16 @@ arm_control:
     command_topic: /arm/command
     target_topic: /perception/target_pose
     pose_topic: /localization/pose
+    placement_delay_s: 3.0
+    placement_worker: true
+    placement_timeout_s: 60.0
     lockstep: true
+    pose_sources: [particle_filter]
+    pose_delay_s: 0.1
+    target_sources: [perception]
+    target_delay_s: 0.2
+    goal_sources: []
+    goal_delay_s: 0.02
     lockstep_join_settle_s: 0.5
     reliable_inputs: true
     warn_throttle_s: 2.0
