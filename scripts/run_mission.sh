@@ -1,61 +1,94 @@
 #!/usr/bin/env bash
-# The main job: set up on first use, start the sim bridge headless in lockstep for a seed
-# and a duration (sim seconds) with the particle filter and perception, record every topic to MCAP
-# (bags/run_<time>_seed<N>/), report what is published, print a one-line summary (with
-# the localization and target errors against ground truth) and where the bag is.
-#   scripts/run_mission.sh [--seed N] [--duration S]
-# Later issues grow this into the full mission (all nodes, recorded to MCAP).
+# The mission: set up on first use, start every node with `ros2 run` (sim bridge headless,
+# particle filter, perception, planner, arm_control, fsm, the referee, the recorder) in
+# lockstep on a seeded world, record every topic to MCAP (bags/run_<time>_seed<N>/), print
+# the FSM's state changes as they happen and one outcome line judged by the referee from
+# ground truth. Exits 0 only on a referee-confirmed success.
+#   scripts/run_mission.sh [--seed N] [--budget S] [--realtime]
+#   --budget: sim seconds for the whole mission (the FSM's mission_budget_s; default 150)
+#   --realtime: the bridge paced to the wall clock, nodes on timers (not deterministic)
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/_common.sh"
-SEED=0
-DURATION=10
+SEED=3
+BUDGET=150
+MODE=lockstep
 while [ $# -gt 0 ]; do
   case "$1" in
     --seed) SEED="$2"; shift 2 ;;
-    --duration) DURATION="$2"; shift 2 ;;
-    -h|--help) sed -n '2,6p' "$0"; exit 0 ;;
-    *) echo "run_mission: unknown argument '$1' (use --seed N --duration S)" >&2; exit 2 ;;
+    --budget) BUDGET="$2"; shift 2 ;;
+    --realtime) MODE=realtime; shift ;;
+    -h|--help) sed -n '2,9p' "$0"; exit 0 ;;
+    *) echo "run_mission: unknown argument '$1' (use --seed N --budget S --realtime)" >&2; exit 2 ;;
   esac
 done
 [[ "$SEED" =~ ^[0-9]+$ ]] || { echo "run_mission: --seed must be a non-negative integer" >&2; exit 2; }
-[[ "$DURATION" =~ ^[0-9]+([.][0-9]+)?$ ]] || { echo "run_mission: --duration must be a number of seconds" >&2; exit 2; }
-DURATION="$(printf '%.3f' "$DURATION")"  # a double parameter, also for "10"
+[[ "$BUDGET" =~ ^[0-9]+([.][0-9]+)?$ ]] || { echo "run_mission: --budget must be a number of seconds" >&2; exit 2; }
+BUDGET="$(printf '%.3f' "$BUDGET")"  # a double parameter, also for "150"
+DURATION="$(python -c "print(f'{$BUDGET + 10:.3f}')")"  # the bridge's end: after the FSM's budget
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$((10 + $$ % 90))}"
 RUN_DIR="$NAVGRASP_ROOT/bags/run_$(date -u +%Y%m%dT%H%M%SZ)_seed${SEED}"
 mkdir -p "$RUN_DIR"
-echo "[mission] seed $SEED, $DURATION s sim time, lockstep; output in ${RUN_DIR#$NAVGRASP_ROOT/}"
+echo "[mission] seed $SEED, budget $BUDGET s sim time, $MODE; output in ${RUN_DIR#$NAVGRASP_ROOT/}"
 
-# the observer, the recorder, the particle filter and perception take part in lockstep, so
-# the bridge never outruns them
-ros2_start RECORDER navgrasp_bag recorder_node --ros-args -p output:="$RUN_DIR" -p lockstep:=true \
-  -p use_sim_time:=true > "$RUN_DIR/recorder.log" 2>&1
-ros2_start LOCALIZATION localization particle_filter_node --ros-args -p use_sim_time:=true \
+LOCK=true; [ "$MODE" = realtime ] && LOCK=false
+COMMON=(-p use_sim_time:=true -p lockstep:=$LOCK)
+ros2_start RECORDER navgrasp_bag recorder_node --ros-args -p output:="$RUN_DIR" "${COMMON[@]}" \
+  > "$RUN_DIR/recorder.log" 2>&1
+ros2_start LOCALIZATION localization particle_filter_node --ros-args "${COMMON[@]}" \
   > "$RUN_DIR/particle_filter.log" 2>&1
-ros2_start PERCEPTION perception perception_node --ros-args -p use_sim_time:=true \
-  > "$RUN_DIR/perception.log" 2>&1
-ros2_start OBSERVER navgrasp_eval observer --duration "$DURATION" --summary "$RUN_DIR/summary.json"
+ros2_start PERCEPTION perception perception_node --ros-args "${COMMON[@]}" > "$RUN_DIR/perception.log" 2>&1
+ros2_start PLANNER planner planner_node --ros-args "${COMMON[@]}" -p "goal_sources:=[fsm]" \
+  > "$RUN_DIR/planner.log" 2>&1
+ros2_start ARM arm_control arm_control_node --ros-args "${COMMON[@]}" -p "goal_sources:=[fsm]" \
+  > "$RUN_DIR/arm_control.log" 2>&1
+ros2_start FSM fsm fsm_node --ros-args "${COMMON[@]}" -p mission_budget_s:="$BUDGET" -p run_dir:="$RUN_DIR" \
+  > "$RUN_DIR/fsm.log" 2>&1
+ros2_start REFEREE navgrasp_eval referee --ros-args "${COMMON[@]}" -p duration_s:="$DURATION" \
+  -p summary_path:="$RUN_DIR/summary.json" > "$RUN_DIR/referee.log" 2>&1
 ros2_start BRIDGE sim_bridge sim_bridge_node --ros-args -p seed:="$SEED" -p duration_s:="$DURATION" \
-  -p lockstep_participants:="[observer, recorder, particle_filter, perception]" \
-  -p lockstep_followers:="[observer, recorder, particle_filter, perception]" -p initial_map_path:="$RUN_DIR/initial_map.json" \
-  > "$RUN_DIR/sim_bridge.log" 2>&1
-stop_all() { kill -TERM "$BRIDGE" "$OBSERVER" "$LOCALIZATION" "$PERCEPTION" "$RECORDER" 2>/dev/null || true; wait 2>/dev/null || true; }
+  -p mode:="$MODE" -p target_pose_rate_hz:=10.0 \
+  -p "lockstep_participants:=[referee, recorder, particle_filter, perception, planner, arm_control, fsm]" \
+  -p "lockstep_followers:=[referee, recorder, particle_filter, perception]" \
+  -p initial_map_path:="$RUN_DIR/initial_map.json" > "$RUN_DIR/sim_bridge.log" 2>&1
+NODES=("$FSM" "$ARM" "$PLANNER" "$PERCEPTION" "$LOCALIZATION")
+stop_all() {
+  kill -INT "$BRIDGE" "${NODES[@]}" "$REFEREE" 2>/dev/null || true
+  wait "$BRIDGE" "${NODES[@]}" "$REFEREE" 2>/dev/null || true
+  kill -TERM "$RECORDER" 2>/dev/null || true; wait "$RECORDER" 2>/dev/null || true
+  kill "$PROGRESS" 2>/dev/null || true
+}
+# progress: the FSM's state changes, with sim time
+( tail -n +1 -F "$RUN_DIR/fsm.log" 2>/dev/null | grep --line-buffered -E " -> |FATAL|ERROR" \
+    | sed -u 's/^.*\]: /[fsm] /' ) &
+PROGRESS=$!
 trap 'echo "[mission] interrupted: stopping nodes, finishing the bag"; stop_all; exit 130' INT TERM
 set +e
-wait "$BRIDGE"; BRIDGE_RC=$?
-wait "$OBSERVER"; OBS_RC=$?
-kill -INT "$LOCALIZATION" 2>/dev/null; wait "$LOCALIZATION"; LOC_RC=$?
-kill -INT "$PERCEPTION" 2>/dev/null; wait "$PERCEPTION"; PER_RC=$?
-kill -TERM "$RECORDER" 2>/dev/null; wait "$RECORDER"; REC_RC=$?
+wait "$REFEREE"; REF_RC=$?   # it ends after the FSM's final state, or at the bridge's end
+stop_all
 set -e
 trap - INT TERM
-grep -E "world seed|finished|FATAL|ERROR" "$RUN_DIR/sim_bridge.log" | sed 's/^/[sim_bridge] /' || true
-grep -E "bag finished|ERROR" "$RUN_DIR/recorder.log" | sed 's/^/[recorder] /' || true
-grep -E "WARN|ERROR|FATAL" "$RUN_DIR/particle_filter.log" | sed 's/^/[particle_filter] /' || true
-grep -E "target|WARN|ERROR|FATAL" "$RUN_DIR/perception.log" | sed 's/^/[perception] /' || true
-if [ "$BRIDGE_RC" -ne 0 ] || [ "$OBS_RC" -ne 0 ] || [ "$REC_RC" -ne 0 ] || [ "$LOC_RC" -ne 0 ] \
-   || [ "$PER_RC" -ne 0 ]; then
-  echo "[mission] FAILED (bridge exit $BRIDGE_RC, observer $OBS_RC, particle filter $LOC_RC," \
-       "perception $PER_RC, recorder $REC_RC); logs in $RUN_DIR" >&2
-  exit 1
-fi
+grep -E "world seed|FATAL|ERROR" "$RUN_DIR/sim_bridge.log" | sed 's/^/[sim_bridge] /' || true
+grep -E "FATAL|ERROR" "$RUN_DIR"/{particle_filter,perception,planner,arm_control,fsm,recorder}.log \
+  | sed "s|^$RUN_DIR/||" || true
+python - "$RUN_DIR" <<'PY'
+import json, os, sys
+run = sys.argv[1]
+try:
+    v = json.load(open(os.path.join(run, "summary.json")))["referee"]
+except (OSError, ValueError, KeyError) as exc:
+    print(f"[mission] outcome: no referee verdict ({exc})")
+    sys.exit(0)
+try:
+    fsm = json.loads(open(os.path.join(run, "fsm_history.json")).read())
+except (OSError, ValueError):
+    fsm = {}
+grasp = f"grasp verified at {v['grasp_verified_s']:.2f} sim-s" if v["grasp"] else "no verified grasp"
+fsm_text = f"FSM {fsm.get('state', '?')}" + (f" ({fsm['reason']})" if fsm.get("reason") else "") \
+    + f", {fsm.get('failures', '?')} failures"
+print(f"[mission] outcome: referee {'SUCCESS' if v['success'] else 'FAILURE'}"
+      + (f" ({'; '.join(v['reasons'])})" if v["reasons"] else "")
+      + f"; {grasp}; lift {v['lift_m'] * 100:.1f} cm; placed {v['placed']}; max effort ratio "
+      f"{v['max_effort_ratio']:.2f}; {fsm_text}")
+PY
 echo "[mission] bag: ${RUN_DIR#$NAVGRASP_ROOT/} (ros2 bag info ${RUN_DIR#$NAVGRASP_ROOT/})"
+exit "$REF_RC"

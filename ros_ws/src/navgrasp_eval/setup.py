@@ -1,3 +1,5 @@
+from glob import glob
+
 from setuptools import find_packages, setup
 
 PACKAGE = "navgrasp_eval"
@@ -9,6 +11,7 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
+        (f"share/{PACKAGE}/config", glob("config/*.yaml")),
     ],
     install_requires=["setuptools"],
     zip_safe=True,
@@ -16,5 +19,6 @@ setup(
     maintainer_email="dev@navgrasp.invalid",
     description="Evaluation-only nodes and tools of navgrasp (may read ground truth)",
     license="Apache-2.0",
-    entry_points={"console_scripts": ["observer = navgrasp_eval.observer:main"]},
+    entry_points={"console_scripts": ["observer = navgrasp_eval.observer:main",
+                                      "referee = navgrasp_eval.referee:main"]},
 )

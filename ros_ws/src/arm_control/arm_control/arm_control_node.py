@@ -59,7 +59,7 @@ from .placement_worker import PlacementResult, PlacementWorker, compute
 HISTORY_NS = 2_000_000_000  # stamped inputs kept (ns)
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 COMMAND_WORDS = {"grasp": P.CommandKind.GRASP, "stow": P.CommandKind.STOW, "release": P.CommandKind.RELEASE,
-                 "abort": P.CommandKind.CANCEL, "cancel": P.CommandKind.CANCEL}
+                 "place": P.CommandKind.PLACE, "abort": P.CommandKind.CANCEL, "cancel": P.CommandKind.CANCEL}
 #: phases in which the arm is busy: only abort is taken then
 BUSY = P.ACTIVE
 #: the status "code" of a failure, from the phase machine's reason (first match)

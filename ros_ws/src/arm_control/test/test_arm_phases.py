@@ -298,3 +298,27 @@ def test_trajectories_respect_the_velocity_limits(setup):
 def test_config_is_frozen(setup):
     with pytest.raises(dataclasses.FrozenInstanceError):
         setup[0].config.hold_time = 1.0
+
+
+def test_place_puts_it_back_where_it_was_grasped_opens_and_leaves(setup):
+    r, plan = _to_holding(setup)
+    r.effort, r.effort_stamp = {"shoulder_joint": 0.4}, r.state.since + 1.0
+    assert r.run(3.1) is P.Phase.SUCCEEDED
+    assert r.step(command=P.Command(P.CommandKind.PLACE, 9.0)) is P.Phase.PLACING
+    (down,) = r.of(P.SendTrajectory)
+    np.testing.assert_allclose(down.trajectory.final, plan.grasp.joints)  # the lift path back down
+    assert r.run(0.5) is P.Phase.PLACING  # ends on the joints, not on time
+    r.joints = plan.grasp.joints.copy()
+    assert r.step() is P.Phase.OPENING and r.of(P.SetGripper)[0].opening == pytest.approx(0.11)
+    r.fingers, r.touch = OPEN, False
+    assert r.step() is P.Phase.LEAVING
+    np.testing.assert_allclose(r.of(P.SendTrajectory)[0].trajectory.final, plan.pregrasp.joints)
+    r.joints = plan.pregrasp.joints.copy()
+    assert r.step() is P.Phase.SUCCEEDED and P.status_of(r.state)["goal_stamp"] == pytest.approx(9.0)
+
+
+def test_place_without_a_held_object_fails(setup):
+    r, _ = _to_pregrasp(setup)
+    r.step(command=P.Command(P.CommandKind.CANCEL, 3.0))
+    assert r.step(command=P.Command(P.CommandKind.PLACE, 4.0)) is P.Phase.FAILED
+    assert "nothing held" in r.state.reason

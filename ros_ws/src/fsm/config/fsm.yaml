@@ -21,8 +21,6 @@ fsm:
     approach_look_s: 3.0
     recovery_pause_s: 1.5
     max_failures_without_progress: 5
-    place_shift_m: 0.15
-    place_edge_margin_m: 0.12
     gripper_closed_m: 0.03
     gripper_open_m: 0.11
     reach_tolerance_m: 0.05

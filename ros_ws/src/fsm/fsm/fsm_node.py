@@ -66,7 +66,8 @@ class Stamped:
         if self.items and stamp_ns < self.items[-1][0]:
             self.items.clear()  # time went back (a reset)
         self.items.append((stamp_ns, value))
-        while self.items[0][0] < stamp_ns - HISTORY_KEEP_NS and len(self.items) > 1:
+        # drop what no instant can ask for again: keep the newest that is old enough
+        while len(self.items) > 1 and self.items[1][0] <= stamp_ns - HISTORY_KEEP_NS:
             self.items.popleft()
 
     def latest(self, until_ns: int) -> Tuple[Optional[int], Optional[object]]:

@@ -39,10 +39,6 @@ PARAMS = ParamTable(NODE_NAME, [
     Param("max_failures_without_progress", "FAILURE entries without getting further than before, "
           "then a structured reset (counters and search cleared, arm stowed, SEARCH).",
           field="max_failures_without_progress"),
-    Param("place_shift_m", "The place spot: this far from where the cylinder was picked, along the "
-          "table's long side towards its centre.", "m", field="place_shift_m"),
-    Param("place_edge_margin_m", "The place spot stays this far inside the table top's edges.", "m",
-          field="place_edge_margin_m"),
     # ---- knowledge base
     Param("gripper_closed_m", "Pad opening when closed: an object must be wider (fits_gripper).", "m",
           default=0.03),

@@ -1,10 +1,10 @@
-"""Search viewpoints, the standoff before the approach and the place spot."""
+"""Search viewpoints and the standoff before the approach."""
 import math
 
 from navgrasp_common.core.pose import Pose2D, wrap_angle
 from navgrasp_common.core.semantic_map import Table, Walls
 
-from fsm.core.geometry import moved, place_spot, search_viewpoints, standoff
+from fsm.core.geometry import moved, search_viewpoints, standoff
 
 WALLS = Walls(-5.0, 5.0, -5.0, 5.0)
 
@@ -34,13 +34,3 @@ def test_moved_thresholds():
     assert not moved(a, Pose2D(0.04, 0.0, 0.04), 0.05, 0.05)
     assert moved(a, Pose2D(0.06, 0.0, 0.0), 0.05, 0.05)
     assert moved(a, Pose2D(0.0, 0.0, -0.06), 0.05, 0.05)
-
-
-def test_place_spot_moves_towards_the_centre_and_stays_on_the_top():
-    table = Table(Pose2D(1.0, 1.0, math.radians(-40)), (1.5, 0.8), 0.625, 0.05, 0.06, ())
-    for lx, ly in [(0.6, 0.3), (-0.6, -0.3), (0.0, 0.0), (0.2, -0.1)]:
-        picked = table.to_world(lx, ly)
-        x, y = place_spot(table, picked, 0.15, 0.12)
-        px, py = table.to_local(x, y)
-        assert abs(px) <= 0.75 - 0.12 + 1e-9 and abs(py) <= 0.4 - 0.12 + 1e-9
-        assert math.hypot(x - picked[0], y - picked[1]) >= 0.1

@@ -206,11 +206,7 @@ def test_grasp_lift_place_success():
     mem, actions = step(mem, obs(11.0, arm=arm(goal.stamp_ns, "succeeded")), CFG)
     assert mem.state is State.PLACE
     place = only(actions, ArmCommand)
-    assert place.command == "place" and math.isclose(place.target[2], TARGET[2])
-    lx, ly = TABLE.to_local(place.target[0], place.target[1])
-    assert abs(lx) <= TABLE.size[0] / 2 - CFG.place_edge_margin_m + 1e-9
-    assert abs(ly) <= TABLE.size[1] / 2 - CFG.place_edge_margin_m + 1e-9
-    assert math.hypot(place.target[0] - TARGET[0], place.target[1] - TARGET[1]) > 0.1
+    assert place.command == "place" and place.target == TARGET  # back where it was picked
     mem, _ = step(mem, obs(15.0, arm=arm(place.stamp_ns, "succeeded")), CFG)
     assert mem.state is State.SUCCESS and mem.terminal
     assert step(mem, obs(16.0), CFG) == (mem, [])

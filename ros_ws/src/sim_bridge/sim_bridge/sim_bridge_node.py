@@ -120,6 +120,8 @@ class SimBridgeNode(NavgraspNode):
         self.pub_map = pub(String, "/semantic_map", qos.LATCHED)
         self.pub_gt_odom = pub(Odometry, "/ground_truth/odom", qos.SENSOR)
         self.pub_gt_target = pub(PoseStamped, "/ground_truth/target_pose", qos.SENSOR)
+        self.pub_gt_gripper = pub(PoseStamped, "/ground_truth/gripper_pose", qos.SENSOR)
+        self.pub_gt_contacts = pub(String, "/ground_truth/contacts", qos.SENSOR)
         self.pub_tf = pub(TransformStamped, "/viz/transforms", qos.STATIC_FRAMES)
         self.pub_diag = pub(DiagnosticArray, "/diagnostics", qos.SENSOR)
         self.pub_scene = pub(MarkerArray, "/viz/scene", qos.SENSOR)
@@ -144,6 +146,7 @@ class SimBridgeNode(NavgraspNode):
         self.sim.build(physical, Pose2D(p["spawn_x"], p["spawn_y"], p["spawn_yaw"]), arm)
         self.target_moves = list(self.edits.target_moves)
         self.instant = 0
+        self._contacts = (False, False, set())  # robot contacts since the last /ground_truth/contacts
         self.commands.clear()
         self._held = []
         self.trajectory: Optional[Trajectory] = None
@@ -310,6 +313,9 @@ class SimBridgeNode(NavgraspNode):
             self._publish_camera()
         if self._due("touch"):
             self.pub_touch.publish(Bool(data=self.sim.touch()))
+        if self.pub_gt_contacts.get_subscription_count() > 0:  # every instant, sent with the odometry
+            table, walls, cubes = self.sim.robot_contacts()
+            self._contacts = (self._contacts[0] or table, self._contacts[1] or walls, self._contacts[2] | set(cubes))
         if self._due("ground_truth"):
             self._publish_ground_truth()
         if self._due("target_pose"):
@@ -390,6 +396,12 @@ class SimBridgeNode(NavgraspNode):
         msg.twist.twist.angular.x, msg.twist.twist.angular.y, msg.twist.twist.angular.z = \
             (float(v) for v in ang)
         self.pub_gt_odom.publish(msg)
+        if self.pub_gt_contacts.get_subscription_count() > 0:
+            table, walls, cubes = self._contacts
+            names = [self.sim.spec.cubes[i].name for i in sorted(cubes)]
+            self.pub_gt_contacts.publish(String(data=json.dumps(
+                {"stamp": self.now_ns, "table": table, "walls": walls, "cubes": names})))
+        self._contacts = (False, False, set())
 
     def _publish_target(self) -> None:
         pos, quat = self.sim.body_pose(self.sim.target_id)
@@ -397,6 +409,11 @@ class SimBridgeNode(NavgraspNode):
         msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(v) for v in pos)
         quat_msg(msg.pose.orientation, quat)
         self.pub_gt_target.publish(msg)
+        pos, quat = self.sim.link_pose(rm.TCP_LINK)
+        tcp = PoseStamped(header=msg.header)
+        tcp.pose.position.x, tcp.pose.position.y, tcp.pose.position.z = (float(v) for v in pos)
+        quat_msg(tcp.pose.orientation, quat)
+        self.pub_gt_gripper.publish(tcp)
 
     def _marker(self, ident: int, ns: str, shape: int, pos, quat, scale, rgba) -> Marker:
         m = Marker(header=self._header("map"), ns=ns, id=ident, type=shape, action=Marker.ADD)

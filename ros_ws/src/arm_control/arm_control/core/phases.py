@@ -54,16 +54,21 @@ class Phase(str, enum.Enum):
     RETREATING = "retreating"  # re-opened, backing off to the pre-grasp after a failed grasp
     STOWING = "stowing"
     RELEASING = "releasing"
+    PLACING = "placing"  # holding: down the lift path to where the object was grasped
+    OPENING = "opening"  # the pads open on the table
+    LEAVING = "leaving"  # up the approach path, clear of the placed object
 
 
 ACTIVE = frozenset({Phase.PLANNING, Phase.PRE_GRASP, Phase.DESCENDING, Phase.CLOSING, Phase.LIFTING,
-                    Phase.HOLDING, Phase.RETREATING, Phase.STOWING, Phase.RELEASING})
+                    Phase.HOLDING, Phase.RETREATING, Phase.STOWING, Phase.RELEASING,
+                    Phase.PLACING, Phase.OPENING, Phase.LEAVING})
 
 
 class CommandKind(str, enum.Enum):
     GRASP = "grasp"
     STOW = "stow"
     RELEASE = "release"
+    PLACE = "place"  # put the held object back where it was grasped, open, leave
     CANCEL = "cancel"
 
 
@@ -309,6 +314,11 @@ def _on_command(state: GraspState, obs: Observation, ctx: PhaseContext, cmd: Com
         up = np.array(start, dtype=float)
         up[0] = max(up[0], carry[0])  # raise the lift first: the gripper leaves straight up
         return _move(state, obs, ctx, [up, carry], Phase.STOWING, reason="")
+    if cmd.kind is CommandKind.PLACE:
+        if state.phase is not Phase.SUCCEEDED or state.plan is None or not state.plan.lift_path:
+            return _fail(state, obs, f"place: nothing held (arm {state.phase.value})")
+        path = [np.asarray(q) for q in reversed(state.plan.lift_path)][1:] or [state.plan.grasp.joints]
+        return _move(state, obs, ctx, path, Phase.PLACING, reason="")
     if cmd.kind is CommandKind.RELEASE:
         return (_enter(state, Phase.RELEASING, obs.time, obs.time + ctx.config.release_timeout, reason=""),
                 (SetGripper(ctx.open_opening),))
@@ -479,6 +489,33 @@ def _releasing(state: GraspState, obs: Observation, ctx: PhaseContext) -> Result
     return state, ()
 
 
+def _placing(state: GraspState, obs: Observation, ctx: PhaseContext) -> Result:
+    if _at(obs, state.commanded, ctx):
+        return (_enter(state, Phase.OPENING, obs.time, obs.time + ctx.config.release_timeout),
+                (SetGripper(ctx.open_opening),))
+    if obs.time > state.deadline:
+        return _fail(state, obs, "placing: the arm did not reach the place pose in time", ctx, stop=True)
+    return state, ()
+
+
+def _opening(state: GraspState, obs: Observation, ctx: PhaseContext) -> Result:
+    opening = ctx.opening(obs.fingers)
+    if opening is not None and opening >= ctx.open_opening - ctx.config.open_tolerance:
+        path = [np.asarray(q) for q in reversed(state.plan.approach_path)][1:] or [state.plan.pregrasp.joints]
+        return _move(state, obs, ctx, path, Phase.LEAVING)
+    if obs.time > state.deadline:
+        return _fail(state, obs, "placing: the pads did not open in time")
+    return state, ()
+
+
+def _leaving(state: GraspState, obs: Observation, ctx: PhaseContext) -> Result:
+    if _at(obs, state.commanded, ctx):
+        return _enter(state, Phase.SUCCEEDED, obs.time, reason=""), ()
+    if obs.time > state.deadline:
+        return _fail(state, obs, "placing: the arm did not leave the object in time", ctx, stop=True)
+    return state, ()
+
+
 _HANDLERS = {
     Phase.PLANNING: _planning,
     Phase.PRE_GRASP: _pre_grasp,
@@ -489,6 +526,9 @@ _HANDLERS = {
     Phase.RETREATING: _retreating,
     Phase.STOWING: _stowing,
     Phase.RELEASING: _releasing,
+    Phase.PLACING: _placing,
+    Phase.OPENING: _opening,
+    Phase.LEAVING: _leaving,
 }
 
 

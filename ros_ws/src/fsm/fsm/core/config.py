@@ -25,5 +25,3 @@ class FsmConfig:
     approach_look_s: float = 3.0  # s at the base goal waiting for can_grasp, then unreachable
     recovery_pause_s: float = 1.5  # s in FAILURE before the recovery transition
     max_failures_without_progress: int = 5  # then a structured reset (back to SEARCH, counters cleared)
-    place_shift_m: float = 0.15  # m, the place spot: this far from the pick spot along the table
-    place_edge_margin_m: float = 0.12  # m, the place spot stays this far inside the table top

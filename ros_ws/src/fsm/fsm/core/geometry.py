@@ -1,9 +1,9 @@
-"""Where the robot looks, stops short and puts the cylinder down: poses from the table
+"""Where the robot looks and where it stops short: poses from the table
 in the semantic map (pure functions, map frame, m and rad)."""
 from __future__ import annotations
 
 import math
-from typing import List, Sequence, Tuple
+from typing import List
 
 from navgrasp_common.core.pose import Pose2D, wrap_angle
 from navgrasp_common.core.semantic_map import Table, Walls
@@ -39,13 +39,3 @@ def standoff(goal: Pose2D, distance: float) -> Pose2D:
 def moved(a: Pose2D, b: Pose2D, metres: float, radians: float) -> bool:
     """True when ``a`` and ``b`` differ by more than ``metres`` or ``radians``."""
     return math.hypot(a.x - b.x, a.y - b.y) > metres or abs(wrap_angle(a.yaw - b.yaw)) > radians
-
-
-def place_spot(table: Table, picked: Sequence[float], shift: float, margin: float) -> Tuple[float, float]:
-    """Where to put the cylinder down: ``shift`` from where it was picked (map x, y) along the
-    table's long side, towards the table's centre, kept ``margin`` inside the top."""
-    lx, ly = table.to_local(picked[0], picked[1])
-    half_x, half_y = table.size[0] / 2 - margin, table.size[1] / 2 - margin
-    lx = lx - math.copysign(shift, lx) if abs(lx) > 1e-9 else lx + shift
-    lx, ly = min(max(lx, -half_x), half_x), min(max(ly, -half_y), half_y)
-    return table.to_world(lx, ly)

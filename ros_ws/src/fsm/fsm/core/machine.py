@@ -20,7 +20,8 @@ States (:class:`State`) and what makes them end:
   ``approach_max_adjust`` times as the closer look refines it.
 - GRASP: one arm goal (the target's centre) until the arm is lifting or holding.
 - LIFT: until the arm reports the hold verified (succeeded).
-- PLACE: one place command at a free spot on the table until the arm reports it done.
+- PLACE: one place command (the cylinder goes back where it was picked, a spot now free)
+  until the arm reports it done.
 - SUCCESS, and FAILURE with ``final`` set: the end.
 
 One timeout path: every state but FAILURE has its timeout (``<state>_timeout_s``), checked
@@ -41,7 +42,7 @@ from navgrasp_common.core.pose import Pose2D
 from navgrasp_common.core.semantic_map import Table, Walls
 
 from .config import FsmConfig
-from .geometry import moved, place_spot, search_viewpoints, standoff
+from .geometry import moved, search_viewpoints, standoff
 
 NS = 1_000_000_000
 
@@ -308,8 +309,8 @@ def _grasp(mem: Memory, obs: Observation, cfg: FsmConfig) -> Result:
 
 
 def _place_command(mem: Memory, obs: Observation, cfg: FsmConfig) -> ArmCommand:
-    x, y = place_spot(obs.table, mem.picked, cfg.place_shift_m, cfg.place_edge_margin_m)
-    return ArmCommand("place", obs.t_ns, (x, y, mem.picked[2]))
+    """Put the cylinder back where it was picked (that spot on the table is free now)."""
+    return ArmCommand("place", obs.t_ns, mem.picked)
 
 
 def _lift(mem: Memory, obs: Observation, cfg: FsmConfig) -> Result:

@@ -286,6 +286,14 @@ class Simulation:
         self._imu_prev_time = 0.0
         self.imu_link = self.link_index[rm.IMU_LINK]
 
+    def robot_contacts(self) -> Tuple[bool, bool, Tuple[int, ...]]:
+        """(touches the table, touches a wall, indices of the cubes it touches) now."""
+        c, r = self.client, self.robot_id
+        table = bool(c.getContactPoints(bodyA=r, bodyB=self.table_id))
+        walls = bool(c.getContactPoints(bodyA=r, bodyB=self.room_id, linkIndexB=0))
+        cubes = tuple(i for i, body in enumerate(self.cube_ids) if c.getContactPoints(bodyA=r, bodyB=body))
+        return table, walls, cubes
+
     def move_target(self, dx: float, dy: float) -> None:
         """Teleport the cylinder by (dx, dy) in the world frame and leave it at rest."""
         position, orientation = self.client.getBasePositionAndOrientation(self.target_id)
