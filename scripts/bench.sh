@@ -13,11 +13,13 @@
 #   perception:           perception accuracy over 30 worlds vs ground truth, seed-report
 #                         baseline, speed [--seeds N..] [--plot]  (about 40 s)
 #   perception_core:      the perception pipeline's time per frame [--seeds N..] [--repeats N]
+#   mission:              the whole mission per world, judged by the referee: success rate,
+#                         time to a stable grasp, failures [--seeds N..] [--worlds N] [--budget S]
 set -euo pipefail
 # shellcheck disable=SC1091
 source "$(dirname "$0")/_common.sh"
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$((60 + $$ % 40))}"
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 which="sim_bridge"
-case "${1:-}" in sim_bridge|graph|recorder|localization|localization_core|perception|perception_core) which="$1"; shift ;; esac
+case "${1:-}" in sim_bridge|graph|recorder|localization|localization_core|perception|perception_core|mission) which="$1"; shift ;; esac
 exec python "$NAVGRASP_ROOT/bench/bench_$which.py" "$@"

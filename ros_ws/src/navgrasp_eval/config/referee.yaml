@@ -6,7 +6,8 @@ referee:
     lift_min_m: 0.05
     hold_s: 3.0
     slip_max_m: 0.01
-    between_pads_m: 0.03
+    target_radius_m: 0.04
+    target_half_height_m: 0.06
     effort_limit: 1.0
     place_height_tolerance_m: 0.01
     upright_max_rad: 0.17453292519943295

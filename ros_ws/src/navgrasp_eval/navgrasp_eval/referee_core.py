@@ -2,8 +2,8 @@
 ask for the verdict.
 
 A grasp is verified when the cylinder stays at least ``lift_min_m`` above its spawn
-height, its centre within ``between_pads_m`` of the TCP (which sits midway between the
-finger pads), for ``hold_s`` of sim time while it moves less than ``slip_max_m`` relative
+height with the TCP (midway between the finger pads) inside it (so the cylinder is
+between the pads, whatever the grasp), for ``hold_s`` of sim time while it moves less than ``slip_max_m`` relative
 to the TCP frame (the window starts over when it slips). The run succeeds when the grasp
 is verified, no joint other than the wheels reached its effort limit, the robot never
 touched the table or a wall, and the FSM does not claim a success the referee does not
@@ -39,7 +39,8 @@ class RefereeConfig:
     lift_min_m: float = 0.05  # above the spawn height
     hold_s: float = 3.0
     slip_max_m: float = 0.01  # relative to the TCP over the hold
-    between_pads_m: float = 0.03  # cylinder centre to TCP
+    target_radius_m: float = 0.04  # the cylinder: the TCP (midway between the pads) inside it
+    target_half_height_m: float = 0.06  # counts as the cylinder between the pads
     effort_limit: float = 1.0  # peak |effort| / limit that counts as at the limit
     place_height_tolerance_m: float = 0.01
     upright_max_rad: float = math.radians(10.0)
@@ -78,9 +79,13 @@ class Referee:
         c = np.asarray(target, dtype=float)
         if self.spawn_z is None:
             self.spawn_z = float(c[2])
-        rel = quat_matrix(tcp_q).T @ (c - np.asarray(tcp, dtype=float))
+        tcp_p = np.asarray(tcp, dtype=float)
+        rel = quat_matrix(tcp_q).T @ (c - tcp_p)  # the cylinder in the TCP frame (slip)
+        inside = quat_matrix(target_q).T @ (tcp_p - c)  # the TCP in the cylinder's frame
+        between = (math.hypot(inside[0], inside[1]) <= self.cfg.target_radius_m
+                   and abs(inside[2]) <= self.cfg.target_half_height_m)
         lifted = c[2] - self.spawn_z
-        held = lifted >= self.cfg.lift_min_m and float(np.linalg.norm(rel)) <= self.cfg.between_pads_m
+        held = lifted >= self.cfg.lift_min_m and between
         if self.verified_ns is None:
             if not held:
                 self.hold_start_ns, self.rel0, self.slip_m = None, None, 0.0

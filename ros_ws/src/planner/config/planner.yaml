@@ -32,7 +32,7 @@ planner:
     approach_check_step: 0.025
     turn_margin: 0.03
     stop_turn_angle: 0.1
-    on_leg_lateral: 0.02
+    on_leg_lateral: 0.005
     on_leg_heading: 0.1
     icr_offset: 0.117
     control_period: 0.01
