@@ -4,25 +4,33 @@
 # lockstep on a seeded world, record every topic to MCAP (bags/run_<time>_seed<N>/), print
 # the FSM's state changes as they happen and one outcome line judged by the referee from
 # ground truth. Exits 0 only on a referee-confirmed success.
-#   scripts/run_mission.sh [--seed N] [--budget S] [--realtime]
+#   scripts/run_mission.sh [--seed N] [--budget S] [--realtime] [--spawn-yaw RAD] [--world-edits JSON]
 #   --budget: sim seconds for the whole mission (the FSM's mission_budget_s; default 150)
 #   --realtime: the bridge paced to the wall clock, nodes on timers (not deterministic)
+#   --spawn-yaw, --world-edits: test-only world changes (sim_bridge parameters spawn_yaw, world_edits)
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/_common.sh"
 SEED=3
 BUDGET=150
 MODE=lockstep
+SPAWN_YAW=0.0
+EDITS=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --seed) SEED="$2"; shift 2 ;;
     --budget) BUDGET="$2"; shift 2 ;;
     --realtime) MODE=realtime; shift ;;
-    -h|--help) sed -n '2,9p' "$0"; exit 0 ;;
+    --spawn-yaw) SPAWN_YAW="$2"; shift 2 ;;
+    --world-edits) EDITS="$2"; shift 2 ;;
+    -h|--help) sed -n '2,10p' "$0"; exit 0 ;;
     *) echo "run_mission: unknown argument '$1' (use --seed N --budget S --realtime)" >&2; exit 2 ;;
   esac
 done
 [[ "$SEED" =~ ^[0-9]+$ ]] || { echo "run_mission: --seed must be a non-negative integer" >&2; exit 2; }
 [[ "$BUDGET" =~ ^[0-9]+([.][0-9]+)?$ ]] || { echo "run_mission: --budget must be a number of seconds" >&2; exit 2; }
+[[ "$SPAWN_YAW" =~ ^-?[0-9]+([.][0-9]+)?$ ]] || { echo "run_mission: --spawn-yaw must be a number (rad)" >&2; exit 2; }
+SPAWN_YAW="$(printf '%.6f' "$SPAWN_YAW")"
+EDITS_YAML="'${EDITS//\'/\'\'}'"  # a YAML single-quoted scalar: the JSON stays a string
 BUDGET="$(printf '%.3f' "$BUDGET")"  # a double parameter, also for "150"
 DURATION="$(python -c "print(f'{$BUDGET + 10:.3f}')")"  # the bridge's end: after the FSM's budget
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$((10 + $$ % 90))}"
@@ -46,7 +54,7 @@ ros2_start FSM fsm fsm_node --ros-args "${COMMON[@]}" -p mission_budget_s:="$BUD
 ros2_start REFEREE navgrasp_eval referee --ros-args "${COMMON[@]}" -p duration_s:="$DURATION" \
   -p summary_path:="$RUN_DIR/summary.json" > "$RUN_DIR/referee.log" 2>&1
 ros2_start BRIDGE sim_bridge sim_bridge_node --ros-args -p seed:="$SEED" -p duration_s:="$DURATION" \
-  -p mode:="$MODE" -p target_pose_rate_hz:=10.0 \
+  -p mode:="$MODE" -p target_pose_rate_hz:=10.0 -p spawn_yaw:="$SPAWN_YAW" -p "world_edits:=$EDITS_YAML" \
   -p "lockstep_participants:=[referee, recorder, particle_filter, perception, planner, arm_control, fsm]" \
   -p "lockstep_followers:=[referee, recorder, particle_filter, perception]" \
   -p initial_map_path:="$RUN_DIR/initial_map.json" > "$RUN_DIR/sim_bridge.log" 2>&1

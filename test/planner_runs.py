@@ -15,7 +15,7 @@ from navgrasp_common.core.pose import quaternion_of_yaw, wrap_angle, yaw_of_quat
 from navgrasp_common.launch import NodeProcess
 from navgrasp_common.stamps import ns_of, time_of
 from regression import QOS, start_filter
-from std_msgs.msg import Empty, String
+from std_msgs.msg import Header, String
 from visualization_msgs.msg import MarkerArray
 
 from navgrasp_eval.harness import DRIVER, bridge, ros_node, run_lockstep
@@ -93,14 +93,14 @@ def planner_run(seed: int, duration_s: float, script: Script, world_edits: str =
             node.create_subscription(Path, "/planner/path", run.paths.append, QOS)
             node.create_subscription(MarkerArray, "/viz/scene", run.scenes.append, QOS)
             goal_pub = node.create_publisher(PoseStamped, "/navigate/goal", QOS)
-            cancel_pub = node.create_publisher(Empty, "/navigate/cancel", QOS)
+            cancel_pub = node.create_publisher(Header, "/navigate/cancel", QOS)
 
             def on_instant(stamp_ns: int) -> None:
                 def send(what: str, msg) -> None:
                     if what == "goal":
                         goal_pub.publish(msg)
                     else:
-                        cancel_pub.publish(Empty())
+                        cancel_pub.publish(Header(stamp=time_of(stamp_ns)))
                     run.sent.setdefault(what if what == "cancel" else f"goal@{ns_of(msg.header.stamp)}", stamp_ns)
                 script(stamp_ns, run, send)
 

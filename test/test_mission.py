@@ -1,27 +1,104 @@
-"""The main job's script, end to end: nodes started with ros2 run, a bag, a summary."""
+"""The mission end to end, as a user runs it: scripts/run_mission.sh starts every node with
+ros2 run in lockstep, records a bag, and the referee judges from ground truth.
+
+- Seed 3 (the README's): a referee-confirmed success, found although the table is behind
+  the robot at the start (SEARCH turns to it), grasped, lifted, held, put back.
+- The same seed with a shorter budget: the same states at the same sim times up to the
+  budget, then FAILURE mission_timeout (and the referee says no grasp).
+- A missed grasp: the cylinder is nudged away (bridge world_edits) while the arm descends;
+  the fingers close on nothing, the FSM recovers through APPROACH and the second grasp
+  succeeds.
+"""
 import glob
 import json
+import math
 import os
+import shutil
 import subprocess
 
+import pytest
 from navgrasp_common.launch import ros_env
+from sim_bridge.core.world_gen import generate_world
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SEED = 3
+SHORT_BUDGET_S = 20.0
+NUDGE = '{"target_moves": [[39.0, 0.0, 0.06]]}'  # during the descent of the first grasp (seed 3)
 
 
-def test_run_mission_records_a_bag_and_scores_localization():
+def mission(*args, timeout=1500):
+    """Run the mission; (exit code, stdout, run directory, referee verdict, FSM history)."""
     env = {**ros_env(), "ROS_DOMAIN_ID": str(40 + os.getpid() % 50)}
-    before = set(glob.glob(os.path.join(ROOT, "bags", "run_*_seed4")))
-    proc = subprocess.run([os.path.join(ROOT, "scripts", "run_mission.sh"), "--seed", "4", "--duration", "4"],
-                          env=env, capture_output=True, text=True, timeout=300)
-    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
-    assert "SUMMARY: 4.0 s sim" in proc.stdout + proc.stderr
-    (run_dir,) = set(glob.glob(os.path.join(ROOT, "bags", "run_*_seed4"))) - before
-    summary = json.load(open(os.path.join(run_dir, "summary.json")))
-    assert summary["topics"]["/localization/pose"]["messages"] >= 4 * 20 - 2
-    assert summary["localization_error_m"] is not None and summary["localization_error_max_m"] < 0.05
-    # perception handles every frame in lockstep (the last may still be in flight at the end)
-    assert summary["topics"]["/perception/detections"]["messages"] >= 4 * 10 - 1
+    proc = subprocess.run([os.path.join(ROOT, "scripts", "run_mission.sh"), "--seed", str(SEED), *args],
+                          env=env, capture_output=True, text=True, timeout=timeout)
+    line = next((x for x in proc.stdout.splitlines() if "output in " in x), None)
+    assert line, proc.stdout[-3000:] + proc.stderr[-3000:]
+    run_dir = os.path.join(ROOT, line.split("output in ", 1)[1].strip())
+    verdict = json.load(open(os.path.join(run_dir, "summary.json")))["referee"]
+    history = json.load(open(os.path.join(run_dir, "fsm_history.json")))
+    return proc.returncode, proc.stdout, run_dir, verdict, history
+
+
+def states(history, until_s=math.inf):
+    return [(s, t) for s, t, _ in history["history"] if t <= until_s]
+
+
+@pytest.fixture(scope="module")
+def full_run():
+    run = mission()
+    yield run
+    shutil.rmtree(run[2], ignore_errors=True)  # ~350 MB of bag
+
+
+def test_seed_3_is_a_referee_confirmed_success(full_run):
+    code, out, run_dir, verdict, history = full_run
+    ctx = out[-3000:]
+    assert code == 0, ctx
+    assert "[mission] outcome: referee SUCCESS" in out, ctx
+    assert verdict["success"] and verdict["grasp"] and verdict["placed"], verdict
+    assert verdict["lift_m"] >= 0.05 and verdict["slip_m"] < 0.01 and verdict["max_effort_ratio"] < 1.0
+    assert not verdict["table_contact"] and not verdict["wall_contact"]
+    assert max(verdict["cubes_pushed_m"].values()) < 0.01, verdict["cubes_pushed_m"]
+    assert history["state"] == "success" and history["final"]
+    assert [s for s, _ in states(history)] == ["idle", "search", "navigate", "approach", "grasp", "lift",
+                                               "place", "success"]
+    # the FSM's progress lines were printed as they happened
+    assert "[fsm] " in out and "search -> navigate" in out
     assert glob.glob(os.path.join(run_dir, "*_0.mcap")) and os.path.exists(os.path.join(run_dir, "metadata.yaml"))
-    for log in ("sim_bridge.log", "particle_filter.log", "perception.log", "recorder.log"):
-        assert os.path.exists(os.path.join(run_dir, log)), log
+    facts = json.load(open(os.path.join(run_dir, "fsm_knowledge.json")))
+    assert ["target", "red"] in facts["color"] and any(p[0] == "target" for p in facts["position"])
+
+
+def test_the_target_was_behind_the_robot_and_search_found_it(full_run):
+    _, _, _, _, history = full_run
+    world = generate_world(SEED)
+    tx, ty = world.target_xy
+    bearing = math.degrees(abs(math.atan2(ty, tx)))  # from the spawn pose (origin, yaw 0)
+    assert bearing > 90.0, f"the target is only {bearing:.0f} degrees off the spawn heading"
+    found = next(t for s, t, why in history["history"] if s == "navigate")
+    assert found < 10.0  # SEARCH's first viewpoint: turn to the table where it stands
+
+
+def test_same_seed_same_states_at_the_same_sim_times(full_run):
+    code, out, run_dir, verdict, history = mission("--budget", str(SHORT_BUDGET_S))
+    try:
+        assert code != 0 and not verdict["success"], out[-2000:]
+        assert history["state"] == "failure" and history["reason"].startswith("mission_timeout"), history
+        want = states(full_run[4], SHORT_BUDGET_S)
+        got = states(history, SHORT_BUDGET_S)
+        assert got[:len(want)] == want, f"{got} vs {want}"
+    finally:
+        shutil.rmtree(run_dir, ignore_errors=True)
+
+
+def test_a_missed_grasp_recovers_through_approach():
+    code, out, run_dir, verdict, history = mission("--world-edits", NUDGE)
+    try:
+        ctx = out[-3000:]
+        failures = [(t, why) for s, t, why in history["history"] if s == "failure"]
+        assert failures and failures[0][1].startswith("grasp_missed"), f"{history['history']}\n{ctx}"
+        after = [s for s, t, _ in history["history"] if t > failures[0][0]]
+        assert after and after[0] == "approach", history["history"]
+        assert code == 0 and verdict["success"] and history["state"] == "success", ctx
+    finally:
+        shutil.rmtree(run_dir, ignore_errors=True)

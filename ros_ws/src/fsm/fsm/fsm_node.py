@@ -25,7 +25,7 @@ from navgrasp_common.node_support import (NavgraspNode, ThrottledWarnings, quiet
                                           warn_incompatible_qos)
 from navgrasp_common.stamps import ns_of, time_of
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from std_msgs.msg import Empty, String
+from std_msgs.msg import Header, String
 from visualization_msgs.msg import MarkerArray
 
 import rclpy
@@ -110,7 +110,7 @@ class FsmNode(NavgraspNode):
 
         quiet, warn = quiet_publisher(), warn_incompatible_qos(self)
         self.pub_goal = self.create_publisher(PoseStamped, "/navigate/goal", qos.RELIABLE, event_callbacks=quiet)
-        self.pub_cancel = self.create_publisher(Empty, "/navigate/cancel", qos.RELIABLE, event_callbacks=quiet)
+        self.pub_cancel = self.create_publisher(Header, "/navigate/cancel", qos.RELIABLE, event_callbacks=quiet)
         self.pub_arm_goal = self.create_publisher(PoseStamped, "/arm/goal", qos.RELIABLE, event_callbacks=quiet)
         self.pub_arm_cmd = self.create_publisher(String, "/arm/command", qos.RELIABLE, event_callbacks=quiet)
         self.pub_state = self.create_publisher(String, "/fsm/state", LATCHED_STATUS, event_callbacks=quiet)
@@ -274,7 +274,7 @@ class FsmNode(NavgraspNode):
             g = action.pose
             self.pub_goal.publish(self._pose_msg(action.stamp_ns, g.x, g.y, yaw=g.yaw))
         elif isinstance(action, NavCancel):
-            self.pub_cancel.publish(Empty())
+            self.pub_cancel.publish(Header(stamp=time_of(action.stamp_ns), frame_id="map"))
         elif isinstance(action, ArmGoal):
             self.pub_arm_goal.publish(self._pose_msg(action.stamp_ns, *action.target))
         elif isinstance(action, ArmCommand):

@@ -80,8 +80,10 @@ PARAMS = ParamTable(NODE_NAME, [
           field="search.approach.turn_margin"),
     Param("stop_turn_angle", "A sharper join onto the final leg is a stop and a turn on the spot.", "rad",
           field="search.approach.stop_turn_angle"),
-    Param("on_leg_lateral", "A start this close to the final leg's line (and aligned) drives it directly; "
-          "this close to the goal it only turns.", "m", field="search.approach.on_leg_lateral"),
+    Param("on_leg_lateral", "A start this close to the final leg's line (and aligned) drives it directly.",
+          "m", field="search.approach.on_leg_lateral"),
+    Param("at_goal_distance", "A start this close to the goal only turns on the spot to its heading.", "m",
+          field="search.approach.at_goal_distance"),
     Param("on_leg_heading", "... and with at most this heading error.", "rad",
           field="search.approach.on_leg_heading"),
     Param("icr_offset", "Turning on the spot, the skid-steer base rotates about a point this far ahead "

@@ -31,7 +31,7 @@ from navgrasp_common.node_support import (NavgraspNode, ThrottledWarnings, quiet
 from navgrasp_common.stamps import ns_of, time_of
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import LaserScan
-from std_msgs.msg import Empty, String
+from std_msgs.msg import Header, String
 
 from .core.navigator import GOAL_NAN, UNKNOWN_FRAME, NavigatorConfig, Navigator, Status
 from .parameters import NODE_NAME, PARAMS
@@ -81,7 +81,7 @@ class PlannerNode(NavgraspNode):
         self._scans: List[Tuple[int, np.ndarray, np.ndarray, float, float]] = []
         self._goals: List[Tuple[int, int, PoseStamped]] = []  # (stamp, arrival order, msg)
         self._goal_count = 0
-        self._cancels = 0
+        self._cancels: List[Tuple[int, int]] = []  # (stamp, arrival order) of /navigate/cancel
         self._last_status_key = None
         self._last_status_ns: Optional[int] = None
         self._last_costmap_ns: Optional[int] = None
@@ -104,7 +104,7 @@ class PlannerNode(NavgraspNode):
         self._map_sub = sub(String, "/semantic_map", self._on_map, qos.LATCHED)
         inputs = [self._map_sub, self._pose_sub, self._scan_sub,
                   sub(PoseStamped, "/navigate/goal", self._on_goal, qos.RELIABLE),
-                  sub(Empty, "/navigate/cancel", self._on_cancel, qos.RELIABLE)]
+                  sub(Header, "/navigate/cancel", self._on_cancel, qos.RELIABLE)]
         self._publish_status(force=True)
         if self._lockstep:
             upstream = {p["pose_source"]: self._pose_delay_ns, **sources}
@@ -165,8 +165,9 @@ class PlannerNode(NavgraspNode):
         self._goal_count += 1
         self._goals.append((ns_of(msg.header.stamp), self._goal_count, msg))
 
-    def _on_cancel(self, _msg: Empty) -> None:
-        self._cancels += 1
+    def _on_cancel(self, msg: Header) -> None:
+        self._goal_count += 1
+        self._cancels.append((ns_of(msg.stamp), self._goal_count))
 
     # ------------------------------------------------------------------ the instant
     def _on_timer(self) -> None:
@@ -201,17 +202,20 @@ class PlannerNode(NavgraspNode):
                     self.nav.scan(at, scan[1], scan[2], scan[3], scan[4])
             self._scans = keep
 
-        if self._cancels:
-            self._cancels = 0
-            self.nav.cancel()
-            self.get_logger().info("goal canceled")
-        if self._goals:
-            due = [g for g in self._goals if g[0] <= stamp_ns - self._goal_delay_ns]
-            if due:
-                self._goals = [g for g in self._goals if g[0] > stamp_ns - self._goal_delay_ns]
-                due.sort(key=lambda g: (g[0], g[1]))
-                for goal_stamp, _, msg in due:  # the latest replaces the others
-                    self._start_goal(msg, goal_stamp, stamp_ns, pose)
+        # goals and cancels in stamp order (a stamp-0 cancel: at once), each source's delay late
+        until = stamp_ns - self._goal_delay_ns
+        due = sorted([(g[0], g[1], g[2]) for g in self._goals if g[0] <= until]
+                     + [(c[0], c[1], None) for c in self._cancels if c[0] <= until or c[0] == 0],
+                     key=lambda d: (d[0], d[1]))
+        if due:
+            self._goals = [g for g in self._goals if g[0] > until]
+            self._cancels = [c for c in self._cancels if not (c[0] <= until or c[0] == 0)]
+            for item_stamp, _, msg in due:  # the latest replaces the others
+                if msg is None:
+                    self.nav.cancel()
+                    self.get_logger().info("goal canceled")
+                else:
+                    self._start_goal(msg, item_stamp, stamp_ns, pose)
 
         v, w = self.nav.step(stamp_ns, pose, pose_ns)
         cmd = TwistStamped()

@@ -1,7 +1,6 @@
 """The global planner: failure reasons, routes around cubes, smooth paths, the table
 approach with a straight final leg."""
 import math
-import time
 
 import numpy as np
 import pytest
@@ -68,10 +67,10 @@ def test_failures_carry_a_reason(goal, code):
 
 def test_a_start_walled_in_fails_fast():
     cm = Costmap(room_map(obstacles=PEN))
-    t0 = time.perf_counter()
     res = plan_path(cm, Pose2D(2.5, 2.5, 0.0), Pose2D(-3.0, -3.0, 0.0))
     assert res.failure is PlanFailure.NO_PATH
-    assert time.perf_counter() - t0 < 0.5  # the connectivity check, not a search of the room
+    # the connectivity check stops the search, not an exhausted room (40804 cells)
+    assert res.expansions <= SearchConfig().connectivity_check_after
     assert plan_path(cm, Pose2D(float("nan"), 0.0, 0.0), ORIGIN).failure is PlanFailure.INVALID_START
 
 

@@ -36,6 +36,7 @@ class ApproachConfig:
     stop_turn_angle: float = 0.10  # rad, a sharper join onto the final leg is a stop and a turn in place
     on_leg_lateral: float = 0.005  # m, a start this close to the final leg's line ...
     on_leg_heading: float = 0.10  # rad, ... and this well aligned drives the leg straight away
+    at_goal_distance: float = 0.015  # m, a start this close to the goal only turns on the spot
 
 
 @dataclass(frozen=True)
@@ -110,7 +111,7 @@ def choose_ending(costmap: Costmap, start: Pose2D, goal: Pose2D, cfg: ApproachCo
     """
     if _on_leg(costmap, start, goal, cfg, margin):
         return Ending(None, 0.0, direct_leg=True)
-    if (math.hypot(goal.x - start.x, goal.y - start.y) <= cfg.on_leg_lateral
+    if (math.hypot(goal.x - start.x, goal.y - start.y) <= cfg.at_goal_distance
             and turn_clear(costmap, goal, cfg.icr_offset, cfg.turn_margin)):
         return Ending(None, 0.0, direct_leg=True)  # there already: only a turn on the spot
     lethal_r = costmap.cfg.lethal_radius
