@@ -145,6 +145,7 @@ class SimBridgeNode(NavgraspNode):
         arm = dict(zip(rm.TRAJECTORY_JOINTS, (float(v) for v in p["initial_arm"])))
         self.sim.build(physical, Pose2D(p["spawn_x"], p["spawn_y"], p["spawn_yaw"]), arm)
         self.target_moves = list(self.edits.target_moves)
+        self.target_nudges = list(self.edits.target_nudges)
         self.instant = 0
         self._contacts = (False, False, set())  # robot contacts since the last /ground_truth/contacts
         self.commands.clear()
@@ -274,6 +275,14 @@ class SimBridgeNode(NavgraspNode):
         while self.target_moves and self.now_ns >= int(self.target_moves[0][0] * 1e9):
             _, dx, dy = self.target_moves.pop(0)
             self.sim.move_target(dx, dy)
+        if self.target_nudges:
+            tcp, _ = self.sim.link_pose(rm.TCP_LINK)
+            centre, _ = self.sim.body_pose(self.sim.target_id)
+            if float(np.linalg.norm(np.asarray(tcp) - np.asarray(centre))) < self.target_nudges[0][0]:
+                _, dx, dy = self.target_nudges.pop(0)
+                self.sim.move_target(dx, dy)
+                self.get_logger().info(f"world_edits: target nudged by ({dx:.3f}, {dy:.3f}) m at "
+                                       f"t={self.now_ns / 1e9:.2f} s")
         for kind, value in self.commands.pop_due(self.now_ns):
             if kind == "cmd_vel":
                 self.cmd = value

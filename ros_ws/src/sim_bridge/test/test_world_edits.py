@@ -30,9 +30,11 @@ def test_mapped_and_unmapped_cubes_split_the_map_from_the_physics():
     assert map_obstacles["obstacle1"] == by_name(spec)["obstacle1"]
 
 
-def test_target_moves_are_sorted_by_time():
-    edits = parse_world_edits('{"target_moves": [[5, 0.1, 0], [2.5, 0, -0.2]]}')
+def test_target_moves_are_sorted_by_time_and_nudges_kept_in_order():
+    edits = parse_world_edits('{"target_moves": [[5, 0.1, 0], [2.5, 0, -0.2]], '
+                              '"target_nudges": [[0.1, 0, 0.15], [0.05, 0.1, 0]]}')
     assert edits.target_moves == ((2.5, 0.0, -0.2), (5.0, 0.1, 0.0))
+    assert edits.target_nudges == ((0.1, 0.0, 0.15), (0.05, 0.1, 0.0))
 
 
 @pytest.mark.parametrize("text, words", [
@@ -46,6 +48,8 @@ def test_target_moves_are_sorted_by_time():
     ('{"target_moves": [[1, 0]]}', "target_moves[0] must be a list of 3 numbers"),
     ('{"target_moves": [[-1, 0, 0]]}', "times must be >= 0"),
     ('{"target_moves": {"a": 1}}', "target_moves must be a list"),
+    ('{"target_nudges": [[0, 0, 0.1]]}', "distances must be > 0"),
+    ('{"target_nudges": [[0.1, 0]]}', "target_nudges[0] must be a list of 3 numbers"),
 ])
 def test_bad_edits_name_the_key_and_value(text, words):
     with pytest.raises(WorldEditsError) as err:

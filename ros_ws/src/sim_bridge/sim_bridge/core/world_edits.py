@@ -7,12 +7,16 @@ object, every key optional::
 
     {"cubes":          {"obstacle0": [x, y, yaw], ...},
      "unmapped_cubes": {"obstacle1": [x, y, yaw], ...},
-     "target_moves":   [[t_s, dx, dy], ...]}
+     "target_moves":   [[t_s, dx, dy], ...],
+     "target_nudges":  [[within_m, dx, dy], ...]}
 
 ``cubes`` move before the semantic map is written (map and physics agree);
 ``unmapped_cubes`` move in physics only (the semantic map keeps the generated pose);
 ``target_moves`` teleport the cylinder by (dx, dy) in the map frame, at rest, at the
-first control instant at or after sim time ``t_s``. Poses are in the map frame (m, rad).
+first control instant at or after sim time ``t_s``; ``target_nudges`` do the same at the
+first instant the gripper's TCP comes within ``within_m`` of the cylinder's centre (each
+once, in order: a grasp that closes on nothing, whenever the arm gets there). Poses are in
+the map frame (m, rad).
 Pure Python: :func:`parse_world_edits` raises :class:`WorldEditsError` naming the bad
 key or value; :func:`apply_edits` gives the world to map and the world to build.
 """
@@ -28,7 +32,7 @@ from navgrasp_common.core.pose import Pose2D
 
 from .world_gen import WorldSpec
 
-KEYS = ("cubes", "unmapped_cubes", "target_moves")
+KEYS = ("cubes", "unmapped_cubes", "target_moves", "target_nudges")
 
 
 class WorldEditsError(ValueError):
@@ -40,10 +44,11 @@ class WorldEdits:
     cubes: Dict[str, Pose2D] = dataclasses.field(default_factory=dict)
     unmapped_cubes: Dict[str, Pose2D] = dataclasses.field(default_factory=dict)
     target_moves: Tuple[Tuple[float, float, float], ...] = ()  # (t_s, dx, dy), sorted by t_s
+    target_nudges: Tuple[Tuple[float, float, float], ...] = ()  # (within_m, dx, dy), in order
 
     @property
     def empty(self) -> bool:
-        return not (self.cubes or self.unmapped_cubes or self.target_moves)
+        return not (self.cubes or self.unmapped_cubes or self.target_moves or self.target_nudges)
 
 
 def _numbers(value, count: int, where: str) -> List[float]:
@@ -75,15 +80,19 @@ def parse_world_edits(text: str) -> WorldEdits:
     unknown = sorted(set(data) - set(KEYS))
     if unknown:
         raise WorldEditsError(f"world_edits: unknown keys {unknown} (known: {', '.join(KEYS)})")
-    moves = data.get("target_moves", [])
-    if not isinstance(moves, list):
-        raise WorldEditsError(f"world_edits: target_moves must be a list of [t_s, dx, dy], got {moves!r}")
-    parsed = [tuple(_numbers(m, 3, f"target_moves[{i}]")) for i, m in enumerate(moves)]
-    if any(m[0] < 0.0 for m in parsed):
+    lists = {}
+    for key, first in (("target_moves", "t_s"), ("target_nudges", "within_m")):
+        items = data.get(key, [])
+        if not isinstance(items, list):
+            raise WorldEditsError(f"world_edits: {key} must be a list of [{first}, dx, dy], got {items!r}")
+        lists[key] = [tuple(_numbers(m, 3, f"{key}[{i}]")) for i, m in enumerate(items)]
+    if any(m[0] < 0.0 for m in lists["target_moves"]):
         raise WorldEditsError("world_edits: target_moves times must be >= 0")
+    if any(m[0] <= 0.0 for m in lists["target_nudges"]):
+        raise WorldEditsError("world_edits: target_nudges distances must be > 0")
     return WorldEdits(_poses(data.get("cubes", {}), "cubes"),
                       _poses(data.get("unmapped_cubes", {}), "unmapped_cubes"),
-                      tuple(sorted(parsed)))
+                      tuple(sorted(lists["target_moves"])), tuple(lists["target_nudges"]))
 
 
 def _moved(spec: WorldSpec, poses: Dict[str, Pose2D], key: str) -> WorldSpec:
