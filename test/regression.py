@@ -33,7 +33,7 @@ from navgrasp_bag.recorder_node import message_class  # noqa: E402
 from navgrasp_common.launch import NodeProcess  # noqa: E402
 from navgrasp_common.stamps import ns_of  # noqa: E402
 from navgrasp_eval.drive_scripts import MIXED, cmd_vel_driver  # noqa: E402
-from navgrasp_eval.harness import DRIVER, bridge, ros_node, run_lockstep, spin_until  # noqa: E402
+from navgrasp_eval.harness import DRIVER, bridge, ros_node, run_lockstep, wait_matched  # noqa: E402
 
 ROOT = os.path.dirname(HERE)
 
@@ -160,8 +160,8 @@ def play_into(golden: str, node: NodeProcess, participant: str, inputs: Sequence
             subs = [listener.create_subscription(msg_type, topic, got[topic].append, QOS)
                     for topic, msg_type in outputs.items()]
             # the player starts once the node acks; its outputs must already reach us
-            spin_until(executor, lambda: all(s.get_publisher_count() for s in subs), 30.0, node,
-                       f"the {participant} node's publishers")
+            wait_matched(executor, subscriptions=subs, timeout=30.0, proc=node,
+                         what=f"the {participant} node's publishers")
             play = NodeProcess("navgrasp_bag", "ros2_bag_play",
                                args=[golden, "--topics", *inputs, "--lockstep-participants", participant])
             while play.alive():

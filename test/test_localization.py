@@ -16,8 +16,9 @@ from localization.core.localizer import pose_covariance_6x6
 from localization.core.world_map import WorldMap, expected_ranges
 from navgrasp_common.core.pose import yaw_of_quaternion
 from navgrasp_common.stamps import time_of
+from node_testing import node_under_test
 from regression import start_filter
-from navgrasp_eval.harness import RELIABLE, ros_node, spin_for, spin_until
+from navgrasp_eval.harness import RELIABLE, spin_for, spin_until, wait_matched
 from sim_bridge.core.world_gen import generate_world
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -30,7 +31,7 @@ WHEELS = ["FL", "FR", "BL", "BR", "lift_joint"]
 @pytest.fixture
 def graph():
     pf = start_filter(use_sim_time=False, lockstep=False, warn_throttle_s=0.0)
-    with ros_node("test_sensors") as (node, executor):
+    with node_under_test(pf, "test_sensors") as (node, executor):
         poses = []
         pose_sub = node.create_subscription(PoseWithCovarianceStamped, "/localization/pose", poses.append,
                                             RELIABLE)
@@ -39,11 +40,8 @@ def graph():
                 "joints": node.create_publisher(JointState, "/joint_states", RELIABLE),
                 "imu": node.create_publisher(Imu, "/imu", RELIABLE),
                 "init": node.create_publisher(PoseWithCovarianceStamped, "/initialpose", RELIABLE)}
-        spin_until(executor, lambda: all(p.get_subscription_count() for p in pubs.values())
-                   and pose_sub.get_publisher_count() > 0, 20.0, what="the particle filter's endpoints")
+        wait_matched(executor, pubs.values(), [pose_sub], 20.0, pf, what="the particle filter's endpoints")
         yield pf, node, executor, pubs, poses
-        code = pf.stop(15.0)
-        assert code == 0, f"particle_filter_node exited with {code}\n{pf.log()[-3000:]}"
 
 
 def scan_msg(t_ns: int, ranges) -> LaserScan:

@@ -11,7 +11,8 @@ from std_msgs.msg import String
 from visualization_msgs.msg import MarkerArray
 
 import regression as rg
-from navgrasp_eval.harness import RELIABLE, ros_node, spin_for, spin_until
+from node_testing import node_under_test
+from navgrasp_eval.harness import RELIABLE, spin_for, spin_until, wait_matched
 from sim_bridge.core import robot_model as rm
 from sim_bridge.core.sim import SimConfig, Simulation, camera_intrinsics
 from sim_bridge.core.world_gen import generate_world
@@ -49,7 +50,7 @@ def rendered():
 @pytest.fixture
 def graph():
     node_proc = rg.start_perception(use_sim_time=False, lockstep=False, warn_throttle_s=0.0)
-    with ros_node("test_camera") as (node, executor):
+    with node_under_test(node_proc, "test_camera") as (node, executor):
         got = {"target": [], "markers": [], "debug": []}
         subs = [node.create_subscription(PoseStamped, "/perception/target_pose", got["target"].append, RELIABLE),
                 node.create_subscription(MarkerArray, "/perception/detections", got["markers"].append, RELIABLE)]
@@ -58,11 +59,8 @@ def graph():
                 "info": node.create_publisher(CameraInfo, "/camera/color/camera_info", RELIABLE),
                 "pose": node.create_publisher(PoseWithCovarianceStamped, "/localization/pose", RELIABLE),
                 "urdf": node.create_publisher(String, "/robot_description", LATCHED)}
-        spin_until(executor, lambda: all(p.get_subscription_count() for p in pubs.values())
-                   and all(s.get_publisher_count() for s in subs), 20.0, what="the perception node's endpoints")
+        wait_matched(executor, pubs.values(), subs, 20.0, node_proc, what="the perception node's endpoints")
         yield node_proc, node, executor, pubs, got
-        code = node_proc.stop(15.0)
-        assert code == 0, f"perception_node exited with {code}\n{node_proc.log()[-3000:]}"
 
 
 def images(t_ns: int, rgb, depth, color_encoding="rgb8", depth_encoding="32FC1"):

@@ -23,7 +23,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image, Imu, LaserScan
 
 from navgrasp_common.launch import executable, ros_env
-from navgrasp_eval.harness import DRIVER, ros_node, spin_for, spin_until
+from navgrasp_eval.harness import DRIVER, ros_node, spin_for, spin_until, wait_matched
 from navgrasp_common.lockstep import LockstepParticipant
 
 QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
@@ -44,6 +44,16 @@ def stop(proc, sig=signal.SIGINT, timeout=20):
     proc.send_signal(sig)
     rc = proc.wait(timeout)
     return rc, open(proc.log_path).read()
+
+
+def frames_by_topic(path) -> dict:
+    """Each topic's header frame_ids (the sequence numbers _make writes), in log-time order,
+    as rosbags reads the bag or .mcap file at ``path``."""
+    frames = {}
+    with AnyReader([Path(path)], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as r:
+        for c, _, raw in r.messages():
+            frames.setdefault(c.topic, []).append(int(r.deserialize(raw, c.msgtype).header.frame_id))
+    return frames
 
 
 def _make(msg_type, i):
@@ -74,20 +84,25 @@ def publish_streams(node, executor, pubs, seconds):
     return counts
 
 
+def publish_numbered(executor, pub, n: int, settle_s: float) -> None:
+    """Once the recorder subscribes to ``pub``: Imu messages numbered 0 .. n-1 on it, then
+    ``settle_s`` wall seconds for them to arrive."""
+    wait_matched(executor, [pub], what=f"the recorder to subscribe to {pub.topic_name}")
+    for i in range(n):
+        pub.publish(_make(Imu, i))
+    spin_for(executor, settle_s)
+
+
 @pytest.fixture(scope="module")
 def recorded(tmp_path_factory):
     bag = tmp_path_factory.mktemp("rec") / "streams"
     with ros_node("test_publisher") as (node, executor):
         pubs = {t: node.create_publisher(mt, t, QOS) for t, (mt, _) in STREAMS.items()}
         rec = start("ros2_bag_record", "-a", "-o", str(bag), "-x", EXCLUDE)
-        spin_until(executor, lambda: all(p.get_subscription_count() for p in pubs.values()), 30,
-                   what="the recorder to subscribe")
+        wait_matched(executor, pubs.values(), what="the recorder to subscribe")
         counts = publish_streams(node, executor, pubs, SECONDS)
         late = node.create_publisher(Imu, "/test/late", QOS)  # a topic that appears later
-        spin_until(executor, lambda: late.get_subscription_count() > 0, 30, what="late topic match")
-        for i in range(5):
-            late.publish(_make(Imu, i))
-        spin_for(executor, 1.0)
+        publish_numbered(executor, late, 5, 1.0)
         rc, log = stop(rec, signal.SIGTERM)
     assert rc == 0, log
     counts["/test/late"] = 5
@@ -144,8 +159,7 @@ def test_sigkill_leaves_a_recoverable_prefix(tmp_path):
         pubs = {t: node.create_publisher(mt, t, QOS) for t, (mt, _) in STREAMS.items()}
         rec = start("recorder_node", "--ros-args", "-p", f"output:={bag}", "-p", "chunk_size:=65536",
                     "-p", f"exclude_regex:={EXCLUDE}")
-        spin_until(executor, lambda: all(p.get_subscription_count() for p in pubs.values()), 30,
-                   what="the recorder to subscribe")
+        wait_matched(executor, pubs.values(), what="the recorder to subscribe")
         counts = publish_streams(node, executor, pubs, 2.0)
         spin_for(executor, 0.5)
         rec.kill()
@@ -154,10 +168,7 @@ def test_sigkill_leaves_a_recoverable_prefix(tmp_path):
     out = subprocess.run([executable("navgrasp_bag", "ros2_bag_recover"), str(bag / "killed_0.mcap"),
                           "-o", str(fixed)], env=ros_env(), capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr
-    with AnyReader([fixed], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as r:
-        got = {}
-        for c, _, raw in r.messages():
-            got.setdefault(c.topic, []).append(int(r.deserialize(raw, c.msgtype).header.frame_id))
+    got = frames_by_topic(fixed)
     for topic, seq in got.items():
         assert seq == list(range(len(seq))), f"{topic}: recovered messages have gaps"
     assert sum(map(len, got.values())) > 0.5 * sum(counts.values()), (got.keys(), counts)
@@ -189,15 +200,10 @@ def test_sigint_finishes_a_valid_bag(tmp_path):
     with ros_node("test_publisher") as (node, executor):
         pub = node.create_publisher(Imu, "/test/imu", QOS)
         rec = start("ros2_bag_record", "/test/imu", "-o", str(bag))
-        spin_until(executor, lambda: pub.get_subscription_count() > 0, 30, what="the recorder to subscribe")
-        for i in range(20):
-            pub.publish(_make(Imu, i))
-        spin_for(executor, 0.5)
+        publish_numbered(executor, pub, 20, 0.5)
         rc, log = stop(rec, signal.SIGINT)
     assert rc == 0, log
-    with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as r:
-        frames = [int(r.deserialize(raw, c.msgtype).header.frame_id) for c, _, raw in r.messages()]
-    assert frames == list(range(20))
+    assert frames_by_topic(bag) == {"/test/imu": list(range(20))}
 
 
 @pytest.mark.parametrize("exclude", ["", "^/clock$"], ids=["all", "without_clock"])

@@ -1,6 +1,6 @@
 """Edge converters of the particle filter node: messages -> what the core takes.
 
-The raw CDR readers for /imu and /joint_states live in :mod:`localization.cdr`.
+The raw CDR readers for /imu and /joint_states are :mod:`navgrasp_common.cdr`'s.
 """
 from __future__ import annotations
 

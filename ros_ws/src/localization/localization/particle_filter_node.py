@@ -15,16 +15,17 @@ from typing import List, Optional
 import numpy as np
 from geometry_msgs.msg import Pose, PoseArray, PoseWithCovarianceStamped, TransformStamped
 from navgrasp_common import qos
-from navgrasp_common.core.pose import DegenerateQuaternion, quaternion_of_yaw, yaw_of_quaternion
+from navgrasp_common.cdr import CdrError, imu_gyro_z, joint_state
+from navgrasp_common.core.pose import quaternion_of_yaw
 from navgrasp_common.core.semantic_map import SemanticMapError, parse_semantic_map
 from navgrasp_common.lockstep import LockstepJoin, LockstepParticipant
 from navgrasp_common.node_support import (NavgraspNode, ThrottledWarnings, quiet_publisher, spin_node,
                                           warn_incompatible_qos)
+from navgrasp_common.pose_msgs import PoseRejected, map_pose_2d
 from navgrasp_common.stamps import ns_of, time_of
 from sensor_msgs.msg import Imu, JointState, LaserScan
 from std_msgs.msg import String
 
-from .cdr import CdrError, imu_gyro_z, joint_state
 from .convert import scan_layout_problem
 from .core.localizer import (Localizer, PoseOutput, pose_covariance_3x3, pose_covariance_6x6, scan_arrays,
                              wheel_velocity)
@@ -63,7 +64,7 @@ class ParticleFilterNode(NavgraspNode):
         others = [sub(String, "/semantic_map", self._on_map, qos.LATCHED),
                   sub(PoseWithCovarianceStamped, "/initialpose", self._on_initial_pose, qos.RELIABLE)]
         # /imu and /joint_states are most of the traffic: taken raw, the few fields read
-        # from the CDR bytes (localization.cdr)
+        # from the CDR bytes (navgrasp_common.cdr)
         self._inputs = [sub(Imu, "/imu", self._on_imu, sensor_qos, raw=True),
                         sub(JointState, "/joint_states", self._on_joints, sensor_qos, raw=True),
                         sub(LaserScan, "/scan", self._on_scan, sensor_qos)]
@@ -88,20 +89,15 @@ class ParticleFilterNode(NavgraspNode):
         self.get_logger().info(f"semantic map: {len(world.boxes)} obstacles in the scan plane")
 
     def _on_initial_pose(self, msg: PoseWithCovarianceStamped) -> None:
-        if msg.header.frame_id not in ("", "map"):
-            self._warnings.warn("initialpose", f"/initialpose in frame '{msg.header.frame_id}' ignored: "
-                                      "only 'map' is known")
-            return
-        q, pos = msg.pose.pose.orientation, msg.pose.pose.position
         try:
-            yaw = yaw_of_quaternion(q.x, q.y, q.z, q.w)
-        except DegenerateQuaternion as exc:
+            pose = map_pose_2d(msg.header, msg.pose.pose)
+        except PoseRejected as exc:
             self._warnings.warn("initialpose", f"/initialpose ignored: {exc}")
             return
-        mean = np.array([pos.x, pos.y, yaw])
+        mean = np.array([pose.x, pose.y, pose.yaw])
         cov = pose_covariance_3x3(msg.pose.covariance)
-        if not (np.isfinite(mean).all() and np.isfinite(cov).all()) or np.linalg.eigvalsh(cov).min() < 0:
-            self._warnings.warn("initialpose", "/initialpose ignored: non-finite pose or covariance not "
+        if not np.isfinite(cov).all() or np.linalg.eigvalsh(cov).min() < 0:
+            self._warnings.warn("initialpose", "/initialpose ignored: covariance non-finite or not "
                                       "positive semi-definite")
             return
         stamp = ns_of(msg.header.stamp)

@@ -25,11 +25,11 @@ import time
 from typing import Dict, List, Optional
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from navgrasp_common import qos
-from navgrasp_common.lockstep import LockstepLeader, LockstepTimeout
-from navgrasp_common.node_support import flush_publishers, use_fastdds_profile
+from navgrasp_common.lockstep import LockstepLeader
+from navgrasp_common.node_support import flush_publishers, run_node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
@@ -147,28 +147,16 @@ def parse_args(argv: Optional[List[str]]) -> tuple:
 def main(argv: Optional[List[str]] = None) -> None:
     import sys
     opts, ros_args = parse_args(sys.argv[1:] if argv is None else argv)
-    use_fastdds_profile(leader=True)  # fast repair of a sample lost on the way (a leader's writers)
-    rclpy.init(args=["player"] + ros_args)
-    node = None
-    code = 0
-    try:
-        node = Player(opts)
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        node.play(executor)
-        node.finish(executor)
-        node.get_logger().info(f"played {node.published} messages on {len(node.topics)} topics")
+    try:  # leader: fast repair of a sample lost on the way (a leader's writers)
+        run_node(lambda: Player(opts), _play, ["player"] + ros_args, leader=True)
     except (FileNotFoundError, ValueError) as exc:
         print(f"ros2 bag play: {exc}", file=sys.stderr)
-        code = 1
-    except LockstepTimeout as exc:
-        node.get_logger().fatal(str(exc))
-        code = 3
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    if code:
-        raise SystemExit(code)
+        raise SystemExit(1)
+
+
+def _play(node: Player) -> None:
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    node.play(executor)
+    node.finish(executor)
+    node.get_logger().info(f"played {node.published} messages on {len(node.topics)} topics")

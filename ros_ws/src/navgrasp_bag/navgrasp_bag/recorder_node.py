@@ -16,15 +16,12 @@ import struct
 import time
 from typing import Dict, List, Optional
 
-import rclpy
 from navgrasp_common import qos
 from navgrasp_common.lockstep import LockstepJoin, LockstepParticipant
-from navgrasp_common.node_support import JOIN_PERIOD_S, NavgraspNode, use_fastdds_profile
+from navgrasp_common.node_support import NavgraspNode, run_node, spin
 from navgrasp_common.stamps import ns_of
 from rclpy.clock import Clock as RosClock, ClockType
 from rclpy.event_handler import SubscriptionEventCallbacks
-from rclpy.executors import ExternalShutdownException
-from rclpy.experimental import EventsExecutor
 from rclpy.signals import SignalHandlerOptions
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
@@ -186,34 +183,18 @@ def _interrupt(signum, frame) -> None:
 
 
 def main(args: Optional[List[str]] = None) -> None:
-    # own SIGINT/SIGTERM handling: the bag is finished while the node can still log
-    use_fastdds_profile()
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    signal.signal(signal.SIGINT, _interrupt)
-    signal.signal(signal.SIGTERM, _interrupt)
-    node = None
-    try:
-        node = Recorder()
-        # rclpy's EventsExecutor: no wait set rebuilt for every message (the single-threaded
-        # executor's per-message overhead was most of the recorder's CPU); its spin() busy-
-        # loops, hence spin_once. The lockstep acks are sent from the /clock callback, so no
-        # guard condition needs the single-threaded executor's ordering.
-        executor = EventsExecutor()
-        executor.add_node(node)
-        join = node.lockstep_join
-        while rclpy.ok() and not _STOP:
-            joining = join is not None and not join.joined
-            executor.spin_once(timeout_sec=JOIN_PERIOD_S if joining else STOP_CHECK_S)
-            if joining:
-                join.poll()
-    except ExternalShutdownException:
-        pass
-    finally:
-        if node is not None:
-            node.close()
-            node.destroy_node()
-        rclpy.try_shutdown()
+    # own SIGINT/SIGTERM handling: the bag is finished while the node can still log.
+    # rclpy's EventsExecutor (node_support.spin): no wait set rebuilt for every message (the
+    # single-threaded executor's per-message overhead was most of the recorder's CPU). The
+    # lockstep acks are sent from the /clock callback, so no guard condition needs the
+    # single-threaded executor's ordering.
+    def make() -> Recorder:
+        signal.signal(signal.SIGINT, _interrupt)
+        signal.signal(signal.SIGTERM, _interrupt)
+        return Recorder()
 
+    run_node(make, lambda node: spin(node, stop=lambda: bool(_STOP), idle_s=STOP_CHECK_S), args,
+             close=Recorder.close, signal_handler_options=SignalHandlerOptions.NO)
 
 if __name__ == "__main__":
     main()

@@ -2,7 +2,9 @@
 the exit flush and the lockstep leaders' Fast DDS profile.
 
 A node subclasses :class:`NavgraspNode` (parameters declared from its table, optional
-lockstep join) and its ``main`` is ``spin_node(MyNode, args)``.
+lockstep join) and its ``main`` is ``spin_node(MyNode, args)``. A process whose main does
+more than spin (the sim bridge, the bag player and recorder, the observer) runs it with
+:func:`run_node`, which gives every navgrasp process the same start and exit handling.
 """
 from __future__ import annotations
 
@@ -17,14 +19,16 @@ from rclpy.duration import Duration
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
+from rclpy.logging import get_logger
 from rclpy.node import Node
 
 from .core.params import ParamTable
-from .lockstep import LockstepJoin
+from .lockstep import LockstepJoin, LockstepTimeout
 from .params import declare_parameters
 
 JOIN_PERIOD_S = 0.05  # wall s between join checks while a node is joining the lockstep
 IDLE_SPIN_S = 0.5  # wall s an idle spin waits for work
+EXIT_LOCKSTEP_TIMEOUT = 3  # exit status of a process whose lockstep timed out
 
 
 class ThrottledWarnings:
@@ -100,34 +104,63 @@ def use_fastdds_profile(leader: bool = False) -> None:
         os.environ[PROFILE_VARIABLE] = _profile_path(leader)
 
 
-def spin_node(factory: Callable[[], NavgraspNode], args: Optional[List[str]] = None) -> None:
-    """Run the node until SIGINT in rclpy's EventsExecutor, which does not rebuild a wait
-    set for every message (the particle filter in realtime: 21 % of a core with the
-    single-threaded executor, 13-15 % with this one); its spin() busy-loops, hence
-    spin_once. A node that takes part in lockstep (``lockstep_join`` set) has its join
-    polled between spins until it has joined."""
-    use_fastdds_profile()
-    rclpy.init(args=args)
+def run_node(factory: Callable[[], Node], body: Callable[[Any], None], args: Optional[List[str]] = None, *,
+             leader: bool = False, close: Optional[Callable[[Any], None]] = None, **init_kwargs: Any) -> None:
+    """A navgrasp process's main: load the Fast DDS profile (``leader``: the lockstep
+    leaders'), ``rclpy.init(args=args, **init_kwargs)``, ``node = factory()`` and
+    ``body(node)``; then, however that ended, ``close(node)`` (when given), destroy the node
+    and shut rclpy down.
+
+    Ctrl-C is a clean exit (status 0): a KeyboardInterrupt, the context shut down from
+    rclpy's signal handler, or a RuntimeError raised once it is down (a message being
+    taken at that moment fails with "Unable to convert call argument"). A
+    :class:`~navgrasp_common.lockstep.LockstepTimeout` is logged as fatal and the process
+    exits with status 3 (``EXIT_LOCKSTEP_TIMEOUT``). Any other exception propagates, after
+    the clean-up."""
+    use_fastdds_profile(leader)
+    rclpy.init(args=args, **init_kwargs)
     node = None
+    code = 0
     try:
         node = factory()
-        join = node.lockstep_join
-        executor = EventsExecutor()
-        executor.add_node(node)
-        while rclpy.ok():
-            joining = join is not None and not join.joined
-            executor.spin_once(timeout_sec=JOIN_PERIOD_S if joining else IDLE_SPIN_S)
-            if joining:
-                join.poll()
+        body(node)
+    except LockstepTimeout as exc:
+        (node.get_logger() if node is not None else get_logger("navgrasp")).fatal(str(exc))
+        code = EXIT_LOCKSTEP_TIMEOUT
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RuntimeError:
-        # SIGINT shuts the context down from rclpy's signal handler; a message being taken
-        # at that moment fails with a RuntimeError ("Unable to convert call argument"):
-        # that is the clean shutdown, anything while the context is up is a real error
+        # anything while the context is up is a real error
         if rclpy.ok():
             raise
     finally:
         if node is not None:
+            if close is not None:
+                close(node)
             node.destroy_node()
         rclpy.try_shutdown()
+    if code:
+        raise SystemExit(code)
+
+
+def spin(node: NavgraspNode, stop: Callable[[], bool] = lambda: False, idle_s: float = IDLE_SPIN_S) -> None:
+    """Serve ``node`` in rclpy's EventsExecutor, which does not rebuild a wait set for
+    every message (the particle filter in realtime: 21 % of a core with the
+    single-threaded executor, 13-15 % with this one), until the context shuts down or
+    ``stop()``; its spin() busy-loops, hence spin_once (waiting up to ``idle_s`` wall
+    seconds for work). A node that takes part in lockstep (``lockstep_join`` set) has its
+    join polled between spins until it has joined."""
+    join = node.lockstep_join
+    executor = EventsExecutor()
+    executor.add_node(node)
+    while rclpy.ok() and not stop():
+        joining = join is not None and not join.joined
+        executor.spin_once(timeout_sec=JOIN_PERIOD_S if joining else idle_s)
+        if joining:
+            join.poll()
+
+
+def spin_node(factory: Callable[[], NavgraspNode], args: Optional[List[str]] = None) -> None:
+    """A node's whole main: :func:`spin` the node ``factory()`` makes until SIGINT, with
+    :func:`run_node`'s start and exit handling."""
+    run_node(factory, spin, args)

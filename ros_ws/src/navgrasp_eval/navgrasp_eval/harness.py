@@ -10,7 +10,7 @@ import os
 import tempfile
 import time
 from contextlib import contextmanager
-from typing import Callable, Dict, List, Optional, Sequence
+from typing import Callable, Dict, Iterable, List, Optional, Sequence
 
 import rclpy
 from navgrasp_common.launch import NodeProcess, ros_env
@@ -95,6 +95,16 @@ def spin_until(executor: SingleThreadedExecutor, done: Callable[[], bool], timeo
         executor.spin_once(timeout_sec=0.05)
 
 
+def wait_matched(executor: SingleThreadedExecutor, publishers: Iterable = (), subscriptions: Iterable = (),
+                 timeout: float = 30.0, proc: Optional[NodeProcess] = None,
+                 what: str = "the endpoints to match") -> None:
+    """Serve callbacks until every one of ``publishers`` has a subscriber and every one of
+    ``subscriptions`` a publisher (discovery is done); TimeoutError as :func:`spin_until`."""
+    pubs, subs = list(publishers), list(subscriptions)
+    spin_until(executor, lambda: all(p.get_subscription_count() for p in pubs)
+               and all(s.get_publisher_count() for s in subs), timeout, proc, what)
+
+
 def spin_for(executor: SingleThreadedExecutor, seconds: float) -> None:
     """Serve callbacks for ``seconds`` of wall time (lets in-flight messages arrive)."""
     end = time.monotonic() + seconds
@@ -112,8 +122,8 @@ def run_lockstep(node: Node, executor: SingleThreadedExecutor, proc: NodeProcess
     the node reads, with their input delays (ns; see LockstepParticipant). Raises
     AssertionError when the bridge exits with an error."""
     if matched:
-        spin_until(executor, lambda: all(s.get_publisher_count() > 0 for s in matched), 30.0, proc,
-                   "the subscriptions to match their publishers")
+        wait_matched(executor, subscriptions=matched, timeout=30.0, proc=proc,
+                     what="the subscriptions to match their publishers")
         spin_for(executor, MATCH_SETTLE_S)  # the publishers' side of the match may lag a little
     LockstepParticipant(node, on_instant, inputs=list(node.subscriptions), upstream=upstream)
     spin_until(executor, lambda: not proc.alive(), timeout, proc, "the bridge to finish")

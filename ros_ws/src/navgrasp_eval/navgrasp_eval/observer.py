@@ -16,7 +16,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import struct
 import time
 from collections import defaultdict
 from typing import Dict, List, Optional
@@ -25,10 +24,10 @@ import rclpy
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from nav_msgs.msg import Odometry
 from navgrasp_common import qos
+from navgrasp_common.cdr import CdrError, header_frame_id
 from navgrasp_common.lockstep import LockstepParticipant
-from navgrasp_common.node_support import use_fastdds_profile
+from navgrasp_common.node_support import run_node
 from navgrasp_common.stamps import ns_of
-from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
@@ -46,14 +45,6 @@ PROGRESS_EVERY_S = 5.0
 ACK_LEAD_S = 0.3  # sim s the leader may run ahead of the observer
 END_WAIT_S = 30.0  # wall s to wait at the end for the bridge to finish (every node done)
 IN_FLIGHT_S = 0.3  # wall s after the bridge is gone for the last messages in flight
-
-
-def header_frame_id(data: bytes) -> str:
-    """frame_id of a CDR message that starts with a std_msgs/Header (4-byte encapsulation,
-    int32 sec, uint32 nanosec, uint32 length + characters incl. the terminating NUL)."""
-    order = "<" if data[1] == 1 else ">"
-    (length,) = struct.unpack_from(order + "I", data, 12)
-    return data[16:16 + max(length - 1, 0)].decode("utf-8", "replace")
 
 
 class Observer(Node):
@@ -82,7 +73,10 @@ class Observer(Node):
     def _count_raw(self, topic: str, data: bytes) -> None:
         self.counts[topic] += 1
         if topic in HEADER_FIRST and topic not in self.frames:
-            self.frames[topic] = header_frame_id(data)
+            try:
+                self.frames[topic] = header_frame_id(data)
+            except CdrError:  # not a message with a header: its frame stays unknown
+                pass
 
     def _score(self, topic: str, msg) -> None:
         self.counts[topic] += 1
@@ -137,44 +131,38 @@ def main(args: Optional[List[str]] = None) -> None:
     parser.add_argument("--duration", type=float, required=True, help="sim seconds to watch")
     parser.add_argument("--summary", help="write the figures as JSON here")
     opts, ros_args = parser.parse_known_args(args)
-    use_fastdds_profile()
-    rclpy.init(args=ros_args)
-    node = Observer(opts.duration)
+    run_node(lambda: Observer(opts.duration), lambda node: _watch(node, opts.summary), ros_args)
+
+
+def _watch(node: Observer, summary_path: Optional[str]) -> None:
     executor = EventsExecutor()
     executor.add_node(node)
-    try:
-        while rclpy.ok() and not node.done:
-            executor.spin_once(timeout_sec=0.1)
-        # the followers may still be finishing the last instants: the bridge exits once
-        # every participant is done with the last one, then what they sent is in flight
-        deadline = time.monotonic() + END_WAIT_S
-        while rclpy.ok() and node.count_publishers("/clock") and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.05)
-        end = time.monotonic() + IN_FLIGHT_S
-        while rclpy.ok() and time.monotonic() < end:
-            executor.spin_once(timeout_sec=0.05)
-        s = node.summary()
-        for topic, row in s["topics"].items():
-            node.get_logger().info(f"{topic:28s} {row['messages']:6d} msgs {row['rate_hz']:7.2f} Hz "
-                                   f"frame '{row['frame_id']}'")
-        total = sum(r["messages"] for r in s["topics"].values())
-        node.get_logger().info(f"SUMMARY: {s['sim_time_s']:.1f} s sim, {total} messages on "
-                               f"{sum(1 for r in s['topics'].values() if r['messages'])}/{len(WATCHED)} "
-                               f"topics, robot moved {s['robot_moved_m']:.3f} m"
-                               + ("" if s["localization_error_m"] is None else
-                                  f", localization error {100 * s['localization_error_m']:.1f} cm "
-                                  f"(max {100 * s['localization_error_max_m']:.1f} cm)")
-                               + (", target not seen" if s["target_error_m"] is None else
-                                  f", target seen {100 * s['target_error_m']:.1f} cm from the truth"))
-        if opts.summary:
-            with open(opts.summary, "w", encoding="utf-8") as fh:
-                json.dump(s, fh, indent=2)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-
+    while rclpy.ok() and not node.done:
+        executor.spin_once(timeout_sec=0.1)
+    # the followers may still be finishing the last instants: the bridge exits once
+    # every participant is done with the last one, then what they sent is in flight
+    deadline = time.monotonic() + END_WAIT_S
+    while rclpy.ok() and node.count_publishers("/clock") and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.05)
+    end = time.monotonic() + IN_FLIGHT_S
+    while rclpy.ok() and time.monotonic() < end:
+        executor.spin_once(timeout_sec=0.05)
+    s = node.summary()
+    for topic, row in s["topics"].items():
+        node.get_logger().info(f"{topic:28s} {row['messages']:6d} msgs {row['rate_hz']:7.2f} Hz "
+                               f"frame '{row['frame_id']}'")
+    total = sum(r["messages"] for r in s["topics"].values())
+    node.get_logger().info(f"SUMMARY: {s['sim_time_s']:.1f} s sim, {total} messages on "
+                           f"{sum(1 for r in s['topics'].values() if r['messages'])}/{len(WATCHED)} "
+                           f"topics, robot moved {s['robot_moved_m']:.3f} m"
+                           + ("" if s["localization_error_m"] is None else
+                              f", localization error {100 * s['localization_error_m']:.1f} cm "
+                              f"(max {100 * s['localization_error_max_m']:.1f} cm)")
+                           + (", target not seen" if s["target_error_m"] is None else
+                              f", target seen {100 * s['target_error_m']:.1f} cm from the truth"))
+    if summary_path:
+        with open(summary_path, "w", encoding="utf-8") as fh:
+            json.dump(s, fh, indent=2)
 
 if __name__ == "__main__":
     main()

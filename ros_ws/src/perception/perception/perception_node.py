@@ -18,10 +18,11 @@ from typing import Dict, List, Optional
 import numpy as np
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from navgrasp_common import qos
-from navgrasp_common.core.pose import DegenerateQuaternion, planar_pose_matrix, yaw_of_quaternion
+from navgrasp_common.core.pose import planar_pose_matrix
 from navgrasp_common.lockstep import LockstepJoin, LockstepParticipant
 from navgrasp_common.node_support import (NavgraspNode, ThrottledWarnings, quiet_publisher, spin_node,
                                           warn_incompatible_qos)
+from navgrasp_common.pose_msgs import PoseRejected, map_pose_2d
 from navgrasp_common.stamps import ns_of, time_of
 from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header, String
@@ -153,19 +154,12 @@ class PerceptionNode(NavgraspNode):
         self._after_input()
 
     def _on_pose(self, msg: PoseWithCovarianceStamped) -> None:
-        if msg.header.frame_id not in ("", "map"):
-            self._warnings.warn("pose", f"/localization/pose in frame '{msg.header.frame_id}' ignored: need 'map'")
-            return
-        q, pos = msg.pose.pose.orientation, msg.pose.pose.position
         try:
-            yaw = yaw_of_quaternion(q.x, q.y, q.z, q.w)
-        except DegenerateQuaternion as exc:
+            pose = map_pose_2d(msg.header, msg.pose.pose)
+        except PoseRejected as exc:
             self._warnings.warn("pose", f"/localization/pose ignored: {exc}")
             return
-        if not all(math.isfinite(v) for v in (pos.x, pos.y, yaw)):
-            self._warnings.warn("pose", "/localization/pose with non-finite values ignored")
-            return
-        self.sync.add_pose(ns_of(msg.header.stamp), pos.x, pos.y, yaw)
+        self.sync.add_pose(ns_of(msg.header.stamp), pose.x, pose.y, pose.yaw)
         self._after_input()
         join = self.lockstep_join
         if join is not None and join.joined and self.sync.oldest_pending() is not None:

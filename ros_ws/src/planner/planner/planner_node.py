@@ -28,6 +28,7 @@ from navgrasp_common.core.semantic_map import SemanticMapError, parse_semantic_m
 from navgrasp_common.lockstep import LockstepJoin, LockstepParticipant, parse_upstream
 from navgrasp_common.node_support import (NavgraspNode, ThrottledWarnings, quiet_publisher, spin_node,
                                           warn_incompatible_qos)
+from navgrasp_common.pose_msgs import PoseRejected, map_pose_2d
 from navgrasp_common.stamps import ns_of, time_of
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import LaserScan
@@ -129,18 +130,10 @@ class PlannerNode(NavgraspNode):
         self.get_logger().info(f"semantic map: {len(semantic_map.obstacles)} cubes")
 
     def _on_pose(self, msg: PoseWithCovarianceStamped) -> None:
-        if msg.header.frame_id not in MAP_FRAMES:
-            self._warnings.warn("pose", f"pose in frame '{msg.header.frame_id}' ignored: only 'map'")
-            return
-        q, pos = msg.pose.pose.orientation, msg.pose.pose.position
         try:
-            yaw = yaw_of_quaternion(q.x, q.y, q.z, q.w)
-        except DegenerateQuaternion as exc:
-            self._warnings.warn("pose", f"pose ignored: {exc}")
-            return
-        pose = Pose2D(float(pos.x), float(pos.y), yaw)
-        if not pose.is_finite():
-            self._warnings.warn("pose", "non-finite pose ignored")
+            pose = map_pose_2d(msg.header, msg.pose.pose)
+        except PoseRejected as exc:
+            self._warnings.warn("pose", f"/localization/pose ignored: {exc}")
             return
         stamp = ns_of(msg.header.stamp)
         if self._poses and stamp < self._poses[-1][0]:  # time went back (a reset): start over

@@ -21,7 +21,7 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, TransformStamped, TwistStamped
 from nav_msgs.msg import Odometry
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, Imu, JointState, LaserScan
 from std_msgs.msg import Bool, Float64, Header, String
@@ -31,8 +31,8 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from navgrasp_common import qos
 from navgrasp_common.core.pose import Pose2D
-from navgrasp_common.lockstep import LockstepLeader, LockstepTimeout
-from navgrasp_common.node_support import NavgraspNode, flush_publishers, quiet_publisher, use_fastdds_profile
+from navgrasp_common.lockstep import LockstepLeader
+from navgrasp_common.node_support import NavgraspNode, flush_publishers, quiet_publisher, run_node
 from navgrasp_common.stamps import ns_of, time_of
 
 from .core import robot_model as rm
@@ -509,44 +509,28 @@ def write_stats(node: SimBridgeNode, path: str) -> None:
 
 
 def main(args: Optional[List[str]] = None) -> None:
-    use_fastdds_profile(leader=True)
-    rclpy.init(args=args)
-    node = None
-    code = 0
-    try:
-        node = SimBridgeNode()
-        # the single-threaded executor: it spins only while the bridge waits (and for
-        # services); the lockstep takes acks and commands from their subscriptions itself,
-        # with their message info (rclpy's EventsExecutor cannot pass it)
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        run(node, executor)
-        if node.p["mode"] == "lockstep" and node.finished:
-            node.lockstep.finish(executor, node.p["exit_flush_timeout_s"])  # every node done with the end
-        flush_publishers(node, node.publishers, node.p["exit_flush_timeout_s"])
-        lead = node.lockstep
-        node.get_logger().info(
-            f"finished at t={node.now_ns / 1e9:.2f} s sim time in {node.stepping_wall_s:.2f} s wall "
-            f"(real-time factor {node.now_ns / 1e9 / max(node.stepping_wall_s, 1e-9):.2f}); waited "
-            f"{lead.wait_total_s:.2f} s for acks"
-            + (": " + ", ".join(f"{n} {w:.2f} s" for n, w in sorted(lead.waited_s.items())) if lead.waited_s else "")
-            + (f"; {node.commands.late} commands late" if node.commands.late else ""))
-        if node.p["stats_path"]:
-            write_stats(node, node.p["stats_path"])
-    except LockstepTimeout as exc:
-        if node is not None:
-            node.get_logger().fatal(str(exc))
-        code = 3
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.sim.close()
-            node.destroy_node()
-        rclpy.try_shutdown()
-    if code:
-        raise SystemExit(code)
+    run_node(SimBridgeNode, _run_to_the_end, args, leader=True, close=lambda node: node.sim.close())
 
+
+def _run_to_the_end(node: SimBridgeNode) -> None:
+    # the single-threaded executor: it spins only while the bridge waits (and for
+    # services); the lockstep takes acks and commands from their subscriptions itself,
+    # with their message info (rclpy's EventsExecutor cannot pass it)
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    run(node, executor)
+    if node.p["mode"] == "lockstep" and node.finished:
+        node.lockstep.finish(executor, node.p["exit_flush_timeout_s"])  # every node done with the end
+    flush_publishers(node, node.publishers, node.p["exit_flush_timeout_s"])
+    lead = node.lockstep
+    node.get_logger().info(
+        f"finished at t={node.now_ns / 1e9:.2f} s sim time in {node.stepping_wall_s:.2f} s wall "
+        f"(real-time factor {node.now_ns / 1e9 / max(node.stepping_wall_s, 1e-9):.2f}); waited "
+        f"{lead.wait_total_s:.2f} s for acks"
+        + (": " + ", ".join(f"{n} {w:.2f} s" for n, w in sorted(lead.waited_s.items())) if lead.waited_s else "")
+        + (f"; {node.commands.late} commands late" if node.commands.late else ""))
+    if node.p["stats_path"]:
+        write_stats(node, node.p["stats_path"])
 
 if __name__ == "__main__":
     main()

@@ -220,42 +220,16 @@ def segment_free(blocked: np.ndarray, resolution: float, origin: Tuple[float, fl
     return not bool(blocked[ix, iy].any())
 
 
-def polyline_costs(mult: np.ndarray, resolution: float, origin: Tuple[float, float],
-                   points: np.ndarray) -> np.ndarray:
-    """Cumulative motion cost (m-equivalent) along a polyline's vertices (N,) from 0, each
-    segment sampled like :func:`segment_cost`."""
-    pts = np.asarray(points, dtype=float)
-    if len(pts) < 2:
-        return np.zeros(len(pts))
-    a, b = pts[:-1], pts[1:]
-    length = np.hypot(b[:, 0] - a[:, 0], b[:, 1] - a[:, 1])
-    n = np.maximum(np.ceil(length / resolution * LINE_SAMPLES_PER_CELL).astype(np.int64), 1)
-    seg = np.repeat(np.arange(len(a)), n)
-    first = np.cumsum(n) - n
-    t = (np.arange(int(n.sum())) - first[seg] + 0.5) / n[seg]
-    xs = a[seg, 0] + t * (b[seg, 0] - a[seg, 0])
-    ys = a[seg, 1] + t * (b[seg, 1] - a[seg, 1])
-    ix = np.floor((xs - origin[0]) / resolution).astype(np.int64)
-    iy = np.floor((ys - origin[1]) / resolution).astype(np.int64)
-    nx, ny = mult.shape
-    inside = (ix >= 0) & (iy >= 0) & (ix < nx) & (iy < ny)
-    vals = np.full(len(xs), np.inf)
-    vals[inside] = mult[ix[inside], iy[inside]]
-    per_segment = np.bincount(seg, weights=vals, minlength=len(a)) * length / n
-    return np.concatenate([[0.0], np.cumsum(per_segment)])
-
-
-def segment_costs_from(mult: np.ndarray, resolution: float, origin: Tuple[float, float],
-                       a: np.ndarray, ends: np.ndarray) -> np.ndarray:
-    """:func:`segment_cost` of the segments from ``a`` to each of ``ends`` (K, 2), at once."""
-    ends = np.asarray(ends, dtype=float).reshape(-1, 2)
-    length = np.hypot(ends[:, 0] - a[0], ends[:, 1] - a[1])
+def _segments_cost(mult: np.ndarray, resolution: float, origin: Tuple[float, float],
+                   starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+    """:func:`segment_cost` of each segment ``starts[k] -> ends[k]`` (K, 2 each), at once."""
+    length = np.hypot(ends[:, 0] - starts[:, 0], ends[:, 1] - starts[:, 1])
     n = np.maximum(np.ceil(length / resolution * LINE_SAMPLES_PER_CELL).astype(np.int64), 1)
     seg = np.repeat(np.arange(len(ends)), n)
     first = np.cumsum(n) - n
     t = (np.arange(int(n.sum())) - first[seg] + 0.5) / n[seg]
-    xs = a[0] + t * (ends[seg, 0] - a[0])
-    ys = a[1] + t * (ends[seg, 1] - a[1])
+    xs = starts[seg, 0] + t * (ends[seg, 0] - starts[seg, 0])
+    ys = starts[seg, 1] + t * (ends[seg, 1] - starts[seg, 1])
     ix = np.floor((xs - origin[0]) / resolution).astype(np.int64)
     iy = np.floor((ys - origin[1]) / resolution).astype(np.int64)
     nx, ny = mult.shape
@@ -263,6 +237,24 @@ def segment_costs_from(mult: np.ndarray, resolution: float, origin: Tuple[float,
     vals = np.full(len(xs), np.inf)
     vals[inside] = mult[ix[inside], iy[inside]]
     return np.bincount(seg, weights=vals, minlength=len(ends)) * length / n
+
+
+def polyline_costs(mult: np.ndarray, resolution: float, origin: Tuple[float, float],
+                   points: np.ndarray) -> np.ndarray:
+    """Cumulative motion cost (m-equivalent) along a polyline's vertices (N,) from 0, each
+    segment sampled like :func:`segment_cost`."""
+    pts = np.asarray(points, dtype=float)
+    if len(pts) < 2:
+        return np.zeros(len(pts))
+    per_segment = _segments_cost(mult, resolution, origin, pts[:-1], pts[1:])
+    return np.concatenate([[0.0], np.cumsum(per_segment)])
+
+
+def segment_costs_from(mult: np.ndarray, resolution: float, origin: Tuple[float, float],
+                       a: np.ndarray, ends: np.ndarray) -> np.ndarray:
+    """:func:`segment_cost` of the segments from ``a`` to each of ``ends`` (K, 2), at once."""
+    ends = np.asarray(ends, dtype=float).reshape(-1, 2)
+    return _segments_cost(mult, resolution, origin, np.broadcast_to(a, ends.shape), ends)
 
 
 def shortcut(points: np.ndarray, mult: np.ndarray, resolution: float, origin: Tuple[float, float],

@@ -3,9 +3,9 @@ import math
 
 import pytest
 from rclpy.serialization import serialize_message
-from sensor_msgs.msg import Imu, JointState
+from sensor_msgs.msg import CameraInfo, Imu, JointState
 
-from localization.cdr import CdrError, imu_gyro_z, joint_state
+from navgrasp_common.cdr import CdrError, header_frame_id, imu_gyro_z, joint_state
 from navgrasp_common.stamps import time_of
 
 
@@ -28,11 +28,20 @@ def test_joint_state(names):
     assert list(vel) == [0.5 * i - 1 for i in range(len(names))]
 
 
+@pytest.mark.parametrize("frame", ["", "rgbd_camera_optical_frame", "caf\u00e9"])
+def test_header_frame_id(frame):
+    msg = CameraInfo(width=640, height=480)
+    msg.header.stamp, msg.header.frame_id = time_of(7_000_000_123), frame
+    assert header_frame_id(serialize_message(msg)) == frame
+
+
 def test_truncated_or_foreign_bytes_raise():
     data = serialize_message(Imu())
     with pytest.raises(CdrError):
         imu_gyro_z(data[:40])
     with pytest.raises(CdrError):
         imu_gyro_z(b"\x00\x07" + data[2:])
+    with pytest.raises(CdrError):
+        header_frame_id(data[:14])
     msg = JointState(name=["FL"], velocity=[math.nan])
     assert math.isnan(joint_state(serialize_message(msg))[2][0])

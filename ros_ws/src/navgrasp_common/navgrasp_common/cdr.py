@@ -1,10 +1,12 @@
-"""The few fields the filter needs, read straight from CDR bytes (raw subscriptions).
+"""Fields read straight from serialized CDR bytes (raw subscriptions), pure Python.
 
-/imu (100 Hz) and /joint_states (50 Hz) are most of the node's messages; building the
-Python message (three 9-element covariance arrays, name lists) costs more than the
-filter uses of them. These readers take the serialized little- or big-endian CDR of
-sensor_msgs/Imu and sensor_msgs/JointState (encapsulation header, then the fields with
-CDR alignment) and return only the stamp and the values read.
+A node that takes a topic raw (``create_subscription(..., raw=True)``) gets the
+serialized little- or big-endian CDR: a 4-byte encapsulation header, then the fields with
+CDR alignment (relative to the body). Building the Python message costs more than a node
+uses of it when it needs only a few fields of a frequent message (the particle filter's
+/imu at 100 Hz and /joint_states at 50 Hz), or only the header (the observer counting
+topics). :class:`CdrReader` walks the fields in order; the functions below read what
+those nodes need. Bytes that are not the expected message raise :class:`CdrError`.
 """
 from __future__ import annotations
 
@@ -18,7 +20,10 @@ class CdrError(ValueError):
     """The bytes are not the expected message."""
 
 
-class _Reader:
+class CdrReader:
+    """Reads a CDR body field by field, from its start; every read is aligned and
+    bounds-checked."""
+
     def __init__(self, data: bytes) -> None:
         if len(data) < ENCAPSULATION + 8:
             raise CdrError(f"{len(data)} bytes is too short for a stamped message")
@@ -30,9 +35,11 @@ class _Reader:
         self.pos = 0  # offset within the CDR body (alignment is relative to it)
 
     def align(self, n: int) -> None:
+        """Skip to the next multiple of ``n`` bytes of the body."""
         self.pos += (-self.pos) % n
 
-    def take(self, fmt: str, size: int, count: int = 1):
+    def take(self, fmt: str, size: int, count: int = 1) -> tuple:
+        """``count`` values of struct format ``fmt`` (``size`` bytes each), aligned to ``size``."""
         self.align(size)
         start = ENCAPSULATION + self.pos
         end = start + size * count
@@ -42,6 +49,7 @@ class _Reader:
         return struct.unpack_from(f"{self.e}{count}{fmt}", self.data, start)
 
     def string(self) -> bytes:
+        """A CDR string (uint32 length including the NUL, then the characters)."""
         (n,) = self.take("I", 4)
         start = ENCAPSULATION + self.pos
         if start + n > len(self.data):
@@ -50,18 +58,20 @@ class _Reader:
         return bytes(self.data[start:start + max(0, n - 1)])  # without the terminating NUL
 
     def header_stamp_ns(self) -> int:
+        """A std_msgs/Header's stamp in integer ns; its frame_id is skipped."""
         sec, nanosec = self.take("i", 4)[0], self.take("I", 4)[0]
         self.string()  # frame_id
         return sec * 1_000_000_000 + nanosec
 
     def doubles(self) -> Tuple[float, ...]:
+        """A float64 sequence (uint32 length, then the values)."""
         (n,) = self.take("I", 4)
         return self.take("d", 8, n) if n else ()
 
 
 def imu_gyro_z(data: bytes) -> Tuple[int, float]:
     """(stamp ns, angular_velocity.z) of a serialized sensor_msgs/Imu."""
-    r = _Reader(data)
+    r = CdrReader(data)
     stamp = r.header_stamp_ns()
     r.take("d", 8, 4 + 9)  # orientation, orientation_covariance
     return stamp, r.take("d", 8, 3)[2]
@@ -69,9 +79,18 @@ def imu_gyro_z(data: bytes) -> Tuple[int, float]:
 
 def joint_state(data: bytes) -> Tuple[int, List[bytes], Tuple[float, ...]]:
     """(stamp ns, names, velocities) of a serialized sensor_msgs/JointState."""
-    r = _Reader(data)
+    r = CdrReader(data)
     stamp = r.header_stamp_ns()
     (n,) = r.take("I", 4)
     names = [r.string() for _ in range(n)]
     r.doubles()  # position
     return stamp, names, r.doubles()
+
+
+def header_frame_id(data: bytes) -> str:
+    """frame_id of a serialized message that starts with a std_msgs/Header (UTF-8; an
+    undecodable byte becomes U+FFFD)."""
+    r = CdrReader(data)
+    r.take("i", 4)  # stamp.sec
+    r.take("I", 4)  # stamp.nanosec
+    return r.string().decode("utf-8", "replace")
