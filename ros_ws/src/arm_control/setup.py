@@ -1,27 +1,3 @@
-from glob import glob
+from setuptools import setup
 
-from setuptools import find_packages, setup
-
-PACKAGE = "arm_control"
-
-setup(
-    name=PACKAGE,
-    version="0.1.0",
-    packages=find_packages(exclude=["test"]),
-    data_files=[
-        ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
-        (f"share/{PACKAGE}", ["package.xml"]),
-        (f"share/{PACKAGE}/config", glob("config/*.yaml")),
-    ],
-    install_requires=["setuptools"],
-    zip_safe=True,
-    maintainer="navgrasp developers",
-    maintainer_email="dev@navgrasp.invalid",
-    description="Validated IK, grasp and base placement planning, trajectories and the grasp phases",
-    license="Apache-2.0",
-    entry_points={
-        "console_scripts": [
-            "arm_control_node = arm_control.arm_control_node:main",
-        ],
-    },
-)
+setup()  # everything is declared in setup.cfg
