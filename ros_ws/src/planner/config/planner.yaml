@@ -84,6 +84,8 @@ planner:
     goal_timeout_s: 180.0
     pose_timeout_s: 0.5
     pose_delay_s: 0.02
+    pose_period_s: 0.05
+    pose_wait_s: 2.0
     pose_source: particle_filter
     actuation_latency_s: 0.02
     goal_sources: []

@@ -172,6 +172,10 @@ PARAMS = ParamTable(NODE_NAME, [
     Param("pose_delay_s", "Lockstep: the particle filter's poses are read this late (a pose stamped s "
           "is used from instant s + pose_delay_s on; the planner waits for the filter's acks).", "s",
           default=0.02),
+    Param("pose_period_s", "Lockstep: the filter publishes a pose at every multiple of this (with each scan); "
+          "an instant waits for the pose it uses.", "s", default=0.05),
+    Param("pose_wait_s", "Lockstep: wall seconds an instant waits for its pose before going on without it "
+          "(a warning).", "s", default=2.0),
     Param("pose_source", "Lockstep: the node whose acks say its /localization/pose is published (a "
           "replay names the bag player, 'player').", default="particle_filter"),
     Param("actuation_latency_s", "A /cmd_vel stamped t acts from t + this (the bridge's "

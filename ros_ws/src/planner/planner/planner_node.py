@@ -16,6 +16,7 @@ from __future__ import annotations
 import array
 import json
 import math
+import time
 from collections import deque
 from typing import Deque, List, Optional, Tuple
 
@@ -30,6 +31,7 @@ from navgrasp_common.node_support import (NavgraspNode, ThrottledWarnings, quiet
                                           warn_incompatible_qos)
 from navgrasp_common.pose_msgs import PoseRejected, map_pose_2d
 from navgrasp_common.stamps import ns_of, time_of
+from rclpy.clock import Clock, ClockType
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import LaserScan
 from std_msgs.msg import Header, String
@@ -39,6 +41,7 @@ from .parameters import NODE_NAME, PARAMS
 
 CONTROL_RATE_HZ = 100.0  # the bridge's control rate: one command per instant
 POSE_HISTORY_NS = 2_000_000_000  # poses kept to place scans and predict
+POSE_WAIT_POLL_S = 0.05  # wall s between re-checks of an instant waiting for its pose
 MAP_FRAMES = ("map", "")
 #: /navigate/status: the current status reaches a late subscriber
 STATUS_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -88,6 +91,11 @@ class PlannerNode(NavgraspNode):
         self._last_costmap_ns: Optional[int] = None
         self._costmap_dirty = False
         self._last_ns = 0
+        self._waiting: Deque[int] = deque()  # lockstep instants waiting for their pose
+        self._first_instant: Optional[int] = None
+        self._done_until = -1
+        self._wait_since: Optional[float] = None
+        self._pose_period_ns = int(round(p["pose_period_s"] * 1e9))
 
         quiet, warn = quiet_publisher(), warn_incompatible_qos(self)
         self.pub_cmd = self.create_publisher(TwistStamped, "/cmd_vel", qos.COMMAND, event_callbacks=quiet)
@@ -110,9 +118,11 @@ class PlannerNode(NavgraspNode):
         if self._lockstep:
             upstream = {p["pose_source"]: self._pose_delay_ns, **sources}
             self.lockstep_join = LockstepJoin(
-                self, lambda: LockstepParticipant(self, self.on_instant, name=NODE_NAME, inputs=inputs,
+                self, lambda: LockstepParticipant(self, self._on_lockstep_instant, name=NODE_NAME, inputs=inputs,
                                                   upstream=upstream),
                 inputs=[self._pose_sub, self._scan_sub, self._map_sub], settle_s=p["lockstep_join_settle_s"])
+            # re-checks an instant waiting for its pose (wall time: sim time stands still then)
+            self.create_timer(POSE_WAIT_POLL_S, self._drain, clock=Clock(clock_type=ClockType.STEADY_TIME))
         else:
             self.create_timer(1.0 / CONTROL_RATE_HZ, self._on_timer)
         self.get_logger().info(f"planner: lockstep={self._lockstep}, pose delay {self._pose_delay_ns / 1e6:.0f} ms, "
@@ -141,6 +151,8 @@ class PlannerNode(NavgraspNode):
         self._poses.append((stamp, pose))
         while self._poses and self._poses[0][0] < stamp - POSE_HISTORY_NS:
             self._poses.popleft()
+        if self._waiting:
+            self._drain()
 
     def _on_scan(self, msg: LaserScan) -> None:
         if not self.p["use_live_layer"]:
@@ -174,6 +186,47 @@ class PlannerNode(NavgraspNode):
             if stamp <= until_ns:
                 return pose, stamp
         return None, -1
+
+    # ------------------------------------------------------------------ lockstep: wait for the pose
+    def _on_lockstep_instant(self, stamp_ns: int) -> int:
+        """The lockstep's instant: handled once the pose it needs is in (the stamp it is done
+        up to; less while it waits). The filter acks an instant after publishing its pose,
+        but DDS orders samples per writer, not across a node's topics: a pose lost and
+        repaired may arrive after the ack, and taking the older pose then would make two
+        runs differ."""
+        if self._first_instant is None:
+            self._first_instant = stamp_ns
+        self._waiting.append(stamp_ns)
+        self._drain()
+        return self._done_until
+
+    def _needed_pose(self, stamp_ns: int) -> int:
+        """Stamp of the filter's pose the instant uses: the last pose instant (a multiple of
+        pose_period_s) at or before stamp_ns - pose_delay_s."""
+        period = self._pose_period_ns
+        return (stamp_ns - self._pose_delay_ns) // period * period
+
+    def _drain(self) -> None:
+        """Handle the waiting instants whose pose is in (or that waited pose_wait_s)."""
+        progressed = False
+        while self._waiting:
+            t = self._waiting[0]
+            need = self._needed_pose(t)
+            have = need < self._first_instant or any(stamp == need for stamp, _ in reversed(self._poses))
+            if not have:
+                now = time.monotonic()
+                self._wait_since = self._wait_since or now
+                if now - self._wait_since < self.p["pose_wait_s"]:
+                    break
+                self._warnings.warn("pose_wait", f"no pose stamped {need / 1e9:.3f} s after "
+                                    f"{self.p['pose_wait_s']:g} s: instant {t / 1e9:.3f} s goes on without it")
+            self._wait_since = None
+            self._waiting.popleft()
+            self.on_instant(t)
+            self._done_until = t
+            progressed = True
+        if progressed and self.lockstep_join is not None and self.lockstep_join.participant is not None:
+            self.lockstep_join.participant.report_done(self._done_until)
 
     def on_instant(self, stamp_ns: int) -> None:
         """Handle control instant ``stamp_ns``: inputs its stamp allows, one command."""
