@@ -3,6 +3,8 @@ ros2 run in lockstep, records a bag, and the referee judges from ground truth.
 
 - Seed 3 (the README's): a referee-confirmed success, found although the table is behind
   the robot at the start (SEARCH turns to it), grasped, lifted, held, put back.
+- The same seed with a 30 s budget: the same states at the same sim times up to the
+  budget (search, navigate, approach, grasp), then FAILURE mission_timeout.
 - A missed grasp: the cylinder is nudged away (bridge world_edits) as the pads close in;
   the fingers close on nothing, the FSM recovers through APPROACH and the second grasp
   succeeds.
@@ -20,6 +22,7 @@ from sim_bridge.core.world_gen import generate_world
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SEED = 3
+SHORT_BUDGET_S = 30.0
 NUDGE = '{"target_nudges": [[0.07, 0.0, 0.15]]}'  # 15 cm along the table as the pads close in
 
 
@@ -74,6 +77,18 @@ def test_the_target_was_behind_the_robot_and_search_found_it(full_run):
     assert bearing > 90.0, f"the target is only {bearing:.0f} degrees off the spawn heading"
     found = next(t for s, t, why in history["history"] if s == "navigate")
     assert found < 10.0  # SEARCH's first viewpoint: turn to the table where it stands
+
+
+def test_same_seed_same_states_at_the_same_sim_times(full_run):
+    code, out, run_dir, verdict, history = mission("--budget", str(SHORT_BUDGET_S))
+    try:
+        assert code != 0 and not verdict["success"], out[-2000:]
+        assert history["state"] == "failure" and history["reason"].startswith("mission_timeout"), history
+        want = states(full_run[4], SHORT_BUDGET_S)
+        got = states(history, SHORT_BUDGET_S)
+        assert len(want) >= 5 and got == want, f"{got} vs {want}"
+    finally:
+        shutil.rmtree(run_dir, ignore_errors=True)
 
 
 def test_a_missed_grasp_recovers_through_approach():
