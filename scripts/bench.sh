@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Benchmarks: scripts/bench.sh [sim_bridge|graph|recorder|localization|localization_core|perception|perception_core] [args]
+# Benchmarks: scripts/bench.sh [sim_bridge|graph|recorder|localization|localization_core|perception|perception_core|navigation|planner_core] [args]
 # runs bench/bench_<name>.py (see bench/README.md); each writes its figures under results/.
 #   sim_bridge (default): real-time factor, cost split, bridge vs bare PyBullet loop
 #                         [--duration S] [--seed N] [--repeats N]
@@ -13,11 +13,15 @@
 #   perception:           perception accuracy over 30 worlds vs ground truth, seed-report
 #                         baseline, speed [--seeds N..] [--plot]  (about 40 s)
 #   perception_core:      the perception pipeline's time per frame [--seeds N..] [--repeats N]
+#   navigation:           planner_node (bridge + filter + planner in lockstep) to the approach pose
+#                         of 30 worlds vs the seed report's method, a two-cube world, the
+#                         planner's CPU in realtime [--seeds N..] [--plot]  (25-35 min)
+#   planner_core:         a full-room replan's time over 30 worlds [--seeds N..] [--lengths]
 set -euo pipefail
 # shellcheck disable=SC1091
 source "$(dirname "$0")/_common.sh"
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$((60 + $$ % 40))}"
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 which="sim_bridge"
-case "${1:-}" in sim_bridge|graph|recorder|localization|localization_core|perception|perception_core) which="$1"; shift ;; esac
+case "${1:-}" in sim_bridge|graph|recorder|localization|localization_core|perception|perception_core|navigation|planner_core) which="$1"; shift ;; esac
 exec python "$NAVGRASP_ROOT/bench/bench_$which.py" "$@"

@@ -104,17 +104,23 @@ def spin_for(executor: SingleThreadedExecutor, seconds: float) -> None:
 
 def run_lockstep(node: Node, executor: SingleThreadedExecutor, proc: NodeProcess,
                  on_instant: Callable[[int], None], timeout: float = 240.0,
-                 matched: Sequence = (), upstream: Optional[Dict[str, int]] = None) -> None:
+                 matched: Sequence = (), upstream: Optional[Dict[str, int]] = None,
+                 until: Optional[Callable[[], bool]] = None) -> None:
     """Take part in the bridge's lockstep (as ``node``'s name) until the bridge process
     ``proc`` exits (duration_s reached). The bridge steps once every participant is
     there, so subscriptions in ``matched`` are first waited for until each has a
     publisher: none of their messages is missed. ``upstream``: participants whose outputs
-    the node reads, with their input delays (ns; see LockstepParticipant). Raises
-    AssertionError when the bridge exits with an error."""
+    the node reads, with their input delays (ns; see LockstepParticipant). ``until``:
+    checked between callbacks; once true the bridge is stopped (SIGINT) and the run ends
+    early. Raises AssertionError when the bridge exits with an error."""
     if matched:
         spin_until(executor, lambda: all(s.get_publisher_count() > 0 for s in matched), 30.0, proc,
                    "the subscriptions to match their publishers")
         spin_for(executor, MATCH_SETTLE_S)  # the publishers' side of the match may lag a little
     LockstepParticipant(node, on_instant, inputs=list(node.subscriptions), upstream=upstream)
-    spin_until(executor, lambda: not proc.alive(), timeout, proc, "the bridge to finish")
+    stop = until or (lambda: False)
+    spin_until(executor, lambda: not proc.alive() or stop(), timeout, proc, "the bridge to finish")
+    if proc.alive():  # ended early
+        proc.stop()
+        return
     assert proc.proc.returncode == 0, f"bridge exited with {proc.proc.returncode}\n{proc.log()[-3000:]}"

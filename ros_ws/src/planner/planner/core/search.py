@@ -6,8 +6,9 @@ a step costs its length (m) times ``1 + weight * cost`` averaged over its two ce
 when there is room; the octile distance is an admissible, consistent heuristic (every
 multiplier is >= 1). Diagonal steps may not cut a blocked cell's corner.
 
-Measured on this 2-core machine (``test/time_planning.py``, 174 plans from the spawn to
-approach poses beside the table in 30 generated worlds, CPU time under a load of ~4):
+Measured on this 2-core machine (``test/time_planning.py``, now ``bench/bench_planner_core.py``;
+174 plans from the spawn to approach poses beside the table in 30 generated worlds, CPU
+time under a load of ~4):
 heapq A* on the full 5 cm grid (202 x 202) expands a median 226 cells; the whole replan
 (distance transform, cost, search, shortcuts, smoothing, footprint checks) takes a median
 7 ms (p95 14 ms), 3 ms (p95 9 ms) when the costmap has not changed, so neither a coarser
