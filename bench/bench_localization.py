@@ -12,11 +12,20 @@ In the same run, on the very inputs the node saw (/scan, /joint_states, /imu as
 received here), the filter core is also run offline as:
   * replay   - the node's own configuration: must equal the live node to rounding
                (stamp-ordered processing, seeded randomness);
+  * unguarded - the node's configuration without free space, stall detection and tilt
+               handling (the filter before they were added: what a blocked base did to it);
   * odometry - wheel odometry alone (dead reckoning, yaw rate from the wheels);
   * gyro+odo - wheel speed with the gyro's yaw rate (dead reckoning);
   * seed     - the seed report's model: walls only, Gaussian sigma 0.3 m, no obstacle
                handling, resampling every scan, wheel yaw rate.
 The gain is the ratio of their errors to the node's.
+
+Blocked drives (``--blocked-seeds``, each driven once per kind of ``--blocked-kinds``,
+pooled apart from the accuracy worlds, same targets): navgrasp_eval.waypoint_drive.blocked_plan
+holds the base against a wall, the table or a cube pinned against a wall for several
+seconds with the wheels turning, then backs off and drives back to the spawn. Per drive:
+the sim seconds the base was stalled (wheels > STALL_WHEEL_SPEED, true speed <
+STALL_TRUE_SPEED), how far the estimate went outside the room, and the same errors.
 
 Recovery (``--recovery-worlds``, not pooled with the above): in extra worlds the pose is corrupted through
 /initialpose (0.5 m and 20 degrees off, wide covariance) after ``--corrupt-at`` s of
@@ -59,7 +68,7 @@ from navgrasp_common.core.pose import quaternion_of_yaw, yaw_of_quaternion
 from navgrasp_common.launch import NodeProcess
 from navgrasp_common.stamps import NS_PER_S, ns_of, time_of
 from navgrasp_eval.harness import RELIABLE, bridge, ros_node, run_lockstep, use_own_domain
-from navgrasp_eval.waypoint_drive import WaypointDriver, drive_duration, plan
+from navgrasp_eval.waypoint_drive import BLOCKED_KINDS, WaypointDriver, blocked_plan, drive_duration, plan
 from sensor_msgs.msg import Imu, JointState, LaserScan
 from sim_bridge.core.world_gen import generate_world
 
@@ -85,12 +94,24 @@ REALTIME_COMMAND = (0.2, 0.3)  # m/s, rad/s: a slow circle in the realtime run
 REALTIME_PERIOD_S = 0.05  # wall s between its commands
 LOG_TAIL = 3000  # characters of a failed node's log shown
 DUMP_DIR = os.environ.get("NAVGRASP_BENCH_DUMP", "")  # set: keep each world's inputs (pickle) there
-ESTIMATES = ("node", "odometry", "gyro+odo", "seed_model")  # shown per world and pooled
+ESTIMATES = ("node", "unguarded", "odometry", "gyro+odo", "seed_model")  # shown per world and pooled
+BLOCKED_ESTIMATES = ("node", "unguarded", "gyro+odo")  # shown for the blocked drives
+MIN_STALLED_S = 3.0  # sim s: a blocked drive whose base stalled less is no test of it
+STALL_WHEEL_SPEED = 0.1  # m/s: the wheels say the base drives ...
+STALL_TRUE_SPEED = 0.02  # m/s: ... while it truly moves slower than this: stalled
 
 
 def node_parameters() -> dict:
     """The particle filter node's parameter defaults (its parameter table)."""
     return PARAMS.defaults()
+
+
+def unguarded_config(cfg: LocalizerConfig) -> LocalizerConfig:
+    """``cfg`` without free space, stall detection and tilt handling: the filter as it was
+    before a base held by an obstacle was handled."""
+    return dataclasses.replace(cfg, footprint=dataclasses.replace(cfg.footprint, enabled=False),
+                               stall=dataclasses.replace(cfg.stall, enabled=False),
+                               level_tilted_scans=False, tilt_max=math.pi)
 
 
 def seed_model_config(p: dict) -> LocalizerConfig:
@@ -112,13 +133,14 @@ def seed_model_config(p: dict) -> LocalizerConfig:
 
 
 # ---------------------------------------------------------------------- one world
-def run_world(seed: int, corrupt_at: float, params: dict) -> Dict[str, object]:
+def run_world(seed: int, corrupt_at: float, params: dict, kind: str = "") -> Dict[str, object]:
     """Drive world ``seed`` in lockstep with the filter node (corrupting its pose through
     /initialpose after ``corrupt_at`` sim s when > 0) and replay its inputs offline.
-    ``params``: the node's parameters. Returns the figures of every estimate (node,
-    replay, baselines), recovery, CPU, and (keys starting with "_") the series for plots."""
+    ``params``: the node's parameters; ``kind``: a blocked drive (BLOCKED_KINDS) instead
+    of the accuracy drive. Returns the figures of every estimate (node, replay,
+    baselines), recovery, CPU, and (keys starting with "_") the series for plots."""
     spec = generate_world(seed)
-    legs = plan(spec)
+    legs = blocked_plan(spec, kind) if kind else plan(spec)
     duration = drive_duration(spec, legs)
     if corrupt_at > 0:
         duration = max(duration, corrupt_at + RECOVERY_TARGET_S + RECOVERY_TAIL_S)
@@ -154,7 +176,9 @@ def run_world(seed: int, corrupt_at: float, params: dict) -> Dict[str, object]:
                 ("joints", ns_of(m.header.stamp), SimpleNamespace(name=list(m.name),
                                                                   velocity=list(m.velocity)))), RELIABLE))
             subs.append(node.create_subscription(Imu, "/imu", lambda m: inputs.append(
-                ("imu", ns_of(m.header.stamp), m.angular_velocity.z)), RELIABLE))
+                ("imu", ns_of(m.header.stamp), (m.angular_velocity.z, (m.linear_acceleration.x,
+                                                                     m.linear_acceleration.y,
+                                                                     m.linear_acceleration.z)))), RELIABLE))
             cmd = node.create_publisher(TwistStamped, "/cmd_vel", RELIABLE)
             init = node.create_publisher(PoseWithCovarianceStamped, "/initialpose", RELIABLE)
 
@@ -166,7 +190,7 @@ def run_world(seed: int, corrupt_at: float, params: dict) -> Dict[str, object]:
                 x, y, yaw = latest[0]
                 if corrupt_at > 0 and not corrupted and stamp_ns >= corrupt_at * NS_PER_S:
                     corrupted.update(_corrupt(init, stamp_ns, latest[0]))
-                v, w = driver.command(x, y, yaw)
+                v, w = driver.command(x, y, yaw, stamp_ns / NS_PER_S)
                 msg = TwistStamped()
                 msg.header.stamp, msg.header.frame_id = time_of(stamp_ns), "base_link"
                 msg.twist.linear.x, msg.twist.angular.z = v, w
@@ -189,14 +213,18 @@ def run_world(seed: int, corrupt_at: float, params: dict) -> Dict[str, object]:
     runs = {"node": np.array(live)}
     offline = {
         "replay": (node_cfg, world, corrupted),
+        "unguarded": (unguarded_config(node_cfg), world, corrupted),
         "odometry": (_dead_reckoning(node_cfg, use_gyro=False), world, {}),
         "gyro+odo": (_dead_reckoning(node_cfg, use_gyro=True), world, {}),
         "seed_model": (seed_model_config(params), world.walls_only(), {}),
     }
     for name, (cfg, wmap, corr) in offline.items():
         runs[name] = _offline(cfg, wmap, inputs, params, corr)
-    out: Dict[str, object] = {"seed": seed, "sim_s": duration, "wall_s": wall, "legs": len(legs),
+    out: Dict[str, object] = {"seed": seed, "kind": kind, "sim_s": duration, "wall_s": wall, "legs": len(legs),
                               "legs_done": driver.index, "cpu_per_sim_s": cpu}
+    if kind:
+        out["stalled_s"] = stalled_seconds(inputs, truth, params)
+        out["outside_m"] = {name: outside_room(est, world) for name, est in runs.items()}
     for name, est in runs.items():
         out[name] = errors(est, truth, after_ns=corrupted.get("stamp_ns"))
     n = min(len(runs["node"]), len(runs["replay"]))
@@ -211,7 +239,7 @@ def run_world(seed: int, corrupt_at: float, params: dict) -> Dict[str, object]:
         out["after_recovery"] = errors(after, truth) if len(after) else None
     if DUMP_DIR:
         Path(DUMP_DIR).mkdir(parents=True, exist_ok=True)
-        with open(Path(DUMP_DIR) / f"seed_{seed}.pkl", "wb") as fh:
+        with open(Path(DUMP_DIR) / f"seed_{seed}{'_' + kind if kind else ''}.pkl", "wb") as fh:
             pickle.dump({"inputs": inputs,
                          "truth": truth, "live": runs["node"], "corrupted": corrupted}, fh)
     out["_series"] = runs
@@ -304,7 +332,9 @@ def _offline(cfg: LocalizerConfig, world: WorldMap, inputs: List[tuple], p: dict
     names = None
     for kind, stamp, data in inputs:
         if kind == "imu":
-            loc.add_gyro(stamp, data)
+            loc.add_gyro(stamp, data[0])
+            if all(math.isfinite(a) for a in data[1]):
+                loc.add_accel(stamp, data[1])
         elif kind == "joints":
             if names is None:
                 names = [list(data.name).index(n) for n in p["wheel_joints"]]
@@ -318,6 +348,37 @@ def _offline(cfg: LocalizerConfig, world: WorldMap, inputs: List[tuple], p: dict
 
 
 # ---------------------------------------------------------------------- figures
+def stalled_seconds(inputs: List[tuple], truth: Dict[int, np.ndarray], p: dict) -> float:
+    """Sim seconds in which the wheels said the base drives (> STALL_WHEEL_SPEED) while the
+    true base moved slower than STALL_TRUE_SPEED (ground truth over 0.1 s)."""
+    stamps = np.array(sorted(truth))
+    pos = np.array([truth[k][:2] for k in stamps])
+    joints = [(stamp, data) for kind, stamp, data in inputs if kind == "joints"]
+    if not joints or len(stamps) < 2:
+        return 0.0
+    idx = [list(joints[0][1].name).index(n) for n in p["wheel_joints"]]
+    stalled, last = 0.0, None
+    for stamp, data in joints:
+        v, _ = wheel_velocity([data.velocity[i] for i in idx], p["wheel_radius"], p["wheel_track"])
+        k = int(np.searchsorted(stamps, stamp))
+        k0 = int(np.searchsorted(stamps, stamp - NS_PER_S // 10))
+        if last is not None and 0 < k < len(stamps) and k0 < k:
+            speed = np.linalg.norm(pos[k] - pos[k0]) / ((stamps[k] - stamps[k0]) / NS_PER_S)
+            if abs(v) > STALL_WHEEL_SPEED and speed < STALL_TRUE_SPEED:
+                stalled += (stamp - last) / NS_PER_S
+        last = stamp
+    return stalled
+
+
+def outside_room(est: np.ndarray, world: WorldMap) -> float:
+    """Farthest (m) any estimate's position lies outside the room's inner wall faces."""
+    if not len(est):
+        return 0.0
+    dx = np.maximum(np.maximum(world.x_min - est[:, 1], est[:, 1] - world.x_max), 0.0)
+    dy = np.maximum(np.maximum(world.y_min - est[:, 2], est[:, 2] - world.y_max), 0.0)
+    return float(np.max(np.hypot(dx, dy)))
+
+
 def error_series(est: np.ndarray, truth: Dict[int, np.ndarray]):
     """Estimates (rows stamp ns, x, y, yaw) against the truth at the same stamps: (sim s,
     position error m, absolute heading error rad) of those with a true pose."""
@@ -421,73 +482,104 @@ def parse_args(argv: Optional[List[str]] = None) -> argparse.Namespace:
     ap.add_argument("--recovery-worlds", type=int, default=3,
                     help="extra worlds with a corruption (not pooled into the accuracy figures)")
     ap.add_argument("--recovery-seed", type=int, default=200)
+    ap.add_argument("--blocked-seeds", type=int, nargs="*", default=[300, 301],
+                    help="worlds driven once per blocked kind (not pooled into the accuracy figures)")
+    ap.add_argument("--blocked-kinds", nargs="*", default=list(BLOCKED_KINDS), choices=BLOCKED_KINDS)
     ap.add_argument("--corrupt-at", type=float, default=15.0, help="sim s into the drive")
-    ap.add_argument("--cpu-seconds", type=float, default=20.0, help="wall s of the realtime CPU run")
+    ap.add_argument("--cpu-seconds", type=float, default=20.0, help="wall s of the realtime CPU run (0: none)")
     ap.add_argument("--plot", action="store_true", help=f"write {benchlib.shown_path(PLOT_PATH)}")
     args = ap.parse_args(argv)
-    benchlib.require_at_least(ap, args, 1, "worlds")  # the accuracy figures pool them
+    benchlib.require_at_least(ap, args, 0, "worlds")
     benchlib.require_at_least(ap, args, 0, "recovery_worlds")
-    benchlib.require_positive(ap, args, "cpu_seconds")
+    benchlib.require_at_least(ap, args, 0, "cpu_seconds")  # 0: no realtime CPU run
     if args.recovery_worlds:
         benchlib.require_positive(ap, args, "corrupt_at")
     return args
+
+
+def report_world(r: dict, names) -> None:
+    """Print one world's estimates (and its recovery or blocked-drive figures)."""
+    for name in names:
+        print(row(name, r[name]), flush=True)
+    if r.get("after_recovery"):
+        print(row("node,after", r["after_recovery"]) + "  <- from the end of the recovery window on", flush=True)
+    if r.get("kind"):
+        out = ", ".join(f"{name} {100 * r['outside_m'][name]:.1f} cm" for name in names)
+        print(f"  base stalled {r['stalled_s']:.1f} s with the wheels turning; farthest outside the room: {out}",
+              flush=True)
 
 
 def main(argv: Optional[List[str]] = None) -> int:
     opts = parse_args(argv)
     use_own_domain()
     print(f"localization benchmark: {opts.worlds} worlds from seed {opts.first_seed}, "
-          f"{opts.recovery_worlds} recovery worlds from seed {opts.recovery_seed}; ROS_DOMAIN_ID="
+          f"{opts.recovery_worlds} recovery worlds from seed {opts.recovery_seed}, blocked drives "
+          f"{'/'.join(opts.blocked_kinds)} in seeds {opts.blocked_seeds}; ROS_DOMAIN_ID="
           f"{os.environ.get('ROS_DOMAIN_ID')}; {benchlib.machine_line()}", flush=True)
     params = node_parameters()
-    results, recoveries = [], []
-    runs = [(opts.first_seed + k, 0.0) for k in range(opts.worlds)]
-    runs += [(opts.recovery_seed + k, opts.corrupt_at) for k in range(opts.recovery_worlds)]
-    for k, (seed, corrupt) in enumerate(runs):
-        r = run_world(seed, corrupt, params)
-        (recoveries if corrupt else results).append(r)
+    results, recoveries, blocked = [], [], []
+    runs = [(opts.first_seed + k, 0.0, "") for k in range(opts.worlds)]
+    runs += [(opts.recovery_seed + k, opts.corrupt_at, "") for k in range(opts.recovery_worlds)]
+    runs += [(seed, 0.0, kind) for seed in opts.blocked_seeds for kind in opts.blocked_kinds]
+    for k, (seed, corrupt, kind) in enumerate(runs):
+        r = run_world(seed, corrupt, params, kind)
+        (blocked if kind else recoveries if corrupt else results).append(r)
         extra = f", recovered in {r['recovery_s']:.1f} s" if "recovery_s" in r else ""
-        benchlib.progress(k + 1, len(runs), f"seed {seed}: {r['sim_s']:.0f} sim s in {r['wall_s']:.0f} wall s, "
+        label = f"seed {seed}" + (f" ({kind} press)" if kind else "")
+        benchlib.progress(k + 1, len(runs), f"{label}: {r['sim_s']:.0f} sim s in {r['wall_s']:.0f} wall s, "
                           f"legs {r['legs_done']}/{r['legs']}, node CPU {100 * r['cpu_per_sim_s']:.1f} % of a core, "
                           f"replay max diff {r['replay_max_diff']:.1e}{extra}")
+        report_world(r, BLOCKED_ESTIMATES if kind else ESTIMATES)
+    total: Dict[str, object] = {}
+    checks: Dict[str, bool] = {}
+    if results:
+        print("\nall worlds (every estimate pooled):")
+        total.update({name: pooled(results, name) for name in ("node", "replay", *ESTIMATES[1:])})
         for name in ESTIMATES:
-            print(row(name, r[name]), flush=True)
-        if r.get("after_recovery"):
-            print(row("node,after", r["after_recovery"]) + "  <- from the end of the recovery window on", flush=True)
-    print("\nall worlds (every estimate pooled):")
-    total = {name: pooled(results, name) for name in ("node", "replay", "odometry", "gyro+odo", "seed_model")}
-    for name in ESTIMATES:
-        print(row(name, total[name]))
-    node = total["node"]
-    for name in ("odometry", "seed_model"):
-        print(f"  gain over {name}: position RMSE x{total[name]['pos_rmse'] / node['pos_rmse']:.1f}, "
-              f"max x{total[name]['pos_max'] / node['pos_max']:.1f}, "
-              f"heading RMSE x{total[name]['yaw_rmse_deg'] / node['yaw_rmse_deg']:.1f}")
-    checks = {f"{k} <= {v}": node[k] <= v for k, v in TARGETS.items()}
-    replay_ok = all(r["replay_count_equal"] and r["replay_max_diff"] <= REPLAY_TOL for r in results + recoveries)
+            print(row(name, total[name]))
+        node = total["node"]
+        for name in ("odometry", "seed_model"):
+            print(f"  gain over {name}: position RMSE x{total[name]['pos_rmse'] / node['pos_rmse']:.1f}, "
+                  f"max x{total[name]['pos_max'] / node['pos_max']:.1f}, "
+                  f"heading RMSE x{total[name]['yaw_rmse_deg'] / node['yaw_rmse_deg']:.1f}")
+        checks.update({f"{k} <= {v}": node[k] <= v for k, v in TARGETS.items()})
+    if blocked:
+        print("\nblocked drives (every estimate pooled):")
+        total["blocked"] = {name: pooled(blocked, name) for name in BLOCKED_ESTIMATES}
+        for name in BLOCKED_ESTIMATES:
+            print(row(name, total["blocked"][name]))
+        node = total["blocked"]["node"]
+        checks.update({f"blocked drives: {k} <= {v}": node[k] <= v for k, v in TARGETS.items()})
+        inside = max(r["outside_m"]["node"] for r in blocked)
+        checks["blocked drives: the estimate stays inside the room"] = inside == 0.0
+        checks[f"blocked drives: the base really stalls (>= {MIN_STALLED_S:g} s in each)"] = \
+            min(r["stalled_s"] for r in blocked) >= MIN_STALLED_S
+    everything = results + recoveries + blocked
+    replay_ok = all(r["replay_count_equal"] and r["replay_max_diff"] <= REPLAY_TOL for r in everything)
     checks[f"offline replay equals the live node (within {REPLAY_TOL:g}: quaternion rounding)"] = replay_ok
     rec = [r["recovery_s"] for r in recoveries]
     if rec:
         checks[f"recovery under {RECOVERY_TOL * 100:.0f} cm within {RECOVERY_TARGET_S:.0f} s"] = \
             max(rec) <= RECOVERY_TARGET_S
         print(f"  recovery after a 0.5 m / 20 deg corruption: {', '.join(f'{s:.1f}' for s in rec)} s")
-    cpu = max(r["cpu_per_sim_s"] for r in results + recoveries)
+    cpu = max(r["cpu_per_sim_s"] for r in everything)
     print(f"  node CPU in lockstep (per sim second, 100 acks/s included): max {100 * cpu:.1f} % of one core")
-    rt = realtime_cpu(opts.first_seed, opts.cpu_seconds)
-    print(f"  node CPU in realtime (bridge at 1x, no lockstep): {100 * rt['cpu_share']:.1f} % of one core, "
-          f"poses at {rt['pose_rate_hz']:.1f} Hz (scan rate 20 Hz)")
-    checks[f"realtime node CPU <= {100 * CPU_TARGET:.0f} % of a core"] = rt["cpu_share"] <= CPU_TARGET
-    checks[f"realtime node keeps up with the scan rate (>= {POSE_RATE_TARGET_HZ:g} Hz)"] = \
-        rt["pose_rate_hz"] >= POSE_RATE_TARGET_HZ
-    total["realtime"] = rt
+    if opts.cpu_seconds > 0:
+        rt = realtime_cpu(opts.first_seed, opts.cpu_seconds)
+        print(f"  node CPU in realtime (bridge at 1x, no lockstep): {100 * rt['cpu_share']:.1f} % of one core, "
+              f"poses at {rt['pose_rate_hz']:.1f} Hz (scan rate 20 Hz)")
+        checks[f"realtime node CPU <= {100 * CPU_TARGET:.0f} % of a core"] = rt["cpu_share"] <= CPU_TARGET
+        checks[f"realtime node keeps up with the scan rate (>= {POSE_RATE_TARGET_HZ:g} Hz)"] = \
+            rt["pose_rate_hz"] >= POSE_RATE_TARGET_HZ
+        total["realtime"] = rt
     benchlib.print_checks(checks)
-    if opts.plot:
+    if opts.plot and results:
         plot(results[0], PLOT_PATH)
         print(f"plot: {benchlib.shown_path(PLOT_PATH)}")
     path = benchlib.write_results(RESULTS_NAME, {
         "args": vars(opts), "machine": benchlib.machine(), "total": total, "checks": checks,
         "worlds": [{k: (v if not isinstance(v, dict) else {a: b for a, b in v.items() if not a.startswith("_")})
-                    for k, v in r.items() if not k.startswith("_")} for r in results + recoveries]})
+                    for k, v in r.items() if not k.startswith("_")} for r in everything]})
     print(f"results written to {benchlib.shown_path(path)}")
     print(benchlib.summary(checks))
     return 0 if all(checks.values()) else 1

@@ -39,6 +39,25 @@ particle_filter:
     lambda_short: 1.0
     p_moved: 0.5
     beam_exponent: 1.0
+    free_space: true
+    footprint_front: 0.25
+    footprint_back: 0.25
+    footprint_half_width: 0.275
+    footprint_margin: 0.02
+    movable_overlap_weight: 1.0
+    stall_detection: true
+    stall_window_s: 0.25
+    stall_min_travel: 0.03
+    stall_threshold: 10.0
+    stall_release: 0.0
+    stall_slip_fraction: 0.5
+    stall_max_spread: 0.1
+    level_tilted_scans: true
+    tilt_min: 0.02
+    tilt_max: 0.26
+    tilt_steady: 0.035
+    tilt_window_s: 0.25
+    tilt_gravity_tol: 0.3
     lockstep: true
     lockstep_join_settle_s: 0.2
     reliable_inputs: true

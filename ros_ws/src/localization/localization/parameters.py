@@ -38,8 +38,8 @@ PARAMS = ParamTable(NODE_NAME, [
     Param("lidar_offset", "LiDAR position [x, y] in base_link.", "m", field="sensor_offset"),
     Param("icr_offset", "Skid steer: the base turns about a point this far ahead of base_link, so "
           "odometry adds a sideways slip of -icr_offset * yaw rate.", "m", field="icr_offset"),
-    Param("scan_height", "Height of the scan plane above the floor: which mapped objects it sees.", "m",
-          default=0.30),
+    Param("scan_height", "Height of the scan plane above the floor (and of the LiDAR above base_link): "
+          "which mapped objects it sees.", "m", field="scan_height"),
     Param("map_wait_s", "Sim seconds the inputs wait for /semantic_map before dead reckoning starts.", "s",
           default=2.0),
     Param("motion_trans_per_m", "Std dev of travel per metre travelled.", "m/m", field="motion.trans_per_m"),
@@ -69,6 +69,44 @@ PARAMS = ParamTable(NODE_NAME, [
           "what lies behind it.", field="beams.p_moved"),
     Param("beam_exponent", "Exponent on the scan's summed log-likelihood, in (0, 1] (< 1 tempers "
           "correlated beams).", field="beams.beam_exponent"),
+    Param("free_space", "Weigh particles by free space: those whose footprint reaches into a wall or a "
+          "table leg die (cubes: movable_overlap_weight).", field="footprint.enabled"),
+    Param("footprint_front", "The base's outline at the floor (chassis and wheels): how far it reaches "
+          "ahead of base_link.", "m", field="footprint.front"),
+    Param("footprint_back", "How far the base's outline reaches behind base_link.", "m",
+          field="footprint.back"),
+    Param("footprint_half_width", "Half the width of the base's outline (wheels included).", "m",
+          field="footprint.half_width"),
+    Param("footprint_margin", "A particle dies when its outline reaches deeper than this into a wall or "
+          "a table leg (contact, map and outline tolerance).", "m", field="footprint.margin"),
+    Param("movable_overlap_weight", "Weight factor, per scan, of a particle whose outline overlaps a "
+          "mapped cube (cubes can be pushed: never killed); 1: no cost.", field="footprint.movable_weight"),
+    Param("stall_detection", "Detect a base held by an obstacle while its wheels turn (scans scored "
+          "held vs moved by the odometry) and then apply only the gyro's heading change.",
+          field="stall.enabled"),
+    Param("stall_window_s", "The stall test scores each scan held vs moved by the odometry since the "
+          "estimate this long ago.", "s", field="stall.window_s"),
+    Param("stall_min_travel", "Odometry travel over the window below which the base is not stalled (the "
+          "wheels hardly turn) and nothing is tested.", "m", field="stall.min_travel"),
+    Param("stall_threshold", "Log-likelihood ratio (held vs moved, static map) above which the base is "
+          "stalled.", "nats", field="stall.threshold"),
+    Param("stall_release", "Log-likelihood ratio below which a stalled base moves again (<= "
+          "stall_threshold).", "nats", field="stall.release"),
+    Param("stall_slip_fraction", "While stalled, this fraction of the odometry's travel counts as wheel "
+          "slip (motion_slip_per_m noise), so a creeping base is still followed.", field="stall.slip_fraction"),
+    Param("stall_max_spread", "No stall test while the cloud's position std exceeds this (the estimate is "
+          "no reference).", "m", field="stall.max_spread"),
+    Param("level_tilted_scans", "While the base is held (stalled), level the scan by the tilt the "
+          "accelerometer measures (a base pushing a wall climbs it).", field="level_tilted_scans"),
+    Param("tilt_min", "Tilts (pitch or roll) below this are not levelled.", "rad", field="tilt_min"),
+    Param("tilt_max", "Tilted further the base is climbing an obstacle: its scans cut the floor and the "
+          "furniture, not the map, and are ignored.", "rad", field="tilt_max"),
+    Param("tilt_steady", "Tilted beyond tilt_max, a tilt that changes less than this over tilt_window_s "
+          "means the base is wedged: its wheel travel is ignored too.", "rad", field="tilt_steady"),
+    Param("tilt_window_s", "The tilt comes from the accelerometer averaged over this long (right after "
+          "an impact the base bounces).", "s", field="tilt_window_s"),
+    Param("tilt_gravity_tol", "A tilt is levelled only when that average's magnitude is this close to "
+          "gravity (the base at rest).", "m/s^2", field="tilt_gravity_tol"),
     Param("lockstep", "Take part in the sim bridge's lockstep barrier as node 'particle_filter'.", default=True),
     Param("lockstep_join_settle_s", "Wall time the inputs must stay matched before joining the lockstep.",
           "s", default=0.2),

@@ -10,7 +10,8 @@ and the map -> base_link transform on /viz/transforms. /initialpose re-initialis
 from __future__ import annotations
 
 import math
-from typing import List, Optional
+import struct
+from typing import List, Optional, Tuple
 
 import numpy as np
 from geometry_msgs.msg import Pose, PoseArray, PoseWithCovarianceStamped, TransformStamped
@@ -24,7 +25,7 @@ from navgrasp_common.stamps import ns_of, time_of
 from sensor_msgs.msg import Imu, JointState, LaserScan
 from std_msgs.msg import String
 
-from .cdr import CdrError, imu_gyro_z, joint_state
+from .cdr import ENCAPSULATION, CdrError, imu_gyro_z, joint_state
 from .convert import scan_layout_problem
 from .core.localizer import (Localizer, PoseOutput, pose_covariance_3x3, pose_covariance_6x6, scan_arrays,
                              wheel_velocity)
@@ -115,6 +116,7 @@ class ParticleFilterNode(NavgraspNode):
     def _on_imu(self, data: bytes) -> None:
         try:
             stamp, wz = imu_gyro_z(data)
+            accel = imu_linear_acceleration(data)
         except CdrError as exc:
             self._warnings.warn("imu", f"/imu ignored: {exc}")
             return
@@ -122,6 +124,8 @@ class ParticleFilterNode(NavgraspNode):
             self._warnings.warn("imu", "/imu with a non-finite gyro z ignored")
             return
         self.loc.add_gyro(stamp, wz)
+        if all(math.isfinite(a) for a in accel):
+            self.loc.add_accel(stamp, accel)
 
     def _on_joints(self, data: bytes) -> None:
         try:
@@ -207,6 +211,20 @@ class ParticleFilterNode(NavgraspNode):
                 poses.append(pose)
             arr.poses = poses
             self.pub_particles.publish(arr)
+
+
+def imu_linear_acceleration(data: bytes) -> Tuple[float, float, float]:
+    """linear_acceleration (m/s^2) of a serialized sensor_msgs/Imu whose header
+    :func:`~localization.cdr.imu_gyro_z` has read: after the header's frame_id (aligned to
+    8 bytes) come 25 doubles (orientation, its covariance, angular_velocity, its
+    covariance), then the acceleration."""
+    endian = "<" if data[1] == 1 else ">"
+    (n,) = struct.unpack_from(f"{endian}I", data, ENCAPSULATION + 8)  # after sec, nanosec
+    body = 8 + 4 + n
+    start = ENCAPSULATION + body + (-body) % 8 + 25 * 8
+    if start + 24 > len(data):
+        raise CdrError("message ends early")
+    return struct.unpack_from(f"{endian}3d", data, start)
 
 
 def _fill_pose(pose: Pose, xyyaw) -> None:

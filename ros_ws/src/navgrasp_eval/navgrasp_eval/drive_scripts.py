@@ -13,6 +13,11 @@ Segment = Tuple[float, float, float, float]  # t_start, t_end (sim s), v (m/s), 
 # straight run, turn in place, arc, stop
 MIXED: List[Segment] = [(1.0, 3.0, 0.3, 0.0), (3.0, 5.0, 0.0, 0.6), (5.0, 7.0, 0.25, 0.4)]
 
+# spawned WALL_PRESS_GAP m (base front to wall) square to a wall: 0.3 m/s into it for 6 s
+# (about 3 s of them held against it with the wheels turning), then 0.4 m straight back
+WALL_PRESS_GAP = 0.6  # m
+WALL_PRESS: List[Segment] = [(0.5, 6.5, 0.3, 0.0), (7.0, 9.0, -0.2, 0.0)]
+
 
 def command_at(t: float, segments: List[Segment]) -> Tuple[float, float]:
     for t0, t1, v, w in segments:

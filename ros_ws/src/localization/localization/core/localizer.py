@@ -12,12 +12,20 @@ With the gyro, the wheel slip is integrated too: |omega_wheels - omega_gyro| x h
 track (``wheel_track``), the least sliding of the wheels over the ground that explains
 the difference. At each scan the odometry motion since the previous scan is applied to
 the particles (with noise, more with slip: ``MotionNoise.slip_per_m``), then the scan
-weighs them.
+weighs them and particles outside the free space die (``footprint``).
+
+A base held by an obstacle while its wheels turn is detected from the scans
+(:mod:`.stall`); while it is stalled the particles keep only the gyro's heading change
+and the odometry's travel counts as wheel slip (their spread). The same happens at a
+scan where the odometry's travel would put every particle into a wall or a table leg.
+While held, the scan is also made level by the tilt the accelerometer measures (a base
+pushing a wall climbs it: :mod:`.tilt`).
 """
 from __future__ import annotations
 
 import heapq
 import itertools
+import math
 from dataclasses import dataclass, field
 from typing import List, Optional, Sequence, Tuple
 
@@ -26,10 +34,13 @@ import numpy as np
 from .beam_model import BeamModel
 from .motion import MotionNoise, arc_step, relative_motion
 from .particle_filter import Estimate, ParticleFilter
-from .world_map import WorldMap
+from .stall import StallConfig, StallDetector
+from .tilt import level_scan, tilt_of
+from .world_map import Footprint, WorldMap, overlap_depths
 
 NS = 1_000_000_000  # nanoseconds per second
-INITIAL, GYRO, WHEELS, SCAN = 0, 1, 2, 3  # tie order of inputs sharing a stamp
+GRAVITY = 9.81  # m/s^2
+INITIAL, GYRO, ACCEL, WHEELS, SCAN = 0, 1, 2, 3, 4  # tie order of inputs sharing a stamp
 
 
 @dataclass
@@ -54,6 +65,15 @@ class LocalizerConfig:
     # slides sideways at -icr_offset * omega while turning (measured, see the README).
     icr_offset: float = 0.117
     wheel_track: float = 0.45  # m between left and right wheels: slip from the yaw rates
+    footprint: Footprint = field(default_factory=Footprint)  # free space: who dies in a wall
+    stall: StallConfig = field(default_factory=StallConfig)  # wheels turning, base held
+    level_tilted_scans: bool = True  # while held, level the scan by the accelerometer's tilt
+    tilt_min: float = 0.02  # rad: smaller tilts are left alone
+    tilt_max: float = 0.26  # rad: tilted further the base is climbing something: scans ignored
+    tilt_steady: float = 0.035  # rad: ... and once its tilt holds this well, wedged: travel ignored
+    tilt_window_s: float = 0.25  # s, the accelerometer is averaged over this long (the base bounces)
+    tilt_gravity_tol: float = 0.3  # m/s^2: and its mean must be this close to gravity (at rest)
+    scan_height: float = 0.30  # m, the LiDAR above base_link (at the floor)
 
 
 @dataclass
@@ -62,6 +82,7 @@ class PoseOutput:
     estimate: Estimate
     updated: bool  # the scan weighed the particles (False: no map yet, or a bad scan)
     resampled: bool
+    stalled: bool = False  # the wheels turn but the base is held: their travel was not applied
 
 
 class Localizer:
@@ -70,6 +91,7 @@ class Localizer:
         self.world = world
         self.warnings: List[Tuple[str, str]] = []  # (kind, text), drained by the caller
         self._rng = np.random.default_rng(cfg.seed)
+        self.stall = StallDetector(cfg.stall)
         self.pf = ParticleFilter(cfg.n_particles, self._rng, cfg.resample_ess_ratio,
                                  cfg.regularization, cfg.min_update_ess_ratio)
         self._queue: list = []
@@ -89,6 +111,10 @@ class Localizer:
         self._w_wheels = 0.0
         self._w_gyro: Optional[float] = None
         self._t_gyro = -1
+        self._accel_log: list = []  # (stamp ns, specific force (3,)) over the last tilt_window_s
+        self._tilt_now: Optional[Tuple[float, float]] = None  # (pitch, roll) at the last scan
+        self._tilt_log: list = []  # (stamp ns, |tilt| rad or None) of the scans over tilt_window_s
+        self.stall.reset()
 
     def _reset_to_initial(self) -> None:
         self.reset(np.array(self.cfg.initial_pose, dtype=float), np.diag(np.square(self.cfg.initial_std)))
@@ -103,6 +129,10 @@ class Localizer:
 
     def add_gyro(self, stamp_ns: int, yaw_rate: float) -> None:
         self._push(stamp_ns, GYRO, float(yaw_rate))
+
+    def add_accel(self, stamp_ns: int, specific_force) -> None:
+        """The accelerometer's specific force (3,) m/s^2 in base_link, gravity included."""
+        self._push(stamp_ns, ACCEL, np.asarray(specific_force, dtype=float).reshape(3))
 
     def add_initial_pose(self, stamp_ns: int, mean: np.ndarray, cov: np.ndarray) -> None:
         """Re-initialise at ``stamp_ns`` (in stamp order, like every other input)."""
@@ -136,6 +166,8 @@ class Localizer:
             self._integrate_to(stamp)
             if kind == GYRO:
                 self._w_gyro, self._t_gyro = data, stamp
+            elif kind == ACCEL:
+                self._accel_log.append((stamp, data))
             elif kind == WHEELS:
                 self._v, self._w_wheels = data
             else:
@@ -166,17 +198,116 @@ class Localizer:
         delta = relative_motion(self._odom_at_scan, self._odom)
         self._odom_at_scan = self._odom.copy()
         self._t_scan = stamp_ns
-        self.pf.predict(delta, self.cfg.motion, dt, self._slip)
-        self._slip = 0.0
-        updated = resampled = False
         problem = check_scan(ranges, angles)
+        usable = not problem and self.cfg.use_scans and self.world is not None
+        slip = self._slip
+        if self.cfg.stall.enabled and self.cfg.use_scans:
+            delta, slip = self._check_stall(stamp_ns, delta, slip, ranges, angles, usable)
+        climbing = self._climbing(stamp_ns) if self.cfg.use_scans else ""  # dead reckoning: raw
+        if climbing == "wedged":  # not driving: only the heading change, the travel as slip
+            travel = float(np.hypot(delta[0], delta[1]))
+            delta, slip = np.array([0.0, 0.0, delta[2]]), slip + self.cfg.stall.slip_fraction * travel
+        before = self.pf.particles.copy() if usable and self.cfg.footprint.enabled and not climbing else None
+        self.pf.predict(delta, self.cfg.motion, dt, slip)
+        blocked = False
+        log_free = None
+        if before is not None:
+            fp = self.cfg.footprint
+            depths = overlap_depths(self.world, self.pf.particles, fp)
+            if np.all(depths[0] > fp.margin):
+                # the odometry's travel would put every particle into a wall or a table
+                # leg: it is the travel that is impossible, so only the heading change is applied
+                self.pf.set_particles(before, self.pf.weights)
+                travel = float(np.hypot(delta[0], delta[1]))
+                self.pf.predict(np.array([0.0, 0.0, delta[2]]), self.cfg.motion, dt,
+                                slip + self.cfg.stall.slip_fraction * travel)
+                depths = overlap_depths(self.world, self.pf.particles, fp)
+                blocked = True
+            log_free = fp.log_weights_of(*depths)
+        self._slip = 0.0
+        offset = self.cfg.sensor_offset
+        if usable and (self.stall.stalled or blocked):
+            ranges, angles, offset = self._level(ranges, angles)
+        if climbing:
+            usable = False
+        updated = resampled = False
         if problem:
             self.warnings.append(("scan", f"scan at {stamp_ns / NS:.3f} s ignored: {problem}"))
-        elif self.cfg.use_scans and self.world is not None:
-            resampled = self.pf.update(ranges, angles, self.world, self.cfg.beams,
-                                       self.cfg.sensor_offset)
+        elif usable:
+            resampled = self.pf.update(ranges, angles, self.world, self.cfg.beams, offset, log_free)
             updated = True
-        return PoseOutput(stamp_ns, self.pf.estimate(), updated, resampled)
+        est = self.pf.estimate()
+        if self.cfg.stall.enabled:
+            self.stall.record(stamp_ns, est.mean, est.cov, self._odom)
+        return PoseOutput(stamp_ns, est, updated, resampled,
+                          self.stall.stalled or blocked or climbing == "wedged")
+
+    def _tilt(self, stamp_ns: int) -> Optional[Tuple[float, float]]:
+        """(pitch, roll) rad of the base from the accelerometer averaged over the last
+        tilt_window_s, when that mean is about g (the base not accelerating); else None."""
+        horizon = stamp_ns - self.cfg.tilt_window_s * NS
+        while self._accel_log and self._accel_log[0][0] <= horizon:
+            self._accel_log.pop(0)
+        if not self._accel_log:
+            return None
+        mean = np.mean([f for _, f in self._accel_log], axis=0)
+        if abs(float(np.linalg.norm(mean)) - GRAVITY) > self.cfg.tilt_gravity_tol:
+            return None
+        return tilt_of(mean)
+
+    def _climbing(self, stamp_ns: int) -> str:
+        """'' (level enough), 'climbing' or 'wedged': tilted beyond tilt_max the base is
+        climbing an obstacle (a wall, the table's edge) and its scan plane cuts the floor
+        and the furniture, not the map: scans are ignored. While its tilt still changes
+        (by more than tilt_steady over tilt_window_s) the wheels on the floor carry it
+        (its wheel odometry is used); once the tilt holds it is wedged and they do not.
+        An acceleration cannot fake a tilt beyond 15 degrees: a mean of a > 2.6 m/s^2
+        makes |f| exceed g by more than tilt_gravity_tol."""
+        tilt = self._tilt(stamp_ns)
+        self._tilt_now = tilt
+        size = None if tilt is None else max(abs(tilt[0]), abs(tilt[1]))
+        self._tilt_log.append((stamp_ns, size))
+        while self._tilt_log[0][0] < stamp_ns - self.cfg.tilt_window_s * NS:
+            self._tilt_log.pop(0)
+        if size is None or size <= self.cfg.tilt_max:
+            return ""
+        sizes = [v for _, v in self._tilt_log if v is not None]
+        state = "climbing" if max(sizes) - min(sizes) > self.cfg.tilt_steady else "wedged"
+        self.warnings.append(("tilt", f"{stamp_ns / NS:.3f} s: the base is tilted {math.degrees(size):.0f} deg "
+                                      f"({state} on an obstacle): scans ignored" +
+                                      (", wheel travel too" if state == "wedged" else "")))
+        return state
+
+    def _level(self, ranges: np.ndarray, angles: np.ndarray):
+        """(ranges, angles, sensor offset) of the scan made level by the base's tilt (see
+        :mod:`.tilt`): only while the base is held, when the accelerometer measures gravity
+        alone (driving, it also measures the base's acceleration); averaged over
+        tilt_window_s (right after the impact the base bounces) and only when its mean is
+        about g."""
+        cfg = self.cfg
+        if not cfg.level_tilted_scans or self._tilt_now is None:
+            return ranges, angles, cfg.sensor_offset
+        pitch, roll = self._tilt_now
+        if max(abs(pitch), abs(roll)) < cfg.tilt_min:
+            return ranges, angles, cfg.sensor_offset  # standing level
+        return level_scan(ranges, angles, pitch, roll, self.cfg.sensor_offset, self.cfg.scan_height)
+
+    def _check_stall(self, stamp_ns: int, delta: np.ndarray, slip: float, ranges: np.ndarray,
+                     angles: np.ndarray, usable: bool) -> Tuple[np.ndarray, float]:
+        """The motion and slip to apply at this scan: the odometry's, or while the base is
+        stalled the heading change only, its travel counted as slip (see :mod:`.stall`)."""
+        was = self.stall.stalled
+        stalled = self.stall.check(stamp_ns, self._odom, self.world, self.cfg.beams,
+                                   ranges if usable else None, angles, self.cfg.sensor_offset)
+        if stalled != was:
+            self.warnings.append(("stall", f"{stamp_ns / NS:.3f} s: the wheels turn but the scans say the "
+                                           "base stands still: wheel travel not trusted") if stalled else
+                                 ("unstall", f"{stamp_ns / NS:.3f} s: the base moves again: wheel odometry "
+                                             "trusted"))
+        if not stalled:
+            return delta, slip
+        travel = float(np.hypot(delta[0], delta[1]))
+        return np.array([0.0, 0.0, delta[2]]), slip + self.cfg.stall.slip_fraction * travel
 
 
 def scan_arrays(ranges, angle_min: float, angle_increment: float, range_min: float,

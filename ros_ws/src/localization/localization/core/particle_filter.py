@@ -147,10 +147,15 @@ class ParticleFilter:
                                         noise, self._rng, dt, slip)
 
     def update(self, measured: np.ndarray, beam_angles: np.ndarray, world: WorldMap,
-               model: BeamModel, sensor_offset: Sequence[float] = (0.0, 0.0)) -> bool:
+               model: BeamModel, sensor_offset: Sequence[float] = (0.0, 0.0),
+               log_free: Optional[np.ndarray] = None) -> bool:
         """Weigh the particles by the scan ``measured`` (B,) m at ``beam_angles`` (B,)
         rad (base_link, sensor at ``sensor_offset`` m), then resample when
         N_eff < resample_ess_ratio * N. Returns True when it resampled.
+
+        ``log_free`` (N,): the particles' free-space log-weights
+        (:meth:`~.world_map.Footprint.log_weights`: -inf for those in a wall or a table
+        leg), part of the prior, never tempered.
 
         When no particle has a finite likelihood (a scan that fits nowhere) the weights
         are left unchanged and nothing is resampled.
@@ -166,6 +171,8 @@ class ParticleFilter:
         log_lik = model.log_likelihood(expected, measured, expected_static)
         with np.errstate(divide="ignore"):
             log_prior = np.log(self._weights)
+        if log_free is not None:
+            log_prior = log_prior + log_free
         beta = tempering(log_prior, log_lik, self.min_update_ess_ratio * self._n)
         log_w = log_prior + beta * log_lik
         top = np.max(log_w)

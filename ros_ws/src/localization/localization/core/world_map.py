@@ -269,3 +269,108 @@ def _box_ranges(world: WorldMap, ox: np.ndarray, oy: np.ndarray, cyaw: np.ndarra
     beams = beam_idx[starts]
     nearest = np.minimum.reduceat(dist, starts, axis=1)
     ranges[:, beams] = np.minimum(ranges[:, beams], nearest)
+
+
+# ---------------------------------------------------------------- free space
+@dataclass(frozen=True)
+class Footprint:
+    """The base's outline at the floor (chassis and wheels) in base_link: ``front`` and
+    ``back`` (m) along x, ``half_width`` (m) along y, and what overlapping the map costs a
+    particle.
+
+    A pose whose outline reaches more than ``margin`` (m) into a wall or a static box
+    (table legs) cannot be the robot's: its particle dies (weight 0). A mapped cube may
+    have been pushed away, so a pose overlapping a cube's mapped footprint is possible;
+    its weight is only multiplied by ``movable_weight`` (1: no cost). ``enabled`` False
+    turns the test off (free space is not checked at all).
+    """
+    front: float = 0.25
+    back: float = 0.25
+    half_width: float = 0.275
+    margin: float = 0.02
+    movable_weight: float = 1.0
+    enabled: bool = True
+
+    def __post_init__(self) -> None:
+        for label in ("front", "back", "half_width", "margin", "movable_weight"):
+            value = getattr(self, label)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ValueError(f"Footprint.{label} must be finite and >= 0, got {value!r}")
+        if self.front + self.back <= 0.0 or self.half_width <= 0.0:
+            raise ValueError("Footprint needs a positive length and width")
+        if self.movable_weight > 1.0:
+            raise ValueError(f"Footprint.movable_weight must be in [0, 1], got {self.movable_weight!r}")
+
+    def log_weights(self, world: WorldMap, poses: np.ndarray) -> np.ndarray:
+        """(N,) log-weight factors of poses (N, 3); see :meth:`log_weights_of`."""
+        n = np.asarray(poses).reshape(-1, 3).shape[0]
+        if not self.enabled:
+            return np.zeros(n)
+        return self.log_weights_of(*overlap_depths(world, poses, self))
+
+    def log_weights_of(self, static: np.ndarray, movable: np.ndarray) -> np.ndarray:
+        """(N,) log-weight factors from the depths (N,) of :func:`overlap_depths`: -inf for
+        a pose in a wall or a static box (deeper than ``margin``), log(movable_weight) for
+        one in a mapped cube, else 0. When every pose would die, none is killed: they are
+        ranked by depth instead (-0.5 (depth / margin)^2), so the least impossible ones
+        survive the resampling."""
+        dead = static > self.margin
+        if dead.all():
+            return -0.5 * np.square(static / max(self.margin, 1e-3))
+        out = np.zeros(static.shape[0])
+        out[dead] = -np.inf
+        if self.movable_weight < 1.0:
+            with np.errstate(divide="ignore"):
+                out[~dead & (movable > self.margin)] = math.log(self.movable_weight)
+        return out
+
+
+def overlap_depths(world: WorldMap, poses: np.ndarray, fp: Footprint) -> Tuple[np.ndarray, np.ndarray]:
+    """How deep (m) the footprint ``fp`` at each pose (N, 3) reaches into the static map
+    (the walls' far side, fixed boxes) and into the movable boxes: two (N,) arrays, 0 where
+    it is clear. For a box the depth is the separating-axis overlap of the two rectangles
+    (the least shift that frees them); for the walls, how far the outline's farthest corner
+    lies outside the room's inner faces."""
+    p = np.asarray(poses, dtype=float).reshape(-1, 3)
+    c, s = np.cos(p[:, 2]), np.sin(p[:, 2])
+    # corners in the map: (N, 4)
+    cx_local = np.array([fp.front, fp.front, -fp.back, -fp.back])
+    cy_local = np.array([fp.half_width, -fp.half_width, fp.half_width, -fp.half_width])
+    cx = p[:, 0:1] + c[:, None] * cx_local - s[:, None] * cy_local
+    cy = p[:, 1:2] + s[:, None] * cx_local + c[:, None] * cy_local
+    out = np.maximum.reduce([world.x_min - cx, cx - world.x_max, world.y_min - cy, cy - world.y_max])
+    static = np.maximum(out.max(axis=1), 0.0)
+    movable = np.zeros(p.shape[0])
+    if not world.boxes:
+        return static, movable
+    arr = world._box_array  # cx, cy, cos, sin, half_x, half_y, radius
+    # only boxes that some pose's outline can reach (bounding circles): the rest are clear
+    mx, my = 0.5 * (p[:, 0].min() + p[:, 0].max()), 0.5 * (p[:, 1].min() + p[:, 1].max())
+    reach = float(np.sqrt(np.max((p[:, 0] - mx) ** 2 + (p[:, 1] - my) ** 2))) + \
+        math.hypot(max(fp.front, fp.back), fp.half_width)
+    near = np.hypot(arr[:, 0] - mx, arr[:, 1] - my) <= reach + arr[:, 6]
+    if not near.any():
+        return static, movable
+    arr = arr[near]
+    ax, ay = 0.5 * (fp.front + fp.back), fp.half_width  # half extents of the outline
+    off = 0.5 * (fp.front - fp.back)  # outline centre ahead of base_link
+    fx, fy = p[:, 0] + c * off, p[:, 1] + s * off  # (N,)
+    bx, by, bc, bs, hx, hy = (arr[:, j] for j in range(6))  # (K,)
+    dx, dy = bx[None, :] - fx[:, None], by[None, :] - fy[:, None]  # (N, K)
+    # cosines between the outline's axes (c, s), (-s, c) and the box's (bc, bs), (-bs, bc)
+    cc = c[:, None] * bc[None, :] + s[:, None] * bs[None, :]  # u1 . v1 = u2 . v2
+    cs = -c[:, None] * bs[None, :] + s[:, None] * bc[None, :]  # u1 . v2 = -(u2 . v1)
+    acc, acs = np.abs(cc), np.abs(cs)
+    overlaps = [
+        ax + hx * acc + hy * acs - np.abs(dx * c[:, None] + dy * s[:, None]),  # outline x axis
+        ay + hx * acs + hy * acc - np.abs(-dx * s[:, None] + dy * c[:, None]),  # outline y axis
+        hx + ax * acc + ay * acs - np.abs(dx * bc + dy * bs),  # box x axis
+        hy + ax * acs + ay * acc - np.abs(-dx * bs + dy * bc),  # box y axis
+    ]
+    depth = np.maximum(np.minimum.reduce(overlaps), 0.0)  # (N, K)
+    movable_mask = np.array([b.movable for b in world.boxes])[near]
+    if (~movable_mask).any():
+        static = np.maximum(static, depth[:, ~movable_mask].max(axis=1))
+    if movable_mask.any():
+        movable = depth[:, movable_mask].max(axis=1)
+    return static, movable
