@@ -15,7 +15,7 @@ from typing import List, Optional
 import numpy as np
 from geometry_msgs.msg import Pose, PoseArray, PoseWithCovarianceStamped, TransformStamped
 from navgrasp_common import qos
-from navgrasp_common.cdr import CdrError, imu_gyro_z, joint_state
+from navgrasp_common.cdr import CdrError, imu_gyro_z, imu_linear_acceleration, joint_state
 from navgrasp_common.core.pose import quaternion_of_yaw
 from navgrasp_common.core.semantic_map import SemanticMapError, parse_semantic_map
 from navgrasp_common.lockstep import LockstepJoin, LockstepParticipant
@@ -111,6 +111,7 @@ class ParticleFilterNode(NavgraspNode):
     def _on_imu(self, data: bytes) -> None:
         try:
             stamp, wz = imu_gyro_z(data)
+            accel = imu_linear_acceleration(data)
         except CdrError as exc:
             self._warnings.warn("imu", f"/imu ignored: {exc}")
             return
@@ -118,6 +119,8 @@ class ParticleFilterNode(NavgraspNode):
             self._warnings.warn("imu", "/imu with a non-finite gyro z ignored")
             return
         self.loc.add_gyro(stamp, wz)
+        if all(math.isfinite(a) for a in accel):
+            self.loc.add_accel(stamp, accel)
 
     def _on_joints(self, data: bytes) -> None:
         try:

@@ -77,6 +77,20 @@ def imu_gyro_z(data: bytes) -> Tuple[int, float]:
     return stamp, r.take("d", 8, 3)[2]
 
 
+def imu_linear_acceleration(data: bytes) -> Tuple[float, float, float]:
+    """linear_acceleration (m/s^2) of a serialized sensor_msgs/Imu whose header
+    :func:`imu_gyro_z` has read: after the header's frame_id (aligned to
+    8 bytes) come 25 doubles (orientation, its covariance, angular_velocity, its
+    covariance), then the acceleration."""
+    endian = "<" if data[1] == 1 else ">"
+    (n,) = struct.unpack_from(f"{endian}I", data, ENCAPSULATION + 8)  # after sec, nanosec
+    body = 8 + 4 + n
+    start = ENCAPSULATION + body + (-body) % 8 + 25 * 8
+    if start + 24 > len(data):
+        raise CdrError("message ends early")
+    return struct.unpack_from(f"{endian}3d", data, start)
+
+
 def joint_state(data: bytes) -> Tuple[int, List[bytes], Tuple[float, ...]]:
     """(stamp ns, names, velocities) of a serialized sensor_msgs/JointState."""
     r = CdrReader(data)
