@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Benchmarks: scripts/bench.sh [sim_bridge|graph|recorder|localization|localization_core|perception|perception_core] [args]
+# Benchmarks: scripts/bench.sh [sim_bridge|graph|recorder|localization|localization_core|perception|perception_core|grasp] [args]
 # runs bench/bench_<name>.py (see bench/README.md); each writes its figures under results/.
 #   sim_bridge (default): real-time factor, cost split, bridge vs bare PyBullet loop
 #                         [--duration S] [--seed N] [--repeats N]
@@ -13,11 +13,13 @@
 #   perception:           perception accuracy over 30 worlds vs ground truth, seed-report
 #                         baseline, speed [--seeds N..] [--plot]  (about 40 s)
 #   perception_core:      the perception pipeline's time per frame [--seeds N..] [--repeats N]
+#   grasp:                arm_control grasps from the perceived pose over 30 worlds in lockstep,
+#                         judged from ground truth [--worlds N] [--seeds N..]  (about 30 s a world)
 set -euo pipefail
 # shellcheck disable=SC1091
 source "$(dirname "$0")/_common.sh"
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$((60 + $$ % 40))}"
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 which="sim_bridge"
-case "${1:-}" in sim_bridge|graph|recorder|localization|localization_core|perception|perception_core) which="$1"; shift ;; esac
+case "${1:-}" in sim_bridge|graph|recorder|localization|localization_core|perception|perception_core|grasp) which="$1"; shift ;; esac
 exec python "$NAVGRASP_ROOT/bench/bench_$which.py" "$@"

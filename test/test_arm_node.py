@@ -18,32 +18,26 @@ Judged from ground truth: the cylinder >= 5 cm above its spawn height over the w
 (3 s), between the pads, slipping < 1 cm relative to the TCP, no watched joint at its effort
 limit; /arm/base_goal for the perceived cylinder within the navigation tolerance of the
 spawn pose. A second run of the same world gives the same joint trajectories and gripper
-commands, bit for bit.
+commands, bit for bit. A third run (the bridge's test-only ``world_edits``) moves the
+cylinder 25 cm along the table while the arm descends onto it: the pads close on nothing
+(no touch), re-open, the arm backs off to the pre-grasp, failed ``missed``, and a new base
+goal follows for where the cylinder is now. The runs, the judge and the pybullet model of the
+robot are in ``navgrasp_eval.grasp_eval`` (the grasp benchmark uses them too).
 """
 import json
 import math
 
 import numpy as np
 import pytest
-from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import PoseStamped
-from nav_msgs.msg import Odometry
-from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64, String
-from trajectory_msgs.msg import JointTrajectory
 
 from arm_control.core.arm import make_arm
 from navgrasp_common.core.pose import Pose2D, wrap_angle, yaw_of_quaternion
-from navgrasp_common.launch import NodeProcess
-from navgrasp_common.stamps import ns_of, time_of
-from navgrasp_eval.harness import DRIVER, Recorder, bridge, ros_node, run_lockstep
-from regression import start_filter, start_perception
+from navgrasp_common.stamps import ns_of
+from navgrasp_eval.grasp_eval import (CARRY, CENTRED, HOLD_OPENING, HOLD_S, LIFT_MIN, SLIP_MAX, judge_grasp,
+                                      pad_opening, pose_msg, run_arm_graph, world_setup, xyz)
 from sim_bridge.core import robot_model as rm
-from sim_bridge.core.sim import Simulation
-from sim_bridge.core.world_gen import generate_world
 
 SEED = 3
-CARRY = [0.45, 0.0, -1.5, 2.5, 0.0, 0.0]  # lift up, arm folded: as when arriving at the table
 MS = 1_000_000
 NO_POSE_NS = 20 * MS  # request instants (ns)
 NAN_NS = 500 * MS
@@ -54,111 +48,66 @@ FAR_NS = 1_000 * MS
 GRASP_NS = 2_000 * MS
 BUSY_NS = 3_000 * MS
 DURATION_S = 16.0
-PERCEPTION_DELAY_NS = 200 * MS  # the driver reads perception this late (deterministic choice)
 GOAL_OFFSET = np.array([0.02, 0.0, 0.0])  # m, the perceived pose this far off for the refinement
 FAR = 1.5  # m beyond the cylinder, away from the base
-LIFT_MIN = 0.05  # m above the spawn height, over the whole hold
-HOLD_S = 3.0
-SLIP_MAX = 0.01  # m relative to the TCP over the hold
-CENTRED = 0.01  # m, cylinder axis from the pads' midplane
 JOINTS_STILL = 0.01  # m / rad: measured joints stay this close to the spawn pose while refusing
 BASE_GOAL_XY, BASE_GOAL_YAW = 0.05, math.radians(3.0)  # the navigation tolerance
+MISS_MOVE = 0.25  # m the cylinder is moved along the table during the descent
+MISS_MOVE_S = 5.6  # sim s: while the arm descends onto it (the test checks the phase)
+MISS_DURATION_S = 16.0
+PREGRASP_RISE = 0.095  # m the lift rises backing off (pregrasp_height 0.1, top-down / side from above)
 
 
-def _pose_msg(stamp_ns, xyz, frame="map"):
-    msg = PoseStamped()
-    msg.header.stamp, msg.header.frame_id = time_of(stamp_ns), frame
-    msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(v) for v in xyz)
-    msg.pose.orientation.w = 1.0
-    return msg
+def target_move(spec, distance=MISS_MOVE):
+    """(dx, dy) in map: the cylinder moved ``distance`` along the table's long axis, towards
+    the table's middle (it stays on the table, away from the gripper)."""
+    t = spec.table
+    local_x = math.cos(t.yaw) * (spec.target_xy[0] - t.x) + math.sin(t.yaw) * (spec.target_xy[1] - t.y)
+    sign = -1.0 if local_x > 0 else 1.0
+    return sign * distance * math.cos(t.yaw), sign * distance * math.sin(t.yaw)
 
 
-def _xyz(msg):
-    p = msg.pose.position
-    return np.array([p.x, p.y, p.z])
-
-
-def world_setup(seed):
-    """The world, its true cylinder and the base pose arm_control's placement picks for it."""
-    spec = generate_world(seed)
-    smap = spec.semantic_map()
-    truth = np.array([*spec.target_xy, spec.target_z])
-    placement = make_arm(rm.build_urdf()).placer.place(truth, smap.table, smap)
+def arm_run(seed=SEED, missed=False):
+    """One run of the schedule above (``missed``: only the grasp goal, exactly the perceived
+    pose, and the cylinder moved away during the descent); what the driver recorded, and
+    the node's log."""
+    spec, truth, placement = world_setup(seed, make_arm(rm.build_urdf()).placer)
     assert placement.ok, placement.reason
-    return spec, truth, placement
-
-
-def arm_run(seed=SEED):
-    """One run of the schedule above; what the driver recorded, and the node's log."""
-    spec, truth, placement = world_setup(seed)
     spawn = placement.pose
-    pf = start_filter(initial_pose=[spawn.x, spawn.y, spawn.yaw])
-    per = start_perception()
-    arm = NodeProcess("arm_control", "arm_control_node", {"use_sim_time": True, "goal_sources": [DRIVER]})
-    try:
-        with ros_node() as (node, executor), bridge(
-                seed=seed, duration_s=DURATION_S, spawn_x=spawn.x, spawn_y=spawn.y, spawn_yaw=spawn.yaw,
-                initial_arm=CARRY,
-                lockstep_participants=["arm_control", "particle_filter", "perception", DRIVER],
-                lockstep_followers=["particle_filter", "perception", DRIVER]) as proc:
-            rec = Recorder(node, {"/perception/target_pose": PoseStamped, "/arm/base_goal": PoseStamped,
-                                  "/arm_controller/joint_trajectory": JointTrajectory,
-                                  "/gripper_controller/command": Float64, "/ground_truth/target_pose": PoseStamped,
-                                  "/ground_truth/odom": Odometry, "/joint_states": JointState,
-                                  "/diagnostics": DiagnosticArray})
-            statuses = []
-            status_sub = node.create_subscription(String, "/arm/status",
-                                                  lambda m: statuses.append(json.loads(m.data)), 1000)
-            goal_pub = node.create_publisher(PoseStamped, "/arm/goal", 10)
-            cmd_pub = node.create_publisher(String, "/arm/command", 10)
-            sent = {}
+    sent = {}
 
-            def perceived(stamp_ns):
-                seen = [m for m in rec.messages["/perception/target_pose"]
-                        if ns_of(m.header.stamp) <= stamp_ns - PERCEPTION_DELAY_NS]
-                return _xyz(seen[-1]) if seen else None
+    def send(key, driver, what):
+        if key in sent or what is None:
+            return
+        if isinstance(what, str):
+            driver.command(what)
+        else:
+            driver.goal(what)
+        sent[key] = what
 
-            def send(key, stamp_ns, what):
-                if key in sent:
-                    return
-                if isinstance(what, str):
-                    cmd_pub.publish(String(data=what))
-                    sent[key] = what
-                elif what is not None:
-                    goal_pub.publish(what)
-                    sent[key] = _xyz(what)
+    def schedule(stamp_ns, driver):
+        est = driver.perceived(stamp_ns)
+        if missed:
+            if stamp_ns >= GRASP_NS and est is not None:
+                send("grasp", driver, pose_msg(GRASP_NS, est))
+            return
+        requests = [(NO_POSE_NS, "no_pose", lambda: pose_msg(NO_POSE_NS, truth)),
+                    (NAN_NS, "nan", lambda: pose_msg(NAN_NS, [float("nan"), 0.0, 0.7])),
+                    (FRAME_NS, "frame", lambda: pose_msg(FRAME_NS, truth, frame="odom")),
+                    (WORD_NS, "word", lambda: json.dumps({"command": "dance", "stamp": WORD_NS})),
+                    (JSON_NS, "json", lambda: "grasp please")]
+        if est is not None:
+            away = np.array([est[0] - spawn.x, est[1] - spawn.y, 0.0])
+            requests += [(FAR_NS, "far", lambda: pose_msg(FAR_NS, est + FAR * away / np.linalg.norm(away))),
+                         (GRASP_NS, "grasp", lambda: pose_msg(GRASP_NS, est + GOAL_OFFSET)),
+                         (BUSY_NS, "busy", lambda: pose_msg(BUSY_NS, est))]
+        for when, key, make in requests:
+            if stamp_ns >= when and key not in sent:
+                send(key, driver, make())
 
-            def on_instant(stamp_ns):
-                est = perceived(stamp_ns)
-                if stamp_ns >= NO_POSE_NS:
-                    send("no_pose", stamp_ns, _pose_msg(NO_POSE_NS, truth))
-                if stamp_ns >= NAN_NS:
-                    send("nan", stamp_ns, _pose_msg(NAN_NS, [float("nan"), 0.0, 0.7]))
-                if stamp_ns >= FRAME_NS:
-                    send("frame", stamp_ns, _pose_msg(FRAME_NS, truth, frame="odom"))
-                if stamp_ns >= WORD_NS:
-                    send("word", stamp_ns, json.dumps({"command": "dance", "stamp": WORD_NS}))
-                if stamp_ns >= JSON_NS:
-                    send("json", stamp_ns, "grasp please")
-                if stamp_ns >= FAR_NS and est is not None:
-                    away = np.array([est[0] - spawn.x, est[1] - spawn.y, 0.0])
-                    far = est + FAR * away / np.linalg.norm(away)
-                    send("far", stamp_ns, _pose_msg(FAR_NS, far))
-                if stamp_ns >= GRASP_NS and est is not None:
-                    send("grasp", stamp_ns, _pose_msg(GRASP_NS, est + GOAL_OFFSET))
-                if stamp_ns >= BUSY_NS and est is not None:
-                    send("busy", stamp_ns, _pose_msg(BUSY_NS, est))
-
-            run_lockstep(node, executor, proc, on_instant, matched=[status_sub],
-                         upstream={"perception": PERCEPTION_DELAY_NS})
-            executor.spin_once(timeout_sec=0.2)
-            log = arm.log()
-    finally:
-        arm.stop()
-        per.stop()
-        pf.stop()
-    return dict(spec=spec, truth=truth, placement=placement, statuses=statuses, sent=sent, log=log,
-                **{k: list(v) for k, v in rec.messages.items()})
+    edits = {"target_moves": [[MISS_MOVE_S, *target_move(spec)]]} if missed else None
+    run = run_arm_graph(seed, spawn, MISS_DURATION_S if missed else DURATION_S, schedule, world_edits=edits)
+    return dict(spec=spec, truth=truth, placement=placement, sent=sent, **run)
 
 
 @pytest.fixture(scope="module")
@@ -208,25 +157,6 @@ def test_unreachable_goal_fails_with_the_reason_and_no_motion(first_run):
     assert worst < JOINTS_STILL, f"joints moved {worst:.4f} while refusing goals"
 
 
-def _tcp_relative(kin, js, odom, cyl):
-    """The cylinder centre in the TCP frame, from measured joints, the true base and cylinder."""
-    p = odom.pose.pose
-    kin.place_base((p.position.x, p.position.y, p.position.z),
-                   (p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w))
-    for name, q in zip(js.name, js.position):
-        if name in kin.joint_index:
-            kin.client.resetJointState(kin.robot_id, kin.joint_index[name], q)
-    pos, quat = kin.link_pose(rm.TCP_LINK)
-    rot = np.array(kin.client.getMatrixFromQuaternion(quat)).reshape(3, 3)
-    return rot.T @ (_xyz(cyl) - np.asarray(pos))
-
-
-def _at(msgs, ns):
-    """The last message stamped at or before ``ns``."""
-    before = [m for m in msgs if ns_of(m.header.stamp) <= ns]
-    return before[-1]
-
-
 def test_grasp_from_a_pose_2cm_off_is_refined_and_succeeds(first_run):
     r = first_run
     st = r["statuses"]
@@ -234,39 +164,21 @@ def test_grasp_from_a_pose_2cm_off_is_refined_and_succeeds(first_run):
     done = _status_of(st, GRASP_NS, lambda s: s["state"] in ("succeeded", "failed"))
     assert done is not None and done["state"] == "succeeded", ctx
     assert done["refinements"] >= 1, ctx
-    t_done = done["stamp"]
     # the busy goal was refused and changed nothing
     busy = _refusal(st, BUSY_NS)
     assert busy is not None and busy["code"] == "busy", ctx
-    assert all(s["goal_stamp"] == GRASP_NS for s in st if GRASP_NS < s["stamp"] <= t_done), ctx
-
-    gt = r["/ground_truth/target_pose"]
-    z0 = _xyz(gt[0])[2]
-    hold = [m for m in gt if t_done - HOLD_S * 1e9 <= ns_of(m.header.stamp) <= t_done]
-    assert len(hold) >= 5, len(hold)
-    lift = min(_xyz(m)[2] - z0 for m in hold)
-    assert lift >= LIFT_MIN, f"cylinder only {lift:.3f} m above its spawn height during the hold\n{ctx}"
-    kin = Simulation()
-    try:
-        kin.build(r["spec"], spawn=r["placement"].pose)
-        rel = [_tcp_relative(kin, _at(r["/joint_states"], ns), _at(r["/ground_truth/odom"], ns), _at(gt, ns))
-               for ns in (ns_of(hold[0].header.stamp), ns_of(hold[-1].header.stamp))]  # truth at 2 Hz
-    finally:
-        kin.close()
-    slip = float(np.linalg.norm(rel[1] - rel[0]))
-    js = _at(r["/joint_states"], t_done)
-    opening = rm.DEFAULT_GEOMETRY.finger_open_gap - sum(js.position[js.name.index(n)] for n in rm.FINGER_JOINTS)
-    efforts = [float(kv.value) for d in r["/diagnostics"] for kv in d.status[0].values
-               if kv.key.endswith(".peak_ratio") and kv.key.split(".")[0] not in rm.WHEEL_JOINTS]
-    t_goal = (t_done - GRASP_NS) / 1e9 - HOLD_S
-    print(f"seed {SEED}: {done['grasp']}, {done['refinements']} refinement(s), goal to verified lift "
-          f"{t_goal:.2f} sim-s (succeeded {(t_done - GRASP_NS) / 1e9:.2f} s after the goal), lift "
-          f"{lift * 100:.1f} cm, slip {slip * 1000:.1f} mm, cylinder in the TCP frame {np.round(rel[1], 4)}, "
-          f"pads {opening * 1000:.1f} mm, peak effort ratio {max(efforts):.2f}")
-    assert slip < SLIP_MAX, f"slipped {slip * 1000:.1f} mm relative to the TCP"
-    assert abs(rel[1][1]) <= CENTRED, f"cylinder {rel[1][1] * 1000:.1f} mm off the pads' midplane"
-    assert abs(opening - 0.08) <= 0.01, f"pads at {opening:.4f} m"
-    assert max(efforts) < 1.0, f"a joint at its effort limit: {max(efforts)}"
+    assert all(s["goal_stamp"] == GRASP_NS for s in st if GRASP_NS < s["stamp"] <= done["stamp"]), ctx
+    f = judge_grasp(r["spec"], r["placement"].pose, r, GRASP_NS)
+    print(f"seed {SEED}: {f['grasp']}, {f['refinements']} refinement(s), goal to lift done {f['t_lift_s']:.2f} "
+          f"sim-s, verified (after the {HOLD_S:.0f} s hold) {f['t_verified_s']:.2f} s; lift {f['lift_min'] * 100:.1f} "
+          f"cm, slip {f['slip'] * 1000:.1f} mm, {f['centred'] * 1000:.1f} mm off the pads' midplane, pads "
+          f"{f['opening'] * 1000:.1f} mm, peak effort ratio {f['effort_max']:.2f}")
+    assert f["lift_min"] >= LIFT_MIN, f"cylinder only {f['lift_min']:.3f} m above its spawn height during the hold"
+    assert f["slip"] < SLIP_MAX, f"slipped {f['slip'] * 1000:.1f} mm relative to the TCP"
+    assert f["centred"] <= CENTRED, f"cylinder {f['centred'] * 1000:.1f} mm off the pads' midplane"
+    assert abs(f["opening"] - HOLD_OPENING) <= 0.01, f"pads at {f['opening']:.4f} m"
+    assert f["held"]
+    assert f["effort_max"] < 1.0, f"a joint at its effort limit: {f['effort_max']}"
 
 
 def test_base_goal_for_the_perceived_cylinder(first_run):
@@ -297,5 +209,55 @@ def test_same_world_same_trajectories(first_run):
     assert a[0], "no trajectories"
     assert len(a[0]) == len(b[0]), (len(a[0]), len(b[0]))
     diff = next((i for i, (u, v) in enumerate(zip(a[0], b[0])) if u != v), None)
-    assert diff is None, f"trajectory {diff} differs: {a[0][diff][:2]} vs {b[0][diff][:2]}"
+    if diff is not None:
+        goals = [{k: (v if isinstance(v, str) else xyz(v).tolist()) for k, v in r["sent"].items()} for r in (first_run, again)]
+        raise AssertionError(f"trajectory {diff} differs: {a[0][diff]}\nvs {b[0][diff]}\ngoals sent {goals}")
     assert a[1] == b[1], (a[1], b[1])
+
+
+@pytest.fixture(scope="module")
+def missed_run():
+    return arm_run(missed=True)
+
+
+def test_missed_grasp_reopens_backs_off_and_fails(missed_run):
+    r = missed_run
+    st = [s for s in r["statuses"] if s["goal_stamp"] == GRASP_NS]
+    ctx = f"statuses {[(s['stamp'] / 1e9, s['state']) for s in st]}\n--- arm_control log ---\n{r['log'][-5000:]}"
+    moved_in = [s for s in st if s["stamp"] <= MISS_MOVE_S * 1e9]
+    assert moved_in and moved_in[-1]["state"] == "descending", f"not descending when the cylinder moved\n{ctx}"
+    done = next((s for s in st if s["state"] in ("succeeded", "failed")), None)
+    assert done is not None and done["state"] == "failed" and done["code"] == "missed", ctx
+    assert "missed grasp" in done["reason"] and "no touch" in done["reason"], done
+    order = [s["state"] for s in st]
+    assert order.index("closing") < order.index("retreating") < order.index("failed"), order
+    closing = next(s for s in st if s["state"] == "closing")["stamp"]
+    # the pads closed on nothing, then re-opened; the arm went back up to the pre-grasp
+    grips = r["/gripper_controller/command"]
+    assert [g.data for g in grips][-2:] == [0.03, 0.11], [g.data for g in grips]
+    js = r["/joint_states"]
+    lift_i = js[0].name.index(rm.TRAJECTORY_JOINTS[0])
+    opening = pad_opening
+    closed = min(opening(m) for m in js if closing <= ns_of(m.header.stamp) <= done["stamp"])
+    assert closed <= 0.04, f"pads closed only to {closed:.4f} m"
+    retreat = next(s for s in st if s["state"] == "retreating")["stamp"]
+    # lift joint (median: measured with noise) while closing at the grasp pose, and at the end of
+    # the run, settled where the retreat sent it: the pre-grasp, pregrasp_height above
+    at_grasp = float(np.median([m.position[lift_i] for m in js if closing <= ns_of(m.header.stamp) <= retreat]))
+    settled = [m for m in js if ns_of(m.header.stamp) >= (MISS_DURATION_S - 1.0) * 1e9]
+    at_end = float(np.median([m.position[lift_i] for m in settled]))
+    assert at_end - at_grasp >= PREGRASP_RISE, (at_grasp, at_end)
+    assert opening(settled[-1]) >= 0.10, opening(settled[-1])
+    gt = r["/ground_truth/target_pose"]
+    z = [xyz(m)[2] for m in gt]
+    assert max(z) - z[0] < 0.005, "the cylinder was lifted"
+    print(f"missed grasp: descending at the move ({MISS_MOVE_S} s), closing at {closing / 1e9:.2f} s, pads "
+          f"closed to {closed * 1000:.1f} mm, failed at {done['stamp'] / 1e9:.2f} s ({done['reason']}); lift "
+          f"{at_grasp:.3f} -> {at_end:.3f} m, pads {opening(settled[-1]) * 1000:.1f} mm")
+    # the FSM can retry: a new base goal for where the cylinder is now
+    first = r["/arm/base_goal"][0].pose.position
+    later = [m for m in r["/arm/base_goal"] if ns_of(m.header.stamp) > done["stamp"]]
+    assert later, f"no new base goal after the miss\n{ctx}"
+    moved = math.hypot(later[-1].pose.position.x - first.x, later[-1].pose.position.y - first.y)
+    print(f"base goal moved {moved:.3f} m after the miss (cylinder moved {MISS_MOVE} m)")
+    assert abs(moved - MISS_MOVE) <= BASE_GOAL_XY, moved

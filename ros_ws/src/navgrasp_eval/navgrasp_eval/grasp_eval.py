@@ -1,0 +1,212 @@
+"""Grasp runs for tests and benchmarks: the arm_control graph in lockstep, judged from truth.
+
+Evaluation only (reads ground truth). :func:`run_arm_graph` starts the particle filter,
+perception and arm_control_node as processes and the sim bridge with the robot spawned at
+a given pose, takes part in the lockstep as the test driver (requests scripted per
+instant, the perceived pose read ``PERCEPTION_DELAY_NS`` late so that the driver's choice
+is deterministic) and records what the judge needs. :func:`judge_grasp` decides from
+ground truth whether the grasp of the goal stamped ``goal_ns`` held: the cylinder at least
+``LIFT_MIN`` above its spawn height over the whole hold, slipping less than ``SLIP_MAX``
+relative to the TCP, centred between the pads; with the effort ratios and table contacts
+of the run. The TCP and the contacts come from the robot's own model in a DIRECT pybullet
+client (the measured joints, the true base), independently of arm_control's kinematics.
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from typing import Callable, Dict, List, Optional, Sequence
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Odometry
+from navgrasp_common.core.pose import Pose2D
+from navgrasp_common.launch import NodeProcess
+from navgrasp_common.stamps import ns_of, time_of
+from sensor_msgs.msg import JointState
+from sim_bridge.core import robot_model as rm
+from sim_bridge.core.sim import Simulation
+from std_msgs.msg import Float64, String
+from trajectory_msgs.msg import JointTrajectory
+
+from .harness import DRIVER, Recorder, bridge, ros_node, run_lockstep
+
+CARRY = [0.45, 0.0, -1.5, 2.5, 0.0, 0.0]  # lift up, arm folded: as when arriving at the table
+#: CARRY with the wrist pitched up: at the grasp distance the folded gripper of CARRY can hide
+#: the cylinder from the camera (seed 501: not one red pixel); this one leaves it in view
+LOOK = [0.45, 0.0, -1.5, 2.5, -1.0, 0.0]
+PERCEPTION_DELAY_NS = 200_000_000  # the driver reads /perception/target_pose this late
+LIFT_MIN = 0.05  # m above the spawn height, over the whole hold
+HOLD_S = 3.0  # s, the hold before success
+SLIP_MAX = 0.01  # m relative to the TCP over the hold
+CENTRED = 0.01  # m, cylinder axis from the pads' midplane
+HOLD_OPENING = 0.08  # m, the pads on the cylinder
+TOPICS = {"/perception/target_pose": PoseStamped, "/arm/base_goal": PoseStamped,
+          "/arm_controller/joint_trajectory": JointTrajectory, "/gripper_controller/command": Float64,
+          "/ground_truth/target_pose": PoseStamped, "/ground_truth/odom": Odometry, "/joint_states": JointState,
+          "/diagnostics": DiagnosticArray}
+
+
+def pose_msg(stamp_ns: int, xyz, frame: str = "map") -> PoseStamped:
+    msg = PoseStamped()
+    msg.header.stamp, msg.header.frame_id = time_of(stamp_ns), frame
+    msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(v) for v in xyz)
+    msg.pose.orientation.w = 1.0
+    return msg
+
+
+def xyz(msg) -> np.ndarray:
+    p = msg.pose.position
+    return np.array([p.x, p.y, p.z])
+
+
+def at(msgs: Sequence, ns: int):
+    """The last message stamped at or before ``ns``."""
+    return [m for m in msgs if ns_of(m.header.stamp) <= ns][-1]
+
+
+def world_setup(seed: int, placer):
+    """(world spec, true cylinder centre, ``placer.place`` of it): where arm_control's own
+    base placement stands the robot for the world (``placer``: an arm_control BasePlacer)."""
+    from sim_bridge.core.world_gen import generate_world
+    spec = generate_world(seed)
+    smap = spec.semantic_map()
+    truth = np.array([*spec.target_xy, spec.target_z])
+    return spec, truth, placer.place(truth, smap.table, smap)
+
+
+@dataclass
+class Driver:
+    """What a schedule may use each instant: publish requests, the perceived pose."""
+    goal: Callable[[PoseStamped], None]
+    command: Callable[[str], None]
+    perceived: Callable[[int], Optional[np.ndarray]]  # the estimate usable at an instant, or None
+
+
+def run_arm_graph(seed: int, spawn: Pose2D, duration_s: float, schedule: Callable[[int, Driver], None],
+                  world_edits: Optional[dict] = None, arm_params: Optional[dict] = None,
+                  initial_arm: Sequence[float] = CARRY) -> dict:
+    """One lockstep run; ``schedule(stamp_ns, driver)`` each instant. Returns the recorded
+    topics (TOPICS), ``statuses`` (/arm/status as dicts) and ``log`` (arm_control's)."""
+    extra = {"world_edits": json.dumps(world_edits)} if world_edits else {}
+    pf = NodeProcess("localization", "particle_filter_node",
+                     {"use_sim_time": True, "initial_pose": [spawn.x, spawn.y, spawn.yaw]})
+    per = NodeProcess("perception", "perception_node", {"use_sim_time": True})
+    arm = NodeProcess("arm_control", "arm_control_node",
+                      {"use_sim_time": True, "goal_sources": [DRIVER], **(arm_params or {})})
+    log = ""
+    try:
+        with ros_node() as (node, executor), bridge(
+                seed=seed, duration_s=float(duration_s), spawn_x=spawn.x, spawn_y=spawn.y, spawn_yaw=spawn.yaw,
+                initial_arm=list(initial_arm), lockstep_participants=["arm_control", "particle_filter", "perception", DRIVER],
+                lockstep_followers=["particle_filter", "perception", DRIVER], **extra) as proc:
+            rec = Recorder(node, TOPICS)
+            statuses: List[dict] = []
+            status_sub = node.create_subscription(String, "/arm/status",
+                                                  lambda m: statuses.append(json.loads(m.data)), 1000)
+            goal_pub = node.create_publisher(PoseStamped, "/arm/goal", 10)
+            cmd_pub = node.create_publisher(String, "/arm/command", 10)
+
+            def perceived(stamp_ns: int) -> Optional[np.ndarray]:
+                seen = [m for m in rec.messages["/perception/target_pose"]
+                        if ns_of(m.header.stamp) <= stamp_ns - PERCEPTION_DELAY_NS]
+                return xyz(seen[-1]) if seen else None
+
+            driver = Driver(goal_pub.publish, lambda text: cmd_pub.publish(String(data=text)), perceived)
+            run_lockstep(node, executor, proc, lambda ns: schedule(ns, driver), matched=[status_sub],
+                         upstream={"perception": PERCEPTION_DELAY_NS})
+            executor.spin_once(timeout_sec=0.2)
+            log = arm.log()
+    finally:
+        arm.stop()
+        per.stop()
+        pf.stop()
+    return dict(statuses=statuses, log=log, **{k: list(v) for k, v in rec.messages.items()})
+
+
+class RobotModel:
+    """The robot and the world in a DIRECT pybullet client, posed from measurements."""
+
+    def __init__(self, spec, spawn: Pose2D) -> None:
+        self.sim = Simulation()
+        self.sim.build(spec, spawn=spawn)
+
+    def close(self) -> None:
+        self.sim.close()
+
+    def pose(self, js, odom) -> None:
+        """The robot at the true base pose with the measured joints."""
+        sim, p = self.sim, odom.pose.pose
+        sim.place_base((p.position.x, p.position.y, p.position.z),
+                       (p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w))
+        for name, q in zip(js.name, js.position):
+            if name in sim.joint_index:
+                sim.client.resetJointState(sim.robot_id, sim.joint_index[name], q)
+
+    def cylinder_in_tcp(self, js, odom, cylinder) -> np.ndarray:
+        """The cylinder centre (a true pose message) in the TCP frame."""
+        self.pose(js, odom)
+        pos, quat = self.sim.link_pose(rm.TCP_LINK)
+        rot = np.array(self.sim.client.getMatrixFromQuaternion(quat)).reshape(3, 3)
+        return rot.T @ (xyz(cylinder) - np.asarray(pos))
+
+    def touches_table(self, js, odom) -> bool:
+        self.pose(js, odom)
+        return bool(self.sim.client.getClosestPoints(self.sim.robot_id, self.sim.table_id, 0.0))
+
+
+def pad_opening(js) -> float:
+    return rm.DEFAULT_GEOMETRY.finger_open_gap - sum(js.position[js.name.index(n)] for n in rm.FINGER_JOINTS)
+
+
+def effort_ratios(run: dict) -> List[float]:
+    """Every /diagnostics peak effort ratio of the lift, arm and finger joints (not wheels)."""
+    return [float(kv.value) for d in run["/diagnostics"] for kv in d.status[0].values
+            if kv.key.endswith(".peak_ratio") and kv.key.split(".")[0] not in rm.WHEEL_JOINTS]
+
+
+def judge_grasp(spec, spawn: Pose2D, run: dict, goal_ns: int, contacts: bool = False) -> Dict[str, object]:
+    """Figures of the grasp of the goal stamped ``goal_ns`` (see the module doc); ``held``
+    is the verdict from truth, ``succeeded`` the node's own."""
+    st = [s for s in run["statuses"] if s.get("goal_stamp") == goal_ns]
+    done = next((s for s in st if s["state"] in ("succeeded", "failed")), None)
+    lifted = next((s for s in st if s["state"] == "holding"), None)
+    out: Dict[str, object] = {"succeeded": bool(done and done["state"] == "succeeded"),
+                              "state": done["state"] if done else (st[-1]["state"] if st else "none"),
+                              "reason": done["reason"] if done else "", "grasp": st[-1]["grasp"] if st else "",
+                              "refinements": st[-1]["refinements"] if st else 0,
+                              "t_lift_s": (lifted["stamp"] - goal_ns) / 1e9 if lifted else math.nan,
+                              "t_verified_s": (done["stamp"] - goal_ns) / 1e9 if out_ok(done) else math.nan}
+    ratios = effort_ratios(run)
+    out["effort_max"] = max(ratios) if ratios else math.nan
+    gt = run["/ground_truth/target_pose"]
+    model = RobotModel(spec, spawn)
+    try:
+        if contacts:
+            out["table_contacts"] = sum(model.touches_table(js, at(run["/ground_truth/odom"], ns_of(js.header.stamp)))
+                                        for js in run["/joint_states"][::5])  # 10 Hz
+        out.update(held=False, lift_min=math.nan, slip=math.nan, centred=math.nan, opening=math.nan)
+        if not out["succeeded"]:
+            return out
+        t_done = done["stamp"]
+        z0 = xyz(gt[0])[2]
+        hold = [m for m in gt if t_done - HOLD_S * 1e9 <= ns_of(m.header.stamp) <= t_done]
+        if len(hold) < 2:
+            return out
+        rel = [model.cylinder_in_tcp(at(run["/joint_states"], ns), at(run["/ground_truth/odom"], ns), at(gt, ns))
+               for ns in (ns_of(hold[0].header.stamp), ns_of(hold[-1].header.stamp))]  # truth at 2 Hz
+    finally:
+        model.close()
+    out["lift_min"] = min(xyz(m)[2] - z0 for m in hold)
+    out["slip"] = float(np.linalg.norm(rel[1] - rel[0]))
+    out["centred"] = abs(float(rel[1][1]))
+    out["opening"] = pad_opening(at(run["/joint_states"], t_done))
+    out["held"] = bool(out["lift_min"] >= LIFT_MIN and out["slip"] < SLIP_MAX and out["centred"] <= CENTRED
+                       and abs(out["opening"] - HOLD_OPENING) <= 0.01)
+    return out
+
+
+def out_ok(done: Optional[dict]) -> bool:
+    return bool(done and done["state"] == "succeeded")
