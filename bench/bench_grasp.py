@@ -17,8 +17,10 @@ grasp (after the hold), the largest effort ratio of the lift, arm and finger joi
 /diagnostics, table contacts (the robot model posed from /joint_states and the true base,
 10 Hz).
 
-Not measured yet: the seed report's method on the same worlds, and executed-vs-validated
-IK error (see the package README). Exit code 0 when every target is met, 1 otherwise.
+The same worlds and spawns with the seed report's method (navgrasp_eval.seed_grasp: fixed
+orientation, z = detected_z - 0.02 but >= 0.65 m, approach 15 cm above, timed phases, no
+validation), driven by this script, judged over the 3 s after its lift. Not measured yet:
+executed-vs-validated IK error. Exit code 0 when every target of ours is met, 1 otherwise.
 """
 from __future__ import annotations
 
@@ -33,7 +35,10 @@ import benchlib
 import numpy as np
 from benchlib import Figure
 from navgrasp_common.core.pose import Pose2D
-from navgrasp_eval.grasp_eval import LOOK, judge_grasp, pose_msg, run_arm_graph, world_setup
+from navgrasp_common.stamps import time_of
+from navgrasp_eval import seed_grasp
+from navgrasp_eval.grasp_eval import (HOLD_S, LOOK, RobotModel, at, effort_ratios, judge_grasp, judge_hold,
+                                      pose_msg, run_arm_graph, table_contacts, world_setup)
 from navgrasp_eval.harness import use_own_domain
 
 from arm_control.core.arm import make_arm
@@ -52,6 +57,7 @@ def parse_args(argv: Optional[List[str]]) -> argparse.Namespace:
     ap.add_argument("--seeds", type=int, nargs="*", help="explicit seeds (instead of --worlds/--first-seed)")
     ap.add_argument("--goal-at", type=float, default=2.0, help="sim s at which the goal is sent")
     ap.add_argument("--duration", type=float, default=18.0, help="sim s per world")
+    ap.add_argument("--methods", nargs="+", choices=("ours", "seed"), default=["ours", "seed"])
     opts = ap.parse_args(argv)
     benchlib.require_positive(ap, opts, "worlds", "duration")
     benchlib.require(ap, 0 < opts.goal_at < opts.duration, "--goal-at must be inside the run")
@@ -65,38 +71,87 @@ def spawn_error(seed: int) -> Pose2D:
     return Pose2D(float(dx), float(dy), float(rng.uniform(-YAW_ERROR, YAW_ERROR)))
 
 
-def run_world(seed: int, placer, goal_at_s: float, duration_s: float) -> dict:
+def run_world(seed: int, placer, goal_at_s: float, duration_s: float, method: str) -> dict:
     spec, _, placement = world_setup(seed, placer)
     if not placement.ok:
-        return {"seed": seed, "succeeded": False, "held": False, "state": "no base pose",
+        return {"seed": seed, "method": method, "succeeded": False, "held": False, "state": "no base pose",
                 "reason": placement.reason}
     err = spawn_error(seed)
     spawn = placement.pose.compose(err)
     goal_ns = int(round(goal_at_s * 1e9))
     sent = []
-
-    def schedule(stamp_ns, driver):
-        est = driver.perceived(stamp_ns)
-        if not sent and stamp_ns >= goal_ns and est is not None:
-            driver.goal(pose_msg(goal_ns, est))
-            sent.append(est)
-
     t0 = time.monotonic()
-    run = run_arm_graph(seed, spawn, duration_s, schedule, initial_arm=LOOK)
+    if method == "ours":
+        def schedule(stamp_ns, driver):
+            est = driver.perceived(stamp_ns)
+            if not sent and stamp_ns >= goal_ns and est is not None:
+                driver.goal(pose_msg(goal_ns, est))
+                sent.append(est)
+
+        run = run_arm_graph(seed, spawn, duration_s, schedule, initial_arm=LOOK)
+        f = judge_grasp(spec, spawn, run, goal_ns, contacts=True)
+    else:
+        run, f = seed_run(seed, spec, spawn, goal_ns, duration_s, sent)
     wall = time.monotonic() - t0
-    f = judge_grasp(spec, spawn, run, goal_ns, contacts=True)
     truth = np.array([*spec.target_xy, spec.target_z])
-    f.update(seed=seed, wall_s=wall, spawn_error=[err.x, err.y, math.degrees(err.yaw)],
+    f.update(seed=seed, method=method, wall_s=wall, spawn_error=[err.x, err.y, math.degrees(err.yaw)],
              goal_error=float(np.linalg.norm(sent[0] - truth)) if sent else math.nan)
     return f
 
 
+def seed_run(seed: int, spec, spawn: Pose2D, goal_ns: int, duration_s: float, sent: list):
+    """The seed report's grasp (navgrasp_eval.seed_grasp) driven by this script; judged over
+    the 3 s after its lift."""
+    ik = seed_grasp.SeedIk(spec)
+    done = set()
+
+    def schedule(stamp_ns, driver):
+        if not sent:
+            est = driver.perceived(stamp_ns)
+            if stamp_ns < goal_ns or est is None:
+                return
+            sent.append(est)
+        approach, grasp = seed_grasp.grasp_points(sent[0])
+        odom = at(driver.messages["/ground_truth/odom"], stamp_ns)
+        t = (stamp_ns - goal_ns) / 1e9
+        for key, when, act in (
+                ("above", seed_grasp.T_ABOVE, lambda: (driver.gripper(seed_grasp.OPEN),
+                                                       driver.trajectory(seed_grasp.trajectory(ik.solve(odom, approach),
+                                                                                               time_of(stamp_ns))))),
+                ("target", seed_grasp.T_TARGET, lambda: driver.trajectory(
+                    seed_grasp.trajectory(ik.solve(odom, grasp), time_of(stamp_ns)))),
+                ("close", seed_grasp.T_CLOSE, lambda: driver.gripper(seed_grasp.CLOSED)),
+                ("lift", seed_grasp.T_LIFT, lambda: driver.trajectory(
+                    seed_grasp.trajectory(ik.solve(odom, approach), time_of(stamp_ns))))):
+            if t >= when and key not in done:
+                done.add(key)
+                act()
+
+    try:
+        run = run_arm_graph(seed, spawn, duration_s, schedule, initial_arm=LOOK, with_arm=False)
+    finally:
+        ik.close()
+    lifted_ns = goal_ns + int((seed_grasp.T_LIFT + seed_grasp.MOVE_S) * 1e9)
+    model = RobotModel(spec, spawn)
+    try:
+        f = judge_hold(model, run, lifted_ns, lifted_ns + int(HOLD_S * 1e9))
+        f["table_contacts"] = table_contacts(model, run)
+    finally:
+        model.close()
+    ratios = effort_ratios(run)
+    f.update(succeeded=f["held"], state="timed", reason="", grasp="fixed (0, pi/2, 0)", refinements=0,
+             t_lift_s=(lifted_ns - goal_ns) / 1e9,
+             t_verified_s=(lifted_ns - goal_ns) / 1e9 + HOLD_S if f["held"] else math.nan,
+             effort_max=max(ratios) if ratios else math.nan)
+    return run, f
+
+
 def line(f: dict) -> str:
     if "spawn_error" not in f:
-        return f"seed {f['seed']}: FAIL ({f['state']}: {f['reason']})"
+        return f"{f['method']} seed {f['seed']}: FAIL ({f['state']}: {f['reason']})"
     e = f["spawn_error"]
     verdict = "PASS" if f["held"] else "FAIL"
-    text = (f"seed {f['seed']}: {verdict} {f['state']} {f['grasp']}, spawn off ({e[0] * 100:+.1f}, {e[1] * 100:+.1f} cm, "
+    text = (f"{f['method']} seed {f['seed']}: {verdict} {f['state']} {f['grasp']}, spawn off ({e[0] * 100:+.1f}, {e[1] * 100:+.1f} cm, "
             f"{e[2]:+.1f} deg), goal {f['goal_error'] * 1000:.1f} mm from truth, {f['refinements']} refinement(s); "
             f"lift done {f['t_lift_s']:.2f} s, verified {f['t_verified_s']:.2f} s; effort {f['effort_max']:.2f}; "
             f"table contacts {f['table_contacts']}")
@@ -114,31 +169,43 @@ def main(argv: Optional[List[str]] = None) -> int:
     print(f"grasp benchmark: seeds {seeds}; ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID')}; "
           f"{benchlib.machine_line()}", flush=True)
     placer = make_arm(rm.build_urdf()).placer
-    results = []
+    results = {m: [] for m in opts.methods}
     for k, seed in enumerate(seeds):
-        results.append(run_world(seed, placer, opts.goal_at, opts.duration))
-        benchlib.progress(k + 1, len(seeds), line(results[-1]))
+        for method in opts.methods:
+            results[method].append(run_world(seed, placer, opts.goal_at, opts.duration, method))
+            benchlib.progress(k + 1, len(seeds), line(results[method][-1]))
+    doc = {"machine": benchlib.machine(), "seeds": seeds, "worlds": results, "figures": {}}
+    failed = False
+    for method in opts.methods:
+        figs = figures(results[method], method)
+        print(f"\n{method}:", end="")
+        benchlib.print_figures(figs)
+        doc["figures"][method] = [f.as_dict() for f in figs]
+        failed = failed or (method == "ours" and bool(benchlib.missed(figs)))
+    out = benchlib.write_results("bench_grasp", doc)
+    print(f"\nresults: {benchlib.shown_path(out)}")
+    return 1 if failed else 0
+
+
+def figures(results: List[dict], method: str) -> List[Figure]:
+    """The totals; targets are the issue's (PASS / FAIL shown for the seed method too, only
+    ours decides the exit code)."""
     held = [r for r in results if r["held"]]
     t_verified = [r["t_verified_s"] for r in held]
     t_lift = [r["t_lift_s"] for r in held]
     efforts = [r["effort_max"] for r in results if "effort_max" in r and math.isfinite(r["effort_max"])]
     contacts = sum(r.get("table_contacts", 0) for r in results)
     n = len(results)
-    figs = [
+    median = benchlib.percentile(t_verified, 50)
+    return [
         Figure("grasps held (truth)", len(held), "", f"{n} of {n}", len(held) == n, f"{len(held)}/{n}"),
-        Figure("median goal -> verified lift (after the 3 s hold)", benchlib.percentile(t_verified, 50), "sim-s",
-               f"<= {TARGET_T_S:.0f}", bool(t_verified) and benchlib.percentile(t_verified, 50) <= TARGET_T_S,
-               decimals=2),
+        Figure("median goal -> verified lift (after the 3 s hold)", median, "sim-s", f"<= {TARGET_T_S:.0f}",
+               bool(t_verified) and median <= TARGET_T_S, decimals=2),
         Figure("median goal -> lift done", benchlib.percentile(t_lift, 50), "sim-s", decimals=2),
         Figure("largest effort ratio (lift, arm, fingers)", max(efforts) if efforts else math.nan, "", "< 1.0",
                bool(efforts) and max(efforts) < 1.0, decimals=2),
         Figure("table contacts (10 Hz samples)", contacts, "", "0", contacts == 0, str(contacts)),
     ]
-    benchlib.print_figures(figs)
-    out = benchlib.write_results("bench_grasp", {"machine": benchlib.machine(), "seeds": seeds,
-                                                 "worlds": results, "figures": [f.as_dict() for f in figs]})
-    print(f"\nresults: {benchlib.shown_path(out)}")
-    return 1 if benchlib.missed(figs) else 0
 
 
 if __name__ == "__main__":

@@ -67,10 +67,11 @@ def target_move(spec, distance=MISS_MOVE):
     return sign * distance * math.cos(t.yaw), sign * distance * math.sin(t.yaw)
 
 
-def arm_run(seed=SEED, missed=False):
+def arm_run(seed=SEED, missed=False, perception=True):
     """One run of the schedule above (``missed``: only the grasp goal, exactly the perceived
-    pose, and the cylinder moved away during the descent); what the driver recorded, and
-    the node's log."""
+    pose, and the cylinder moved away during the descent; ``perception`` False: no perception
+    node, the driver's "perceived" pose is the truth); what the driver recorded, and the
+    node's log."""
     spec, truth, placement = world_setup(seed, make_arm(rm.build_urdf()).placer)
     assert placement.ok, placement.reason
     spawn = placement.pose
@@ -86,7 +87,7 @@ def arm_run(seed=SEED, missed=False):
         sent[key] = what
 
     def schedule(stamp_ns, driver):
-        est = driver.perceived(stamp_ns)
+        est = driver.perceived(stamp_ns) if perception else truth
         if missed:
             if stamp_ns >= GRASP_NS and est is not None:
                 send("grasp", driver, pose_msg(GRASP_NS, est))
@@ -99,14 +100,15 @@ def arm_run(seed=SEED, missed=False):
         if est is not None:
             away = np.array([est[0] - spawn.x, est[1] - spawn.y, 0.0])
             requests += [(FAR_NS, "far", lambda: pose_msg(FAR_NS, est + FAR * away / np.linalg.norm(away))),
-                         (GRASP_NS, "grasp", lambda: pose_msg(GRASP_NS, est + GOAL_OFFSET)),
+                         (GRASP_NS, "grasp", lambda: pose_msg(GRASP_NS, est + (GOAL_OFFSET if perception else 0.0))),
                          (BUSY_NS, "busy", lambda: pose_msg(BUSY_NS, est))]
         for when, key, make in requests:
             if stamp_ns >= when and key not in sent:
                 send(key, driver, make())
 
     edits = {"target_moves": [[MISS_MOVE_S, *target_move(spec)]]} if missed else None
-    run = run_arm_graph(seed, spawn, MISS_DURATION_S if missed else DURATION_S, schedule, world_edits=edits)
+    run = run_arm_graph(seed, spawn, MISS_DURATION_S if missed else DURATION_S, schedule, world_edits=edits,
+                        with_perception=perception)
     return dict(spec=spec, truth=truth, placement=placement, sent=sent, **run)
 
 
@@ -203,16 +205,22 @@ def _commands(r):
     return traj, [m.data for m in r["/gripper_controller/command"]]
 
 
-def test_same_world_same_trajectories(first_run):
-    again = arm_run()
-    a, b = _commands(first_run), _commands(again)
+def test_same_world_same_trajectories():
+    """Two runs of the schedule without perception (the goals from the truth): perception's
+    estimates can reach a reader after perception's ack when DDS repairs an image sample
+    (perception README), and with perception in the loop 2 of 8 pairs of runs at load 10-14
+    differed by one estimate, in the goal or in the refinement's re-plan."""
+    runs = [arm_run(perception=False) for _ in range(2)]
+    a, b = _commands(runs[0]), _commands(runs[1])
     assert a[0], "no trajectories"
     assert len(a[0]) == len(b[0]), (len(a[0]), len(b[0]))
     diff = next((i for i, (u, v) in enumerate(zip(a[0], b[0])) if u != v), None)
-    if diff is not None:
-        goals = [{k: (v if isinstance(v, str) else xyz(v).tolist()) for k, v in r["sent"].items()} for r in (first_run, again)]
-        raise AssertionError(f"trajectory {diff} differs: {a[0][diff]}\nvs {b[0][diff]}\ngoals sent {goals}")
+    assert diff is None, f"trajectory {diff} differs: {a[0][diff]}\nvs {b[0][diff]}"
     assert a[1] == b[1], (a[1], b[1])
+    done = [_status_of(r["statuses"], GRASP_NS, lambda s: s["state"] in ("succeeded", "failed")) for r in runs]
+    assert done[0] is not None and done[0]["state"] == "succeeded", runs[0]["log"][-3000:]
+    assert done[0] == done[1]
+    print(f"same world twice (no perception): {len(a[0])} trajectories, {len(a[1])} gripper commands, identical")
 
 
 @pytest.fixture(scope="module")

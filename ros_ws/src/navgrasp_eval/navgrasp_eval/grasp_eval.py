@@ -79,50 +79,68 @@ def world_setup(seed: int, placer):
 
 @dataclass
 class Driver:
-    """What a schedule may use each instant: publish requests, the perceived pose."""
+    """What a schedule may use each instant: publish requests (or, without arm_control,
+    commands to the bridge), the perceived pose, the recorded messages."""
     goal: Callable[[PoseStamped], None]
     command: Callable[[str], None]
     perceived: Callable[[int], Optional[np.ndarray]]  # the estimate usable at an instant, or None
+    trajectory: Optional[Callable[[JointTrajectory], None]] = None
+    gripper: Optional[Callable[[float], None]] = None
+    messages: Optional[Dict[str, list]] = None
 
 
 def run_arm_graph(seed: int, spawn: Pose2D, duration_s: float, schedule: Callable[[int, Driver], None],
                   world_edits: Optional[dict] = None, arm_params: Optional[dict] = None,
-                  initial_arm: Sequence[float] = CARRY) -> dict:
+                  initial_arm: Sequence[float] = CARRY, with_arm: bool = True, with_perception: bool = True) -> dict:
     """One lockstep run; ``schedule(stamp_ns, driver)`` each instant. Returns the recorded
-    topics (TOPICS), ``statuses`` (/arm/status as dicts) and ``log`` (arm_control's)."""
+    topics (TOPICS), ``statuses`` (/arm/status as dicts) and ``log`` (arm_control's).
+    ``with_arm`` False: no arm_control; the driver is an actor that commands the arm itself.
+    ``with_perception`` False: no perception node (arm_control without target sources)."""
     extra = {"world_edits": json.dumps(world_edits)} if world_edits else {}
     pf = NodeProcess("localization", "particle_filter_node",
                      {"use_sim_time": True, "initial_pose": [spawn.x, spawn.y, spawn.yaw]})
-    per = NodeProcess("perception", "perception_node", {"use_sim_time": True})
-    arm = NodeProcess("arm_control", "arm_control_node",
-                      {"use_sim_time": True, "goal_sources": [DRIVER], **(arm_params or {})})
+    per = NodeProcess("perception", "perception_node", {"use_sim_time": True}) if with_perception else None
+    params = {"use_sim_time": True, "goal_sources": [DRIVER], **({} if with_perception else {"target_sources": []}),
+              **(arm_params or {})}
+    arm = NodeProcess("arm_control", "arm_control_node", params) if with_arm else None
+    seen = ["perception"] if with_perception else []
+    participants = ["particle_filter", *seen, DRIVER] + (["arm_control"] if with_arm else [])
+    followers = ["particle_filter", *seen] + ([DRIVER] if with_arm else [])
     log = ""
     try:
         with ros_node() as (node, executor), bridge(
                 seed=seed, duration_s=float(duration_s), spawn_x=spawn.x, spawn_y=spawn.y, spawn_yaw=spawn.yaw,
-                initial_arm=list(initial_arm), lockstep_participants=["arm_control", "particle_filter", "perception", DRIVER],
-                lockstep_followers=["particle_filter", "perception", DRIVER], **extra) as proc:
+                initial_arm=list(initial_arm), lockstep_participants=participants, lockstep_followers=followers,
+                **extra) as proc:
             rec = Recorder(node, TOPICS)
             statuses: List[dict] = []
             status_sub = node.create_subscription(String, "/arm/status",
                                                   lambda m: statuses.append(json.loads(m.data)), 1000)
             goal_pub = node.create_publisher(PoseStamped, "/arm/goal", 10)
             cmd_pub = node.create_publisher(String, "/arm/command", 10)
+            traj_pub = grip_pub = None
+            if not with_arm:
+                traj_pub = node.create_publisher(JointTrajectory, "/arm_controller/joint_trajectory", 10)
+                grip_pub = node.create_publisher(Float64, "/gripper_controller/command", 10)
 
             def perceived(stamp_ns: int) -> Optional[np.ndarray]:
                 seen = [m for m in rec.messages["/perception/target_pose"]
                         if ns_of(m.header.stamp) <= stamp_ns - PERCEPTION_DELAY_NS]
                 return xyz(seen[-1]) if seen else None
 
-            driver = Driver(goal_pub.publish, lambda text: cmd_pub.publish(String(data=text)), perceived)
-            run_lockstep(node, executor, proc, lambda ns: schedule(ns, driver), matched=[status_sub],
-                         upstream={"perception": PERCEPTION_DELAY_NS})
+            driver = Driver(goal_pub.publish, lambda text: cmd_pub.publish(String(data=text)), perceived,
+                            traj_pub.publish if traj_pub else None,
+                            (lambda v: grip_pub.publish(Float64(data=float(v)))) if grip_pub else None,
+                            rec.messages)
+            run_lockstep(node, executor, proc, lambda ns: schedule(ns, driver),
+                         matched=[status_sub] if with_arm else [],
+                         upstream={"perception": PERCEPTION_DELAY_NS} if with_perception else None)
             executor.spin_once(timeout_sec=0.2)
-            log = arm.log()
+            log = arm.log() if arm else ""
     finally:
-        arm.stop()
-        per.stop()
-        pf.stop()
+        for proc_ in (arm, per, pf):
+            if proc_ is not None:
+                proc_.stop()
     return dict(statuses=statuses, log=log, **{k: list(v) for k, v in rec.messages.items()})
 
 
@@ -167,46 +185,57 @@ def effort_ratios(run: dict) -> List[float]:
             if kv.key.endswith(".peak_ratio") and kv.key.split(".")[0] not in rm.WHEEL_JOINTS]
 
 
-def judge_grasp(spec, spawn: Pose2D, run: dict, goal_ns: int, contacts: bool = False) -> Dict[str, object]:
-    """Figures of the grasp of the goal stamped ``goal_ns`` (see the module doc); ``held``
-    is the verdict from truth, ``succeeded`` the node's own."""
-    st = [s for s in run["statuses"] if s.get("goal_stamp") == goal_ns]
-    done = next((s for s in st if s["state"] in ("succeeded", "failed")), None)
-    lifted = next((s for s in st if s["state"] == "holding"), None)
-    out: Dict[str, object] = {"succeeded": bool(done and done["state"] == "succeeded"),
-                              "state": done["state"] if done else (st[-1]["state"] if st else "none"),
-                              "reason": done["reason"] if done else "", "grasp": st[-1]["grasp"] if st else "",
-                              "refinements": st[-1]["refinements"] if st else 0,
-                              "t_lift_s": (lifted["stamp"] - goal_ns) / 1e9 if lifted else math.nan,
-                              "t_verified_s": (done["stamp"] - goal_ns) / 1e9 if out_ok(done) else math.nan}
-    ratios = effort_ratios(run)
-    out["effort_max"] = max(ratios) if ratios else math.nan
+def judge_hold(model: RobotModel, run: dict, start_ns: int, end_ns: int) -> Dict[str, object]:
+    """From truth, over the hold [start_ns, end_ns]: the cylinder's least height above its
+    spawn height, its slip relative to the TCP, its distance from the pads' midplane at the
+    end, the pad opening at the end, and the verdict ``held``."""
     gt = run["/ground_truth/target_pose"]
-    model = RobotModel(spec, spawn)
-    try:
-        if contacts:
-            out["table_contacts"] = sum(model.touches_table(js, at(run["/ground_truth/odom"], ns_of(js.header.stamp)))
-                                        for js in run["/joint_states"][::5])  # 10 Hz
-        out.update(held=False, lift_min=math.nan, slip=math.nan, centred=math.nan, opening=math.nan)
-        if not out["succeeded"]:
-            return out
-        t_done = done["stamp"]
-        z0 = xyz(gt[0])[2]
-        hold = [m for m in gt if t_done - HOLD_S * 1e9 <= ns_of(m.header.stamp) <= t_done]
-        if len(hold) < 2:
-            return out
-        rel = [model.cylinder_in_tcp(at(run["/joint_states"], ns), at(run["/ground_truth/odom"], ns), at(gt, ns))
-               for ns in (ns_of(hold[0].header.stamp), ns_of(hold[-1].header.stamp))]  # truth at 2 Hz
-    finally:
-        model.close()
+    z0 = xyz(gt[0])[2]
+    hold = [m for m in gt if start_ns <= ns_of(m.header.stamp) <= end_ns]
+    out: Dict[str, object] = dict(held=False, lift_min=math.nan, slip=math.nan, centred=math.nan, opening=math.nan)
+    if len(hold) < 2:
+        return out
+    rel = [model.cylinder_in_tcp(at(run["/joint_states"], ns), at(run["/ground_truth/odom"], ns), at(gt, ns))
+           for ns in (ns_of(hold[0].header.stamp), ns_of(hold[-1].header.stamp))]  # truth at 2 Hz
     out["lift_min"] = min(xyz(m)[2] - z0 for m in hold)
     out["slip"] = float(np.linalg.norm(rel[1] - rel[0]))
     out["centred"] = abs(float(rel[1][1]))
-    out["opening"] = pad_opening(at(run["/joint_states"], t_done))
+    out["opening"] = pad_opening(at(run["/joint_states"], end_ns))
     out["held"] = bool(out["lift_min"] >= LIFT_MIN and out["slip"] < SLIP_MAX and out["centred"] <= CENTRED
                        and abs(out["opening"] - HOLD_OPENING) <= 0.01)
     return out
 
 
-def out_ok(done: Optional[dict]) -> bool:
-    return bool(done and done["state"] == "succeeded")
+def table_contacts(model: RobotModel, run: dict) -> int:
+    """/joint_states samples (10 Hz of them) at which the robot model touches the table."""
+    return sum(model.touches_table(js, at(run["/ground_truth/odom"], ns_of(js.header.stamp)))
+               for js in run["/joint_states"][::5])
+
+
+def judge_grasp(spec, spawn: Pose2D, run: dict, goal_ns: int, contacts: bool = False) -> Dict[str, object]:
+    """Figures of arm_control's grasp of the goal stamped ``goal_ns`` (see the module doc);
+    ``held`` is the verdict from truth over the hold before the node's success, ``succeeded``
+    the node's own."""
+    st = [s for s in run["statuses"] if s.get("goal_stamp") == goal_ns]
+    done = next((s for s in st if s["state"] in ("succeeded", "failed")), None)
+    lifted = next((s for s in st if s["state"] == "holding"), None)
+    succeeded = bool(done and done["state"] == "succeeded")
+    out: Dict[str, object] = {"succeeded": succeeded,
+                              "state": done["state"] if done else (st[-1]["state"] if st else "none"),
+                              "reason": done["reason"] if done else "", "grasp": st[-1]["grasp"] if st else "",
+                              "refinements": st[-1]["refinements"] if st else 0,
+                              "t_lift_s": (lifted["stamp"] - goal_ns) / 1e9 if lifted else math.nan,
+                              "t_verified_s": (done["stamp"] - goal_ns) / 1e9 if succeeded else math.nan}
+    ratios = effort_ratios(run)
+    out["effort_max"] = max(ratios) if ratios else math.nan
+    model = RobotModel(spec, spawn)
+    try:
+        if contacts:
+            out["table_contacts"] = table_contacts(model, run)
+        if succeeded:
+            out.update(judge_hold(model, run, done["stamp"] - int(HOLD_S * 1e9), done["stamp"]))
+        else:
+            out.update(judge_hold(model, run, 0, -1))
+    finally:
+        model.close()
+    return out
