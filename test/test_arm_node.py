@@ -137,9 +137,10 @@ def test_bad_requests_are_refused_and_the_arm_does_not_move(first_run):
     assert bad_json is not None and JSON_NS <= bad_json["stamp"] < FAR_NS, ctx
     before_far = [s for s in st if s["stamp"] < FAR_NS]
     assert before_far and all(s["state"] == "idle" for s in before_far), ctx
-    # one log line each
+    # one log line each; the node kept running (the grasp test) and stopped cleanly on SIGINT
     for code in ("no_pose", "goal_nan", "unknown_frame", "unknown_command", "bad_command"):
         assert r["log"].count(f"request refused ({code})") == 1, f"{code}\n{ctx}"
+    assert r["arm_rc"] == 0 and "Traceback" not in r["log"], f"exit code {r['arm_rc']}\n{ctx}"
 
 
 def test_unreachable_goal_fails_with_the_reason_and_no_motion(first_run):

@@ -93,7 +93,8 @@ def run_arm_graph(seed: int, spawn: Pose2D, duration_s: float, schedule: Callabl
                   world_edits: Optional[dict] = None, arm_params: Optional[dict] = None,
                   initial_arm: Sequence[float] = CARRY, with_arm: bool = True, with_perception: bool = True) -> dict:
     """One lockstep run; ``schedule(stamp_ns, driver)`` each instant. Returns the recorded
-    topics (TOPICS), ``statuses`` (/arm/status as dicts) and ``log`` (arm_control's).
+    topics (TOPICS), ``statuses`` (/arm/status as dicts), ``log`` and ``arm_rc`` (arm_control's
+    log and its exit code after SIGINT).
     ``with_arm`` False: no arm_control; the driver is an actor that commands the arm itself.
     ``with_perception`` False: no perception node (arm_control without target sources)."""
     extra = {"world_edits": json.dumps(world_edits)} if world_edits else {}
@@ -106,7 +107,7 @@ def run_arm_graph(seed: int, spawn: Pose2D, duration_s: float, schedule: Callabl
     seen = ["perception"] if with_perception else []
     participants = ["particle_filter", *seen, DRIVER] + (["arm_control"] if with_arm else [])
     followers = ["particle_filter", *seen] + ([DRIVER] if with_arm else [])
-    log = ""
+    log, arm_rc = "", None
     try:
         with ros_node() as (node, executor), bridge(
                 seed=seed, duration_s=float(duration_s), spawn_x=spawn.x, spawn_y=spawn.y, spawn_yaw=spawn.yaw,
@@ -140,8 +141,10 @@ def run_arm_graph(seed: int, spawn: Pose2D, duration_s: float, schedule: Callabl
     finally:
         for proc_ in (arm, per, pf):
             if proc_ is not None:
-                proc_.stop()
-    return dict(statuses=statuses, log=log, **{k: list(v) for k, v in rec.messages.items()})
+                rc = proc_.stop()
+                if proc_ is arm:
+                    arm_rc = rc
+    return dict(statuses=statuses, log=log, arm_rc=arm_rc, **{k: list(v) for k, v in rec.messages.items()})
 
 
 class RobotModel:
