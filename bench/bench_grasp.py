@@ -58,6 +58,8 @@ def parse_args(argv: Optional[List[str]]) -> argparse.Namespace:
     ap.add_argument("--goal-at", type=float, default=2.0, help="sim s at which the goal is sent")
     ap.add_argument("--duration", type=float, default=18.0, help="sim s per world")
     ap.add_argument("--methods", nargs="+", choices=("ours", "seed"), default=["ours", "seed"])
+    ap.add_argument("--velocity-scale", type=float, default=None,
+                    help="arm_control's velocity_scale for this run (default: its parameter default)")
     opts = ap.parse_args(argv)
     benchlib.require_positive(ap, opts, "worlds", "duration")
     benchlib.require(ap, 0 < opts.goal_at < opts.duration, "--goal-at must be inside the run")
@@ -71,7 +73,8 @@ def spawn_error(seed: int) -> Pose2D:
     return Pose2D(float(dx), float(dy), float(rng.uniform(-YAW_ERROR, YAW_ERROR)))
 
 
-def run_world(seed: int, placer, goal_at_s: float, duration_s: float, method: str) -> dict:
+def run_world(seed: int, placer, goal_at_s: float, duration_s: float, method: str,
+              arm_params: Optional[dict] = None) -> dict:
     spec, _, placement = world_setup(seed, placer)
     if not placement.ok:
         return {"seed": seed, "method": method, "succeeded": False, "held": False, "state": "no base pose",
@@ -88,7 +91,7 @@ def run_world(seed: int, placer, goal_at_s: float, duration_s: float, method: st
                 driver.goal(pose_msg(goal_ns, est))
                 sent.append(est)
 
-        run = run_arm_graph(seed, spawn, duration_s, schedule, initial_arm=LOOK)
+        run = run_arm_graph(seed, spawn, duration_s, schedule, initial_arm=LOOK, arm_params=arm_params)
         f = judge_grasp(spec, spawn, run, goal_ns, contacts=True)
     else:
         run, f = seed_run(seed, spec, spawn, goal_ns, duration_s, sent)
@@ -169,10 +172,11 @@ def main(argv: Optional[List[str]] = None) -> int:
     print(f"grasp benchmark: seeds {seeds}; ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID')}; "
           f"{benchlib.machine_line()}", flush=True)
     placer = make_arm(rm.build_urdf()).placer
+    arm_params = {} if opts.velocity_scale is None else {"velocity_scale": opts.velocity_scale}
     results = {m: [] for m in opts.methods}
     for k, seed in enumerate(seeds):
         for method in opts.methods:
-            results[method].append(run_world(seed, placer, opts.goal_at, opts.duration, method))
+            results[method].append(run_world(seed, placer, opts.goal_at, opts.duration, method, arm_params))
             benchlib.progress(k + 1, len(seeds), line(results[method][-1]))
     doc = {"machine": benchlib.machine(), "seeds": seeds, "worlds": results, "figures": {}}
     failed = False
