@@ -1,10 +1,9 @@
-"""The node's reader of the Imu's linear acceleration against rclpy's serialization."""
+"""The CDR reader of the Imu's linear acceleration against rclpy's serialization."""
 import pytest
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import Imu
 
-from localization.cdr import CdrError
-from localization.particle_filter_node import imu_linear_acceleration
+from navgrasp_common.cdr import CdrError, imu_linear_acceleration
 from navgrasp_common.stamps import time_of
 
 
