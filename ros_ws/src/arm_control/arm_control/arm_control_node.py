@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import json
 import math
+import time
 from collections import deque
 from dataclasses import replace
 from typing import Deque, Dict, List, Optional, Tuple
@@ -40,6 +41,7 @@ from navgrasp_common.lockstep import LockstepJoin, LockstepParticipant, parse_up
 from navgrasp_common.node_support import (IDLE_SPIN_S, JOIN_PERIOD_S, NavgraspNode, ThrottledWarnings,
                                           quiet_publisher, use_fastdds_profile, warn_incompatible_qos)
 from navgrasp_common.stamps import ns_of, time_of
+from rclpy.clock import Clock as WallClock, ClockType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
@@ -57,6 +59,7 @@ from .parameters import NODE_NAME, PARAMS
 from .placement_worker import PlacementResult, PlacementWorker, compute
 
 HISTORY_NS = 2_000_000_000  # stamped inputs kept (ns)
+WAIT_POLL_S = 0.05  # wall s between re-checks of an instant waiting for its joint states
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 COMMAND_WORDS = {"grasp": P.CommandKind.GRASP, "stow": P.CommandKind.STOW, "release": P.CommandKind.RELEASE,
                  "abort": P.CommandKind.CANCEL, "cancel": P.CommandKind.CANCEL}
@@ -154,6 +157,11 @@ class ArmControlNode(NavgraspNode):
         self._placement: Optional[PlacementResult] = None  # the last one finished
         self._placement_pending: Optional[Tuple[int, int, np.ndarray]] = None  # (request, due ns, target)
         self._placement_requests = 0
+        self._waiting: Deque[int] = deque()  # lockstep instants waiting for their joint states and touch
+        self._first_instant: Optional[int] = None
+        self._done_until = -1
+        self._wait_since: Optional[float] = None
+        self._sample_ns = int(round(p["joint_states_period_s"] * 1e9))
         self._base_goal: Optional[Tuple[float, float, float]] = None
         self._inline: Optional[PlacementResult] = None  # placement_worker false: computed at the request
 
@@ -196,9 +204,11 @@ class ArmControlNode(NavgraspNode):
                 return counts
 
             self.lockstep_join = LockstepJoin(
-                self, lambda: LockstepParticipant(self, self.on_instant, name=NODE_NAME, inputs=inputs,
+                self, lambda: LockstepParticipant(self, self._on_lockstep_instant, name=NODE_NAME, inputs=inputs,
                                                   upstream=upstream, subscribe_clock=False),
                 ready=ready, settle_s=p["lockstep_join_settle_s"])
+            # re-checks an instant waiting for its inputs (wall time: sim time stands still then)
+            self.create_timer(WAIT_POLL_S, self._drain, clock=WallClock(clock_type=ClockType.STEADY_TIME))
         else:
             self.create_timer(0.5 * self._period_ns / 1e9, self._on_timer)
         self.get_logger().info(
@@ -262,10 +272,14 @@ class ArmControlNode(NavgraspNode):
             self._warnings.warn("joints", "/joint_states with a non-finite position: ignored")
             return
         _push(self._joints, ns_of(msg.header.stamp), q, fingers)
+        if self._waiting:
+            self._drain()
 
     def _on_touch(self, msg: Bool, info) -> None:
         if self._lockstep:
             self._touch_unstamped.append((info["source_timestamp"], bool(msg.data)))
+            if self._waiting:
+                self._drain()
         else:
             _push(self._touch, self.get_clock().now().nanoseconds, bool(msg.data))
 
@@ -342,6 +356,51 @@ class ArmControlNode(NavgraspNode):
         elif not isinstance(doc, Refusal):
             doc = Refusal("bad_command", f"command must be a JSON object, got {msg.data[:80]!r}")
         self._requests.append((stamp, self._arrivals, "command", doc))
+
+    # ------------------------------------------------------------------ lockstep: wait for the samples
+    def _on_lockstep_instant(self, stamp_ns: int) -> int:
+        """The lockstep's instant, handled once the /joint_states and /gripper/touch samples
+        its control step uses are in (returns the stamp done up to; less while it waits).
+        The bridge publishes them before the instant's /clock, but DDS orders samples per
+        writer, not across a node's topics: a sample lost and repaired may arrive after the
+        /clock, and stepping on the older one would make two runs differ."""
+        if self._first_instant is None:
+            self._first_instant = stamp_ns
+        self._waiting.append(stamp_ns)
+        self._drain()
+        return self._done_until
+
+    def _samples_in(self, stamp_ns: int) -> bool:
+        """True when the instant needs no step, or its step's samples have arrived: each
+        stream's newest sample within 0.6 sample periods before it (the bridge's instants
+        sit on physics steps, a few ms off the 10 ms grid)."""
+        steps = self._last_step_ns is None or stamp_ns // self._period_ns > self._last_step_ns // self._period_ns
+        if not steps or stamp_ns - self._first_instant < self._sample_ns or self.arm is None:
+            return True
+        self._stamp_touches()
+        need = stamp_ns - int(0.6 * self._sample_ns)
+        return bool(self._joints and self._joints[-1][0] >= need and self._touch and self._touch[-1][0] >= need)
+
+    def _drain(self) -> None:
+        """Handle the waiting instants whose samples are in (or that waited sample_wait_s)."""
+        progressed = False
+        while self._waiting:
+            t = self._waiting[0]
+            if not self._samples_in(t):
+                now = time.monotonic()
+                self._wait_since = self._wait_since or now
+                if now - self._wait_since < self.p["sample_wait_s"]:
+                    break
+                self._warnings.warn("sample_wait", f"no /joint_states or /gripper/touch for {t / 1e9:.3f} s after "
+                                    f"{self.p['sample_wait_s']:g} s: the instant goes on without them")
+            self._wait_since = None
+            self._waiting.popleft()
+            self.on_instant(t)
+            self._done_until = t
+            progressed = True
+        join = self.lockstep_join
+        if progressed and join is not None and join.participant is not None:
+            join.participant.report_done(self._done_until)
 
     # ------------------------------------------------------------------ the instant
     def _on_timer(self) -> None:

@@ -197,6 +197,10 @@ PARAMS = ParamTable(NODE_NAME, [
           "after that node's ack (deterministic). Empty: at the first instant after it arrived (stamped "
           "requests not before their stamp).", default=[]),
     Param("goal_delay_s", "Lockstep: default input delay of goal_sources.", "s", default=0.02),
+    Param("joint_states_period_s", "Lockstep: the bridge's /joint_states and /gripper/touch period; a "
+          "control step waits for the samples of its instant.", "s", default=0.02),
+    Param("sample_wait_s", "Lockstep: wall seconds a control step waits for its /joint_states and "
+          "/gripper/touch samples before going on without them (logged).", "s", default=1.0),
     Param("lockstep_join_settle_s", "Wall time the inputs must stay matched before joining the lockstep.",
           "s", default=0.5),
     Param("reliable_inputs", "Subscribe to sensors with reliable QoS (lockstep determinism); false: "

@@ -90,6 +90,8 @@ arm_control:
     target_delay_s: 0.2
     goal_sources: []
     goal_delay_s: 0.02
+    joint_states_period_s: 0.02
+    sample_wait_s: 1.0
     lockstep_join_settle_s: 0.5
     reliable_inputs: true
     warn_throttle_s: 2.0
