@@ -18,11 +18,12 @@ from typing import Deque, Dict, List, Optional, Tuple
 
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from navgrasp_common import qos
-from navgrasp_common.core.pose import DegenerateQuaternion, Pose2D, quaternion_of_yaw, yaw_of_quaternion
+from navgrasp_common.core.pose import Pose2D, quaternion_of_yaw
 from navgrasp_common.core.semantic_map import SemanticMapError, parse_semantic_map
 from navgrasp_common.lockstep import LockstepJoin, LockstepParticipant
 from navgrasp_common.node_support import (NavgraspNode, ThrottledWarnings, quiet_publisher, spin_node,
                                           warn_incompatible_qos)
+from navgrasp_common.pose_msgs import MAP_FRAMES, PoseRejected, map_pose_2d
 from navgrasp_common.stamps import ns_of, time_of
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Header, String
@@ -36,7 +37,6 @@ from .core.machine import (ArmCommand, ArmGoal, GoalStatus, Memory, NavCancel, N
 from .parameters import NODE_NAME, PARAMS
 
 HISTORY_KEEP_NS = 5_000_000_000  # queued inputs kept this long behind the newest
-MAP_FRAMES = ("map", "")
 LATCHED_STATUS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
@@ -153,20 +153,11 @@ class FsmNode(NavgraspNode):
         self.kb.load_map(self.map)
 
     def _pose_of(self, msg, what: str) -> Optional[Pose2D]:
-        pose = msg.pose.pose if hasattr(msg.pose, "pose") else msg.pose
-        if msg.header.frame_id not in MAP_FRAMES:
-            self._warnings.warn(what, f"{what} in frame '{msg.header.frame_id}' ignored: only 'map'")
-            return None
-        q, pos = pose.orientation, pose.position
         try:
-            out = Pose2D(float(pos.x), float(pos.y), yaw_of_quaternion(q.x, q.y, q.z, q.w))
-        except DegenerateQuaternion as exc:
+            return map_pose_2d(msg.header, msg.pose.pose if hasattr(msg.pose, "pose") else msg.pose)
+        except PoseRejected as exc:
             self._warnings.warn(what, f"{what} ignored: {exc}")
             return None
-        if not out.is_finite():
-            self._warnings.warn(what, f"non-finite {what} ignored")
-            return None
-        return out
 
     def _on_pose(self, msg: PoseWithCovarianceStamped) -> None:
         pose = self._pose_of(msg, "pose")
