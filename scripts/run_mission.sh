@@ -66,9 +66,10 @@ stop_all() {
   kill "$PROGRESS" 2>/dev/null || true
 }
 # progress: the FSM's state changes, with sim time
-# (tail ends with this script: nothing of the pipeline outlives it and holds its stdout)
-tail -n +1 -F --pid=$$ "$RUN_DIR/fsm.log" 2>/dev/null | grep --line-buffered -E " -> |FATAL|ERROR" \
-  | sed -u 's/^.*\]: /[fsm] /' &
+# ($! is tail's own PID: stop_all ends it, and nothing of the pipeline outlives the script
+# holding its stdout open)
+tail -n +1 -F "$RUN_DIR/fsm.log" 2>/dev/null \
+  > >(grep --line-buffered -E " -> |FATAL|ERROR" | sed -u 's/^.*\]: /[fsm] /') &
 PROGRESS=$!
 trap 'echo "[mission] interrupted: stopping nodes, finishing the bag"; stop_all; exit 130' INT TERM
 set +e
