@@ -288,3 +288,23 @@ def test_the_mission_budget_ends_in_a_final_failure():
 
 def test_the_same_observations_give_the_same_states_at_the_same_times():
     assert run_to_grasp()[0].history == run_to_grasp()[0].history
+
+
+def test_a_failed_place_is_retried_and_a_lost_hold_retries_from_approach():
+    mem, goal = run_to_grasp()
+    mem, _ = step(mem, obs(9.5, arm=arm(goal.stamp_ns, "lifting")), CFG)
+    mem, actions = step(mem, obs(11.0, arm=arm(goal.stamp_ns, "succeeded")), CFG)
+    place = only(actions, ArmCommand)
+    mem, _ = step(mem, obs(12.0, arm=arm(place.stamp_ns, "failed", "timeout")), CFG)
+    assert mem.state is State.FAILURE and mem.failure is Failure.PLACE_FAILED
+    mem, actions = step(mem, obs(12.0 + CFG.recovery_pause_s), CFG)
+    assert mem.state is State.PLACE
+    mem, actions = step(mem, obs(12.1 + CFG.recovery_pause_s), CFG)
+    again = only(actions, ArmCommand)
+    assert again.command == "place" and again.target == TARGET and mem.arm_stamp == again.stamp_ns
+    lost, goal2 = run_to_grasp()
+    lost, _ = step(lost, obs(9.5, arm=arm(goal2.stamp_ns, "holding")), CFG)
+    lost, _ = step(lost, obs(10.5, arm=arm(goal2.stamp_ns, "failed", "slipped")), CFG)
+    assert lost.state is State.FAILURE and lost.failure is Failure.GRASP_MISSED
+    lost, _ = step(lost, obs(10.5 + CFG.recovery_pause_s), CFG)
+    assert lost.state is State.APPROACH
