@@ -308,3 +308,18 @@ def test_a_failed_place_is_retried_and_a_lost_hold_retries_from_approach():
     assert lost.state is State.FAILURE and lost.failure is Failure.GRASP_MISSED
     lost, _ = step(lost, obs(10.5 + CFG.recovery_pause_s), CFG)
     assert lost.state is State.APPROACH
+
+
+@pytest.mark.parametrize("reason", ["goal_in_obstacle", "outside_room"])
+def test_a_refused_standoff_drives_to_the_base_goal_itself(reason):
+    mem = run_to_navigate()
+    mem, actions = step(mem, obs(0.4, base_goal=BASE_GOAL), CFG)
+    standoff_goal = only(actions, NavGoal)
+    assert standoff_goal.pose != BASE_GOAL
+    mem, actions = step(mem, obs(0.5, base_goal=BASE_GOAL, nav=nav(standoff_goal, "failed", reason)), CFG)
+    assert mem.state is State.NAVIGATE and only(actions, NavGoal).pose == BASE_GOAL
+    direct = only(actions, NavGoal)
+    mem, actions = step(mem, obs(0.6, base_goal=BASE_GOAL, nav=nav(standoff_goal, "failed", reason)), CFG)
+    assert mem.state is State.NAVIGATE and not actions  # the old goal's status is not taken again
+    mem, _ = step(mem, obs(5.0, base_goal=BASE_GOAL, nav=nav(direct, "failed", reason)), CFG)
+    assert mem.state is State.FAILURE and mem.failure is Failure.NAVIGATION  # the base goal too: fail

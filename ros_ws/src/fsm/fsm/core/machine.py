@@ -14,7 +14,9 @@ States (:class:`State`) and what makes them end:
   nearest first, dwelling at each) until the knowledge base finds the goal object on the
   table (``target_found``); none left: FAILURE target_lost.
 - NAVIGATE: drives to a standoff behind the base pose arm_control chose for the
-  current estimate (sent again when that pose moves), until the planner succeeds.
+  current estimate (sent again when that pose moves), until the planner succeeds; where
+  the planner refuses the standoff (in an obstacle, outside the room, no approach), to
+  the base pose itself.
 - APPROACH: the last short drive to the base pose itself, then waits for ``can_grasp``
   (the arm's reach from where the base stands); the base pose may be sent again
   ``approach_max_adjust`` times as the closer look refines it.
@@ -83,7 +85,9 @@ RECOVERY: Dict[Failure, State] = {
 
 STAGE = {State.IDLE: 0, State.SEARCH: 1, State.NAVIGATE: 2, State.APPROACH: 3, State.GRASP: 4,
          State.LIFT: 5, State.PLACE: 6, State.SUCCESS: 7}
-ARM_GRASPING = ("lifting", "holding")  # arm phases after the fingers closed on the object
+ARM_GRASPING = ("lifting", "holding")
+# planner reasons for which NAVIGATE drives to the base goal itself instead of its standoff
+STANDOFF_REFUSED = ("goal_in_obstacle", "outside_room", "outside_map", "no_approach")  # arm phases after the fingers closed on the object
 
 
 # ---------------------------------------------------------------------- observations
@@ -251,7 +255,8 @@ def _navigate(mem: Memory, obs: Observation, cfg: FsmConfig) -> Result:
     t = obs.t_ns
     if obs.base_goal is None:
         return mem, []  # arm_control has not placed the base yet (the timeout bounds this)
-    goal = standoff(obs.base_goal, cfg.approach_standoff_m)
+    direct = mem.adjustments > 0  # the standoff was refused: the base goal itself
+    goal = obs.base_goal if direct else standoff(obs.base_goal, cfg.approach_standoff_m)
     if mem.nav_goal is None or moved(goal, mem.nav_goal.pose, cfg.goal_resend_m, cfg.goal_resend_rad):
         return _send_nav(mem, goal, t)
     status = _status_of(obs.nav, mem.nav_goal.stamp_ns)
@@ -259,6 +264,9 @@ def _navigate(mem: Memory, obs: Observation, cfg: FsmConfig) -> Result:
         return mem, []
     if status.state == "succeeded":
         return _enter(mem, State.APPROACH, t), []
+    if not direct and status.reason in STANDOFF_REFUSED:  # no room behind it (a wall, a cube)
+        new, actions = _send_nav(mem, obs.base_goal, t)
+        return dataclasses.replace(new, adjustments=1), actions
     return _fail(mem, t, _nav_failure(status), status.reason)
 
 
