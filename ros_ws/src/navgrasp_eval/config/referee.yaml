@@ -9,6 +9,7 @@ referee:
     target_radius_m: 0.04
     target_half_height_m: 0.06
     effort_limit: 1.0
+    ignore_effort_joints: [FL, FR, BL, BR]
     place_height_tolerance_m: 0.01
     upright_max_rad: 0.17453292519943295
     released_m: 0.06

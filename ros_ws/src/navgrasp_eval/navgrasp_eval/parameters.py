@@ -12,6 +12,8 @@ REFEREE = ParamTable("referee", [
     Param("target_half_height_m", "... and this half height.", "m", field="target_half_height_m"),
     Param("effort_limit", "A peak |effort| / limit at or above this is a joint at its limit.",
           field="effort_limit"),
+    Param("ignore_effort_joints", "Joints whose effort is not judged (the wheels hit their limits braking).",
+          default=["FL", "FR", "BL", "BR"]),
     Param("place_height_tolerance_m", "Placed: back at its spawn height within this.", "m",
           field="place_height_tolerance_m"),
     Param("upright_max_rad", "Placed: its axis within this of vertical.", "rad", field="upright_max_rad"),

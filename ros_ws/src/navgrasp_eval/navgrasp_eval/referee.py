@@ -23,7 +23,6 @@ from navgrasp_common.stamps import ns_of
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
-from sim_bridge.core.robot_model import WHEEL_JOINTS
 from std_msgs.msg import String
 from visualization_msgs.msg import MarkerArray
 
@@ -44,7 +43,7 @@ def _q(p) -> tuple:
 class RefereeNode(NavgraspNode):
     def __init__(self) -> None:
         super().__init__(REFEREE)
-        self.ref = Referee(REFEREE.config(self.p), ignore_joints=tuple(WHEEL_JOINTS))
+        self.ref = Referee(REFEREE.config(self.p), ignore_joints=tuple(self.p["ignore_effort_joints"]))
         self._targets: Dict[int, PoseStamped] = {}
         self._tcps: Dict[int, PoseStamped] = {}
         self._last_verdict: Optional[str] = None

@@ -71,3 +71,9 @@ def test_place_effort_contacts_and_a_disputed_claim():
     assert v["cubes_pushed_m"] == {"blue": 0.02}
     assert v["fsm_claim_disputed"] and not v["success"]
     assert "touched the table" in v["reasons"]
+
+
+def test_the_referee_ignores_exactly_the_wheels_of_the_simulated_robot():
+    from navgrasp_eval.parameters import REFEREE
+    from sim_bridge.core.robot_model import WHEEL_JOINTS
+    assert list(REFEREE["ignore_effort_joints"].default) == list(WHEEL_JOINTS)
