@@ -98,9 +98,9 @@ class FsmNode(NavgraspNode):
         self.mem = Memory()
         self.map = None
         self.inputs: Dict[str, Stamped] = {k: Stamped() for k in ("pose", "target", "width", "nav", "arm", "base")}
-        self.delays = {"pose": p["pose_delay_s"], "target": p["target_delay_s"], "width": p["target_delay_s"],
-                       "nav": p["status_delay_s"], "arm": p["status_delay_s"], "base": p["status_delay_s"]}
-        self.delays = {k: int(round(v * 1e9)) for k, v in self.delays.items()}
+        delays_s = {"pose": p["pose_delay_s"], "target": p["target_delay_s"], "width": p["target_delay_s"],
+                    "nav": p["status_delay_s"], "arm": p["status_delay_s"], "base": p["status_delay_s"]}
+        self.delays = {k: int(round(v * 1e9)) for k, v in delays_s.items()}  # ns, per input
         self._target_stamp: Optional[int] = None
         self._last_step_ns: Optional[int] = None
         self._last_state_ns: Optional[int] = None
