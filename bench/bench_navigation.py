@@ -300,7 +300,7 @@ def footprint_route_upper(spec: WorldSpec, start: Tuple[float, float]) -> float:
     disc's)."""
     staging = staging_pose(spec.table, spec.target_offset)
     goal = spec.approach
-    return world_shortest_length(spec, start, (staging.x, staging.y), CIRCUMSCRIBED_RADIUS) + \
+    return world_shortest_length(spec.semantic_map(), start, (staging.x, staging.y), CIRCUMSCRIBED_RADIUS) + \
         math.hypot(goal.x - staging.x, goal.y - staging.y)
 
 
@@ -321,14 +321,15 @@ def figures(run: Dict[str, object]) -> Dict[str, object]:
     ok_outcome = run["outcome"] in ("succeeded", "done")
     reached = bool(ok_outcome and time_s <= REACH_WITHIN_S and err_xy <= XY_TOL and err_yaw <= YAW_TOL)
     length = polyline_length(driven[:, 1:3])
-    shortest = world_shortest_length(spec, (start[1], start[2]), (goal.x, goal.y), INSCRIBED_RADIUS)
+    world = spec.semantic_map()
+    shortest = world_shortest_length(world, (start[1], start[2]), (goal.x, goal.y), INSCRIBED_RADIUS)
     upper = footprint_route_upper(spec, (start[1], start[2]))
     # clearance along the whole record after the goal (driving and holding), cubes where they were then
     cube_t = np.array([s for s, _ in rec.cubes])
     gaps = {"wall": math.inf, "table": math.inf, "cube": math.inf}
     for t, x, y, yaw in truth[truth[:, 0] >= GOAL_AT_NS]:
         k = max(int(np.searchsorted(cube_t, t, side="right")) - 1, 0)
-        g = footprint_gaps(spec, x, y, yaw, [tuple(c) for c in rec.cubes[k][1]])
+        g = footprint_gaps(world, x, y, yaw, [tuple(c) for c in rec.cubes[k][1]])
         for key in gaps:
             gaps[key] = min(gaps[key], g[key])
     first = rec.cubes[0][1]
@@ -428,8 +429,8 @@ def two_cube_world() -> Tuple[int, dict, str]:
             again = seed_nav.plan(world.semantic_map(), Pose2D(0.0, 0.0, 0.0), g)
             if len(again) != 2 or math.hypot(again[0].x - w.x, again[0].y - w.y) > 1e-9:
                 continue  # the seed would go around the other cube
-            rects = [rect_corners(*r) for r in cube_rects(world)]
-            table = rect_corners(*table_rect(world))
+            rects = [rect_corners(*r) for r in cube_rects(world.semantic_map())]
+            table = rect_corners(*table_rect(world.semantic_map()))
             fits = all(polygon_gap(rects[i], table) >= 0.5 and np.abs(rects[i]).max() <= 4.5
                        and all(polygon_gap(rects[i], rects[j]) >= 0.2 for j in range(len(rects)) if j != i)
                        for i in (0, 1))
@@ -516,6 +517,7 @@ def plot(panels: Sequence[Tuple[Dict[str, object], Dict[str, object]]], path: Pa
     fig, axes = plt.subplots(len(panels), 2, figsize=(11, 5.2 * len(panels)), squeeze=False)
     for row, (ours, seed) in zip(axes, panels):
         spec = true_world(ours["seed"], ours["edits"])
+        world = spec.semantic_map()
         goal = ours["goal"]
         for ax, run in zip(row, (ours, seed)):
             rec: Record = run["record"]
@@ -526,16 +528,16 @@ def plot(panels: Sequence[Tuple[Dict[str, object], Dict[str, object]]], path: Pa
                 ext = (info.origin.position.x, info.origin.position.x + info.width * info.resolution,
                        info.origin.position.y, info.origin.position.y + info.height * info.resolution)
                 ax.imshow(grid, origin="lower", extent=ext, cmap="Greys", vmin=0, vmax=130, alpha=0.8)
-            ax.add_patch(Patch(rect_corners(*table_rect(spec)), closed=True, fc="tan", ec="saddlebrown",
+            ax.add_patch(Patch(rect_corners(*table_rect(world)), closed=True, fc="tan", ec="saddlebrown",
                                label="table"))
-            for k, rect in enumerate(cube_rects(spec)):
+            for k, rect in enumerate(cube_rects(world)):
                 ax.add_patch(Patch(rect_corners(*rect), closed=True, fc="none", ec="tab:blue", lw=1.5,
                                    label="cube (map)" if k == 0 else None))
             moved = [k for k, (a, b) in enumerate(zip(rec.cubes[0][1], rec.cubes[-1][1]))
                      if math.hypot(*(b[:2] - a[:2])) > PUSH_LIMIT]
             for n, k in enumerate(moved):
                 x, y, yaw = rec.cubes[-1][1][k]
-                ax.add_patch(Patch(rect_corners(x, y, yaw, *cube_rects(spec)[k][3:]), closed=True, fc="none",
+                ax.add_patch(Patch(rect_corners(x, y, yaw, *cube_rects(world)[k][3:]), closed=True, fc="none",
                                    ec="tab:red", ls="--", lw=1.5, label="cube at the end (pushed)" if n == 0 else None))
             truth = np.array(rec.truth)
             truth = truth[truth[:, 0] >= GOAL_AT_NS]

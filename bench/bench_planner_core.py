@@ -30,7 +30,7 @@ import benchlib
 import numpy as np
 from navgrasp_common.core.pose import Pose2D
 from navgrasp_common.core.semantic_map import SemanticMap
-from navgrasp_eval.nav_geometry import shortest_length
+from navgrasp_eval.nav_geometry import shortest_length, world_rects
 from planner.core.costmap import Costmap
 from planner.core.global_planner import PlanFailure, SearchConfig, plan_path
 from sim_bridge.core.world_gen import generate_world
@@ -52,12 +52,6 @@ def approach_goals(m: SemanticMap) -> List[Pose2D]:
             out.append(Pose2D(x, y, math.atan2(math.sin(t.pose.yaw - side * math.pi / 2),
                                                math.cos(t.pose.yaw - side * math.pi / 2))))
     return out
-
-
-def _rects(m: SemanticMap):
-    t = m.table
-    rects = [(t.pose.x, t.pose.y, t.pose.yaw, t.size[0] / 2, t.size[1] / 2)]
-    return rects + [(o.pose.x, o.pose.y, o.pose.yaw, o.size[0] / 2, o.size[1] / 2) for o in m.obstacles]
 
 
 def time_world(seed: int, repeats: int, cfg: SearchConfig, lengths: bool) -> Dict[str, object]:
@@ -100,7 +94,7 @@ def time_world(seed: int, repeats: int, cfg: SearchConfig, lengths: bool) -> Dic
                 ours = float(np.hypot(*np.diff(free, axis=0).T).sum())
                 fp = cm.cfg.footprint
                 for label, r in (("lethal", cm.cfg.lethal_radius), ("circumscribed", fp.circumscribed_radius)):
-                    best = shortest_length(_rects(m), (SPAWN.x, SPAWN.y), tuple(free[-1]), r)
+                    best = shortest_length(world_rects(m), (SPAWN.x, SPAWN.y), tuple(free[-1]), r, m.room.walls)
                     if math.isfinite(best) and best > 0:
                         plan[f"ratio_{label}"] = ours / best
         out["plans"].append(plan)

@@ -41,7 +41,8 @@ def test_every_pose_keeps_the_footprint_clear_of_the_true_obstacles(plans):
         assert np.allclose(poses[0, :2], [0.0, 0.0])
         goal = spec.approach
         assert np.allclose(poses[-1], [goal.x, goal.y, goal.yaw])
-        gaps = np.array([footprint_gap(spec, *p) for p in poses])
+        world = spec.semantic_map()
+        gaps = np.array([footprint_gap(world, *p) for p in poses])
         k = res.path.approach_from
         worst.append((float(gaps.min()), seed))
         assert gaps.min() > MIN_GAP, (seed, int(np.argmin(gaps)), gaps.min())

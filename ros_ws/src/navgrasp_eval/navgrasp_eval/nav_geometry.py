@@ -9,8 +9,9 @@
   (each rounded corner replaced by a polygon circumscribing its arc, so the length is
   never shorter than the true one by more than the arc's polygon error, < 0.1 %).
 
-Units: metres, radians, ``map`` frame. Evaluation only (reads the world generator's
-geometry); no autonomy node imports this.
+The world is a :class:`~navgrasp_common.core.semantic_map.SemanticMap` of the true world
+(a generated world's ``semantic_map()``, after any test edits). Units: metres, radians,
+``map`` frame. Evaluation only; no autonomy node imports this.
 """
 from __future__ import annotations
 
@@ -18,7 +19,7 @@ import math
 from typing import Dict, Iterable, List, Optional, Sequence, Tuple
 
 import numpy as np
-from sim_bridge.core.world_gen import CUBE_SIZE, ROOM_HALF, TABLE_SIZE, WorldSpec
+from navgrasp_common.core.semantic_map import SemanticMap, Walls
 
 HALF_LENGTH = 0.25  # m, base_link to the footprint's front and rear faces (wheels included)
 HALF_WIDTH = 0.25  # m, to the wheels' outer faces
@@ -65,38 +66,45 @@ def polygon_gap(pa: np.ndarray, pb: np.ndarray) -> float:
                for p in pp for k in range(4))
 
 
-def table_rect(spec: WorldSpec) -> Rect:
-    t = spec.table
-    return (t.x, t.y, t.yaw, TABLE_SIZE[0] / 2, TABLE_SIZE[1] / 2)
+def table_rect(world: SemanticMap) -> Rect:
+    t = world.table
+    return (t.pose.x, t.pose.y, t.pose.yaw, t.size[0] / 2, t.size[1] / 2)
 
 
-def cube_rects(spec: WorldSpec, cubes: Optional[Sequence[Tuple[float, float, float]]] = None) -> List[Rect]:
-    """The cubes as rectangles, at ``cubes`` (x, y, yaw each, in the spec's order) or at
-    the spec's poses."""
-    poses = cubes if cubes is not None else [(c.pose.x, c.pose.y, c.pose.yaw) for c in spec.cubes]
-    return [(float(x), float(y), float(yaw), CUBE_SIZE / 2, CUBE_SIZE / 2) for x, y, yaw in poses]
+def cube_rects(world: SemanticMap, cubes: Optional[Sequence[Tuple[float, float, float]]] = None) -> List[Rect]:
+    """The cubes as rectangles, at ``cubes`` (x, y, yaw each, in the map's order) or at
+    the map's poses."""
+    poses = cubes if cubes is not None else [(o.pose.x, o.pose.y, o.pose.yaw) for o in world.obstacles]
+    return [(float(x), float(y), float(yaw), o.size[0] / 2, o.size[1] / 2)
+            for (x, y, yaw), o in zip(poses, world.obstacles)]
 
 
-def footprint_gaps(spec: WorldSpec, x: float, y: float, yaw: float,
+def world_rects(world: SemanticMap, cubes: Optional[Sequence[Tuple[float, float, float]]] = None) -> List[Rect]:
+    """The table top and the cubes (at ``cubes`` or the map's poses) as rectangles."""
+    return [table_rect(world), *cube_rects(world, cubes)]
+
+
+def footprint_gaps(world: SemanticMap, x: float, y: float, yaw: float,
                    cubes: Optional[Sequence[Tuple[float, float, float]]] = None,
                    half_length: float = HALF_LENGTH, half_width: float = HALF_WIDTH) -> Dict[str, float]:
     """Least distance (m) from the footprint at (x, y, yaw) to the walls' inner faces
     (``wall``, negative when a corner is beyond them), the table top (``table``) and the
     nearest cube (``cube``; inf when none is within ``NEAR_CUBE``), the cubes at ``cubes``
-    (their true poses now) or at the spec's poses; 0 for a shape it overlaps."""
+    (their true poses now) or at the map's poses; 0 for a shape it overlaps."""
     fp = rect_corners(x, y, yaw, half_length, half_width)
-    gaps = {"wall": float(ROOM_HALF - np.abs(fp).max()),
-            "table": polygon_gap(fp, rect_corners(*table_rect(spec))), "cube": math.inf}
-    for cx, cy, cyaw, hx, hy in cube_rects(spec, cubes):
+    w = world.room.walls
+    wall = min(w.x_max - fp[:, 0].max(), fp[:, 0].min() - w.x_min, w.y_max - fp[:, 1].max(), fp[:, 1].min() - w.y_min)
+    gaps = {"wall": float(wall), "table": polygon_gap(fp, rect_corners(*table_rect(world))), "cube": math.inf}
+    for cx, cy, cyaw, hx, hy in cube_rects(world, cubes):
         if math.hypot(cx - x, cy - y) <= NEAR_CUBE:
             gaps["cube"] = min(gaps["cube"], polygon_gap(fp, rect_corners(cx, cy, cyaw, hx, hy)))
     return gaps
 
 
-def footprint_gap(spec: WorldSpec, x: float, y: float, yaw: float,
+def footprint_gap(world: SemanticMap, x: float, y: float, yaw: float,
                   cubes: Optional[Sequence[Tuple[float, float, float]]] = None) -> float:
     """Least distance (m) from the footprint at (x, y, yaw) to a wall, the table or a cube."""
-    return min(footprint_gaps(spec, x, y, yaw, cubes).values())
+    return min(footprint_gaps(world, x, y, yaw, cubes).values())
 
 
 # ---------------------------------------------------------------------- shortest route
@@ -146,16 +154,15 @@ def inside_polygon(p: np.ndarray, poly: np.ndarray) -> bool:
 
 
 def shortest_length(rects: Iterable[Rect], start: Tuple[float, float], goal: Tuple[float, float],
-                    r: float, room_half: float = ROOM_HALF) -> float:
+                    r: float, walls: Walls) -> float:
     """Length (m) of the shortest route of a disc of radius ``r`` from ``start`` to ``goal``
-    among the rectangles ``rects`` inside the square room (walls at +-``room_half``);
+    among the rectangles ``rects`` inside the room's ``walls``;
     inf when there is none. Dijkstra over the visibility graph of the grown polygons'
     vertices (those inside the room and outside every other grown polygon)."""
     polys = [grown_polygon(*rect, r) for rect in rects]
-    lim = room_half - r
     nodes = [np.asarray(start, dtype=float), np.asarray(goal, dtype=float)]
     for poly in polys:
-        nodes += [p for p in poly if abs(p[0]) < lim and abs(p[1]) < lim
+        nodes += [p for p in poly if walls.x_min + r < p[0] < walls.x_max - r and walls.y_min + r < p[1] < walls.y_max - r
                   and not any(inside_polygon(p, q) for q in polys)]
     n = len(nodes)
     dist = np.full(n, np.inf)
@@ -175,13 +182,13 @@ def shortest_length(rects: Iterable[Rect], start: Tuple[float, float], goal: Tup
     return float(dist[1])
 
 
-def world_shortest_length(spec: WorldSpec, start: Tuple[float, float], goal: Tuple[float, float],
+def world_shortest_length(world: SemanticMap, start: Tuple[float, float], goal: Tuple[float, float],
                           r: float = INSCRIBED_RADIUS,
                           cubes: Optional[Sequence[Tuple[float, float, float]]] = None) -> float:
     """Shortest route (m) of a disc of radius ``r`` (default the footprint's inscribed
     radius: a lower bound for the footprint at any heading) in the true world: the table
-    top and the cubes (at ``cubes`` or the spec's poses)."""
-    return shortest_length([table_rect(spec), *cube_rects(spec, cubes)], start, goal, r)
+    top and the cubes (at ``cubes`` or the map's poses)."""
+    return shortest_length(world_rects(world, cubes), start, goal, r, world.room.walls)
 
 
 def polyline_length(xy: np.ndarray) -> float:

@@ -5,7 +5,10 @@ import numpy as np
 import pytest
 from navgrasp_eval.nav_geometry import (footprint_gaps, polygon_gap, polyline_length, rect_corners,
                                         shortest_length)
+from navgrasp_common.core.semantic_map import Walls
 from sim_bridge.core.world_gen import generate_world
+
+ROOM = Walls(-5.0, 5.0, -5.0, 5.0)
 
 
 def test_polygon_gap_of_squares_side_by_side_and_overlapping():
@@ -16,20 +19,20 @@ def test_polygon_gap_of_squares_side_by_side_and_overlapping():
 
 
 def test_footprint_gaps_at_the_spawn_and_against_a_moved_cube():
-    spec = generate_world(3)
-    g = footprint_gaps(spec, 0.0, 0.0, 0.0)
+    world = generate_world(3).semantic_map()
+    g = footprint_gaps(world, 0.0, 0.0, 0.0)
     assert g["wall"] == pytest.approx(4.75)  # footprint 0.5 x 0.5 m, walls at +-5 m
     assert g["table"] > 0.3
-    g = footprint_gaps(spec, 0.0, 0.0, 0.0, cubes=[(0.75, 0.0, 0.0)] + [(4.0, 4.0, 0.0)] * 4)
+    g = footprint_gaps(world, 0.0, 0.0, 0.0, cubes=[(0.75, 0.0, 0.0)] + [(4.0, 4.0, 0.0)] * 4)
     assert g["cube"] == pytest.approx(0.75 - 0.25 - 0.2)
 
 
 def test_shortest_route_straight_when_free_around_a_block_otherwise():
-    assert shortest_length([], (-3.0, 0.0), (3.0, 0.0), 0.25) == pytest.approx(6.0)
+    assert shortest_length([], (-3.0, 0.0), (3.0, 0.0), 0.25, ROOM) == pytest.approx(6.0)
     # a 1 x 1 m block in the middle: around one side, grown by r, never shorter than the
     # exact route (tangent, arc, tangent) and within the arc polygon's error of it
     r = 0.25
-    got = shortest_length([(0.0, 0.0, 0.0, 0.5, 0.5)], (-3.0, 0.0), (3.0, 0.0), r)
+    got = shortest_length([(0.0, 0.0, 0.0, 0.5, 0.5)], (-3.0, 0.0), (3.0, 0.0), r, ROOM)
     # exact: tangent to the arc about the upper left corner, the top edge, the mirror image
     corner = np.array([-0.5, 0.5])
     d = np.hypot(*(corner - [-3.0, 0.0]))
@@ -39,7 +42,7 @@ def test_shortest_route_straight_when_free_around_a_block_otherwise():
     assert exact <= got <= exact * 1.01
     # walled off: no route
     wall = [(0.0, 0.0, 0.0, 0.2, 5.0)]
-    assert shortest_length(wall, (-3.0, 0.0), (3.0, 0.0), 0.25) == math.inf
+    assert shortest_length(wall, (-3.0, 0.0), (3.0, 0.0), 0.25, ROOM) == math.inf
 
 
 def test_polyline_length():
