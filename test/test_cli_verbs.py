@@ -204,3 +204,173 @@ def test_unknown_topic_and_node_are_one_line_errors(bridge):
     for proc in procs.values():
         proc.stdout.close()
         proc.stderr.close()
+
+
+# ------------------------------------------------------------- param, service, doctor
+
+def test_param_list_get_and_describe(bridge):
+    result = ros2("param", "list", "/sim_bridge")
+    assert result.returncode == 0, result.stderr
+    names = result.stdout.splitlines()
+    assert "  seed" in names and "  lockstep_participants" in names and names == sorted(names)
+    result = ros2("param", "list", "/sim_bridge", "--param-type", "--filter", "seed")
+    assert result.stdout == "  seed (type: integer)\n"
+    result = ros2("param", "get", "/sim_bridge", "mode")
+    assert (result.returncode, result.stdout) == (0, "String value is: realtime\n")
+    # an empty-list default has a value (it used to answer 'Parameter not set')
+    result = ros2("param", "get", "/sim_bridge", "lockstep_participants")
+    assert (result.returncode, result.stdout) == (0, "String values are: []\n"), result.stderr
+    result = ros2("param", "get", "/sim_bridge", "control_rate_hz", "--hide-type")
+    assert result.stdout == "100\n"
+    result = ros2("param", "get", "/sim_bridge", "no_such_parameter")
+    assert (result.returncode, result.stderr) == (1, "Parameter not set\n")
+    result = ros2("param", "describe", "/sim_bridge", "scan_rate_hz")
+    assert result.stdout == ("Parameter name: scan_rate_hz\n  Type: double\n"
+                             "  Description: LaserScan rate. [Hz]\n  Constraints:\n"
+                             "    Read only: true\n")
+
+
+def test_param_set_of_a_start_only_parameter_is_refused(bridge):
+    for name, value in (("scan_rate_hz", "5.0"), ("mode", "bogus")):
+        result = ros2("param", "set", "/sim_bridge", name, value)
+        assert result.returncode == 0 and result.stdout == ""   # ros2cli: exit 0, stderr
+        assert result.stderr == ("Setting parameter failed: Trying to set a read-only "
+                                 f"parameter: {name}.\n")
+    assert ros2("param", "get", "/sim_bridge", "mode").stdout == "String value is: realtime\n"
+
+
+def test_param_dump_and_load(bridge, tmp_path):
+    result = ros2("param", "dump", "/sim_bridge")
+    assert result.returncode == 0, result.stderr
+    dumped = yaml.safe_load(result.stdout)["/sim_bridge"]["ros__parameters"]
+    assert dumped["mode"] == "realtime" and dumped["lockstep_participants"] == []
+    assert dumped["initial_arm"] == [0.10, 0.0, -1.5, 2.5, 0.0, 0.0]
+    path = tmp_path / "p.yaml"
+    path.write_text("/sim_bridge:\n  ros__parameters:\n    seed: 5\n")
+    result = ros2("param", "load", "/sim_bridge", str(path))
+    assert result.returncode == 0
+    assert result.stderr == "Set parameter seed failed: Trying to set a read-only parameter: seed.\n"
+    result = ros2("param", "get", "/nowhere", "seed")
+    assert (result.returncode, result.stderr) == (1, "Node not found\n")
+
+
+def test_service_list_type_and_call(bridge):
+    result = ros2_until(["service", "list", "-t"],
+                        lambda r: "/sim/reset [std_srvs/srv/Trigger]" in r.stdout, DISCOVERY_S)
+    lines = result.stdout.splitlines()
+    assert "/sim/reset [std_srvs/srv/Trigger]" in lines and lines == sorted(lines)
+    assert "/sim_bridge/get_parameters [rcl_interfaces/srv/GetParameters]" in lines
+    assert ros2("service", "type", "/sim/reset").stdout == "std_srvs/srv/Trigger\n"
+    result = ros2("service", "type", "/no_such_service")
+    assert (result.returncode, result.stdout, result.stderr) == (1, "", "")
+    result = ros2("service", "call", "/sim/reset", "std_srvs/srv/Trigger")
+    assert result.returncode == 0, result.stderr
+    assert "requester: making request: std_srvs.srv.Trigger_Request()\n\n" in result.stdout
+    assert re.search(r"^response:\nstd_srvs\.srv\.Trigger_Response\(success=True, ",
+                     result.stdout, re.M), result.stdout
+    result = ros2("service", "call", "/sim/reset", "std_srvs/srv/NoSuch")
+    assert (result.returncode, result.stderr) == (1, "The passed service type is invalid\n")
+
+
+def test_doctor_checks_and_reports(bridge):
+    result = ros2("doctor")
+    assert result.returncode == 0, result.stderr
+    assert result.stdout == "\nAll 2 checks passed\n\n"
+    assert "UserWarning: Publisher without subscriber detected on /scan.\n" in result.stderr
+    result = ros2("doctor", "--report")
+    assert "\n   QOS COMPATIBILITY LIST\n" in result.stdout
+    nodes = result.stdout.split("\n   NODE LIST\n")[1]
+    assert "node    : /sim_bridge\n" in nodes
+    topics = result.stdout.split("\n   TOPIC LIST\n")[1]
+    assert "topic               : /scan\npublisher count     : 1\n" in topics
+
+
+def test_doctor_reports_a_qos_incompatible_pair(bridge):
+    # a reliable subscriber to a best-effort publisher: the pair never connects
+    pub = subprocess.Popen([ROS2, "topic", "pub", "/cli_doctor", "std_msgs/msg/Bool", "{}",
+                            "--qos-reliability", "best_effort", "-r", "5"], env=ros_env(),
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    sub = subprocess.Popen([ROS2, "topic", "echo", "/cli_doctor", "std_msgs/msg/Bool",
+                            "--qos-reliability", "reliable"], env=ros_env(),
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        result = ros2_until(["doctor"], lambda r: "check(s) failed" in r.stdout, DISCOVERY_S)
+        assert result.stdout == "\n1/2 check(s) failed\n\nFailed modules: middleware\n"
+        assert ("UserWarning: ERROR: QoS compatibility error found on topic '/cli_doctor': "
+                in result.stderr), result.stderr
+        result = ros2_until(["doctor", "--report"], lambda r: "/cli_doctor" in r.stdout,
+                            DISCOVERY_S)
+        pairs = result.stdout.split("\n   QOS COMPATIBILITY LIST\n")[1]
+        assert "topic [type]            : /cli_doctor [std_msgs/msg/Bool]\n" in pairs
+    finally:
+        for proc in (pub, sub):
+            proc.send_signal(signal.SIGINT)
+            proc.wait(10)
+
+
+# ----------------------------------------------------- topic type, find, bw, delay
+
+def test_topic_type_and_find(bridge):
+    assert ros2("topic", "type", "/scan").stdout == "sensor_msgs/msg/LaserScan\n"
+    result = ros2("topic", "type", "/no_such_topic")
+    assert (result.returncode, result.stdout) == (1, "")
+    result = ros2_until(["topic", "find", "sensor_msgs/msg/Image"],
+                        lambda r: r.stdout.count("\n") >= 2, DISCOVERY_S)
+    assert result.stdout == "/camera/color/image_raw\n/camera/depth/image_raw\n"
+    assert ros2("topic", "find", "sensor_msgs/msg/LaserScan", "-c").stdout == "1\n"
+
+
+def test_topic_bw_of_scan(bridge):
+    result = ros2("topic", "bw", "/scan", "--count", "2")
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.startswith("Subscribed to [/scan]\n")
+    found = re.findall(r"^([\d.]+) (B|KB|MB)/s from (\d+) messages\n\tMessage size mean: "
+                       r"[\d.]+ \2 min: [\d.]+ \2 max: [\d.]+ \2$", result.stdout, re.M)
+    assert len(found) == 2, result.stdout
+
+
+def test_topic_delay_of_scan_in_sim_time(bridge):
+    result = ros2("topic", "delay", "/scan", "--use-sim-time", "--count", "2")
+    assert result.returncode == 0, result.stderr
+    delays = [float(d) for d in re.findall(r"^average delay: (-?[\d.]+)$", result.stdout, re.M)]
+    assert len(delays) == 2, result.stdout
+    assert re.search(r"^\tmin: -?[\d.]+s max: -?[\d.]+s std dev: [\d.]+s window: \d+$",
+                     result.stdout, re.M)
+    assert abs(delays[-1]) < 1.0   # a scan is stamped with the sim time it was taken at
+
+
+# ------------------------------------------------------------- pkg and interface
+
+def test_pkg_list_executables_and_prefix():
+    packages = ros2("pkg", "list").stdout.splitlines()
+    assert "sim_bridge" in packages and "std_msgs" in packages and packages == sorted(packages)
+    assert ros2("pkg", "executables", "sim_bridge").stdout == "sim_bridge sim_bridge_node\n"
+    result = ros2("pkg", "executables", "navgrasp_bag", "--full-path")
+    assert result.stdout.splitlines()[0].endswith("/lib/navgrasp_bag/recorder_node")
+    result = ros2("pkg", "prefix", "sim_bridge")
+    assert result.stdout.rstrip("\n").endswith("/install/sim_bridge")
+    assert ros2("pkg", "prefix", "--share", "sim_bridge").stdout.rstrip().endswith(
+        "/install/sim_bridge/share/sim_bridge")
+    result = ros2("pkg", "prefix", "no_such_package_xyz")
+    assert (result.returncode, result.stderr) == (1, "Package not found\n")
+    result = ros2("pkg", "executables", "no_such_package_xyz")
+    assert (result.returncode, result.stderr) == (1, "Package 'no_such_package_xyz' not found\n")
+
+
+def test_interface_list_package_and_show():
+    listing = ros2("interface", "list").stdout.splitlines()
+    assert listing[0] == "Messages:" and "    sensor_msgs/msg/LaserScan" in listing
+    assert "Services:" in listing and "    std_srvs/srv/Trigger" in listing
+    assert ros2("interface", "package", "std_srvs").stdout == \
+        "std_srvs/srv/Empty\nstd_srvs/srv/SetBool\nstd_srvs/srv/Trigger\n"
+    result = ros2("interface", "package", "no_such_package_xyz")
+    assert (result.returncode, result.stderr) == (1, "Unknown package 'no_such_package_xyz'\n")
+    shown = ros2("interface", "show", "geometry_msgs/msg/PoseStamped").stdout
+    assert shown.startswith("# A Pose with reference coordinate frame and timestamp\n\n"
+                            "std_msgs/Header header\n\tbuiltin_interfaces/Time stamp\n"
+                            "\t\tint32 sec\n\t\tuint32 nanosec\n\tstring frame_id\nPose pose\n"
+                            "\tPoint position\n\t\tfloat64 x\n")
+    assert ros2("interface", "show", "std_srvs/srv/SetBool", "--no-comments").stdout == \
+        "bool data\n---\nbool success\nstring message\n"
+    result = ros2("interface", "show", "std_msgs/msg/NoSuch")
+    assert result.returncode == 1 and result.stderr.startswith("Could not find the interface")

@@ -28,7 +28,7 @@ THIRD_PARTY = {  # per package, what its core may import besides the standard li
     "localization": {"numpy", "navgrasp_common"},
     "perception": {"numpy", "cv2", "navgrasp_common"},
     "navgrasp_bag": {"mcap", "rosidl_parser", "yaml"},
-    "navgrasp_cli": {"yaml", "numpy", "rosidl_parser"},
+    "navgrasp_cli": {"yaml", "numpy", "rosidl_parser", "rosidl_adapter"},
     "planner": {"numpy", "navgrasp_common"},
     "arm_control": {"numpy", "navgrasp_common"},
     "fsm": {"navgrasp_common", "pyswip"},

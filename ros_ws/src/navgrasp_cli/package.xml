@@ -3,13 +3,15 @@
 <package format="3">
   <name>navgrasp_cli</name>
   <version>0.1.0</version>
-  <description>A ros2-compatible command (run, topic, node, bag) for installs without ros2cli; defers to the real ros2cli where it is importable.</description>
+  <description>A ros2-compatible command (run, topic, node, param, service, pkg, interface, doctor, bag) for installs without ros2cli; defers to the real ros2cli where it is importable.</description>
   <maintainer email="dev@navgrasp.invalid">navgrasp developers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>rosidl_parser</exec_depend>
+  <exec_depend>rosidl_adapter</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
 

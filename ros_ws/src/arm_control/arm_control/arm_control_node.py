@@ -39,7 +39,8 @@ from navgrasp_common.core.pose import DegenerateQuaternion, Pose2D, quaternion_o
 from navgrasp_common.core.semantic_map import SemanticMapError, parse_semantic_map
 from navgrasp_common.lockstep import LockstepJoin, LockstepParticipant, parse_upstream
 from navgrasp_common.node_support import (IDLE_SPIN_S, JOIN_PERIOD_S, NavgraspNode, ThrottledWarnings,
-                                          quiet_publisher, use_fastdds_profile, warn_incompatible_qos)
+                                          exit_on_help, quiet_publisher, use_fastdds_profile,
+                                          warn_incompatible_qos)
 from navgrasp_common.stamps import ns_of, time_of
 from rclpy.clock import Clock as WallClock, ClockType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -695,6 +696,7 @@ def main(args: Optional[List[str]] = None) -> None:
     """Spin until SIGINT. Not spin_node's EventsExecutor: it cannot pass message info, and
     the /clock and /gripper/touch callbacks need the source timestamps (the node's message
     rates are low: the single-threaded executor's cost per message does not matter here)."""
+    exit_on_help(args, [PARAMS])
     use_fastdds_profile()
     rclpy.init(args=args)
     node = None

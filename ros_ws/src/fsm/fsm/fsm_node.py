@@ -297,7 +297,7 @@ class FsmNode(NavgraspNode):
 
 def main(args: Optional[List[str]] = None) -> None:
     try:
-        spin_node(FsmNode, args)
+        spin_node(FsmNode, args, params=PARAMS)
     except KnowledgeBaseUnavailable as exc:  # no silent fallback: refuse to start, say why
         rclpy.logging.get_logger(NODE_NAME).fatal(f"cannot start without the knowledge base: {exc}")
         raise SystemExit(2) from None

@@ -112,10 +112,13 @@ PARAMS = ParamTable(NODE_NAME, [
           "s", default=0.2),
     Param("reliable_inputs", "Subscribe to sensors with reliable QoS (lockstep determinism needs every "
           "message); false: sensor-data QoS (best effort, REP 2003).", default=True),
-    Param("particles_every_n_scans", "Publish /localization/particles every n-th scan (0: never).", default=10),
+    Param("particles_every_n_scans", "Publish /localization/particles every n-th scan (0: never).", default=10,
+          runtime=True, check=lambda n: "" if n >= 0 else "must be >= 0"),
     Param("particles_max", "At most this many particles (evenly picked) in /localization/particles: "
-          "each pose costs about 30 us to build and send.", default=250),
-    Param("publish_transform", "Publish map -> base_link on /viz/transforms with each pose.", default=True),
+          "each pose costs about 30 us to build and send.", default=250,
+          runtime=True, check=lambda n: "" if n >= 1 else "must be >= 1"),
+    Param("publish_transform", "Publish map -> base_link on /viz/transforms with each pose.", default=True,
+          runtime=True),
     Param("warn_throttle_s", "Wall seconds between repeats of the same warning.", "s", default=2.0),
 ], LocalizerConfig)
 

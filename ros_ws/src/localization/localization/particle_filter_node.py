@@ -214,7 +214,7 @@ def _fill_pose(pose: Pose, xyyaw) -> None:
 
 
 def main(args: Optional[List[str]] = None) -> None:
-    spin_node(ParticleFilterNode, args)
+    spin_node(ParticleFilterNode, args, params=PARAMS)
 
 
 if __name__ == "__main__":

@@ -194,7 +194,7 @@ def main(args: Optional[List[str]] = None) -> None:
         return Recorder()
 
     run_node(make, lambda node: spin(node, stop=lambda: bool(_STOP), idle_s=STOP_CHECK_S), args,
-             close=Recorder.close, signal_handler_options=SignalHandlerOptions.NO)
+             close=Recorder.close, params=PARAMS, signal_handler_options=SignalHandlerOptions.NO)
 
 if __name__ == "__main__":
     main()

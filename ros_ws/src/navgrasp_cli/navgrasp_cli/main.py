@@ -1,9 +1,17 @@
 """The `ros2` command: the real ros2cli where it is importable, else navgrasp_cli's verbs.
 
     ros2 run <pkg> <exe> [args] [--ros-args ...]
-    ros2 topic list | echo | hz | info | pub ...
+    ros2 topic list | echo | hz | info | pub | type | find | bw | delay ...
     ros2 node list | info ...
+    ros2 param list | get | set | dump | describe | load ...
+    ros2 service list | type | call ...
+    ros2 pkg list | executables | prefix ...
+    ros2 interface list | package | show ...
+    ros2 doctor [--report] ...
     ros2 bag record | play | info ...      (forwarded to the navgrasp_bag executables)
+
+Where ros2cli is importable, a command goes to it when its ros2cli package is importable
+too (REAL_PACKAGES: ros2 bag needs rosbag2's ros2bag), else to ours.
 
 Syntax and output follow ros2cli. An error is one line on stderr and exit code 1; Ctrl-C
 ends echo / hz / pub with exit code 2 (ros2cli returns signal.SIGINT). Set
@@ -13,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import importlib.util
 import os
 import sys
 from typing import Callable, List, Optional, Sequence
@@ -25,15 +34,36 @@ SCRIPT_NAME = "ros2"
 # `ros2 run` never pays for importing rclpy
 COMMANDS = {
     "bag": ("navgrasp_cli.verbs.bag", "Record, play and inspect bags (navgrasp_bag)"),
+    "doctor": ("navgrasp_cli.verbs.doctor", "Check ROS setup and other potential issues"),
+    "interface": ("navgrasp_cli.verbs.interface", "Show information about ROS interfaces"),
     "node": ("navgrasp_cli.verbs.node", "Various node related sub-commands"),
+    "param": ("navgrasp_cli.verbs.param", "Various param related sub-commands"),
+    "pkg": ("navgrasp_cli.verbs.pkg", "Various package related sub-commands"),
     "run": ("navgrasp_cli.verbs.run", "Run a package specific executable"),
+    "service": ("navgrasp_cli.verbs.service", "Various service related sub-commands"),
     "topic": ("navgrasp_cli.verbs.topic", "Various topic related sub-commands"),
 }
+# the ros2cli package that provides each command; where ros2cli is importable but that
+# package is not (rosbag2 has no wheel), the command is ours
+REAL_PACKAGES = {"bag": "ros2bag", "doctor": "ros2doctor", "interface": "ros2interface",
+                 "node": "ros2node", "param": "ros2param", "pkg": "ros2pkg", "run": "ros2run",
+                 "service": "ros2service", "topic": "ros2topic"}
 
 
-def real_ros2cli_main() -> Optional[Callable[[], object]]:
-    """ros2cli's main when ros2cli is importable (and NAVGRASP_CLI_OWN is unset), else None."""
+def _importable(module: str) -> bool:
+    try:
+        return importlib.util.find_spec(module) is not None
+    except (ImportError, ValueError):
+        return False
+
+
+def real_ros2cli_main(argv: Optional[Sequence[str]] = None) -> Optional[Callable[[], object]]:
+    """ros2cli's main when ros2cli is importable (and NAVGRASP_CLI_OWN is unset), unless
+    argv's command is one of ours whose ros2cli package is missing; else None."""
     if os.environ.get(OWN_ENV):
+        return None
+    command = _first_positional(sys.argv[1:] if argv is None else argv)
+    if command in REAL_PACKAGES and not _importable(REAL_PACKAGES[command]):
         return None
     try:
         from ros2cli.cli import main as ros2cli_main
@@ -62,7 +92,7 @@ def build_parser(selected: Optional[str]) -> argparse.ArgumentParser:
     """The top-level parser; only the selected command's arguments are loaded."""
     parser = argparse.ArgumentParser(
         prog=SCRIPT_NAME, description=f"{SCRIPT_NAME} is an extensible command-line tool for "
-        "ROS 2 (navgrasp_cli: run, topic, node, bag).")
+        "ROS 2 (navgrasp_cli: " + ", ".join(sorted(COMMANDS)) + ").")
     commands = parser.add_subparsers(metavar="Commands", title="Commands")
     for name, (module_name, help_text) in sorted(COMMANDS.items()):
         command_parser = commands.add_parser(name, help=help_text, description=help_text)

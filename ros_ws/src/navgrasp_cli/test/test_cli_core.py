@@ -253,3 +253,73 @@ def test_errors_are_one_line_on_stderr(capsys):
     assert run(["topic", "pub", "/x", "no_such_pkg/msg/X", "{}"]) == 1
     err = capsys.readouterr().err
     assert err.startswith("The passed message type is invalid") and err.count("\n") == 1
+
+
+def test_a_command_whose_ros2cli_package_is_missing_stays_ours(tmp_path, monkeypatch):
+    # ros2cli importable, rosbag2's ros2bag not (no wheel): `ros2 bag` must still work
+    from navgrasp_cli import main as cli_main
+    for package, text in (("ros2cli", "def main():\n    return 'real ros2cli'\n"),
+                          ("ros2topic", "")):
+        (tmp_path / package).mkdir()
+        (tmp_path / package / "__init__.py").write_text("")
+        if text:
+            (tmp_path / package / "cli.py").write_text(text)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.delenv(cli_main.OWN_ENV, raising=False)
+    for name in ("ros2cli", "ros2topic", "ros2bag"):
+        monkeypatch.delitem(sys.modules, name, raising=False)
+    assert cli_main.real_ros2cli_main(["bag", "info", "x"]) is None
+    assert cli_main.real_ros2cli_main(["param", "list"]) is None
+    assert cli_main.real_ros2cli_main(["topic", "list"])() == "real ros2cli"
+    monkeypatch.setattr(sys, "argv", ["ros2", "bag", "info", "/no/such/bag"])
+    monkeypatch.setenv("AMENT_PREFIX_PATH", str(tmp_path))   # no navgrasp_bag here
+    assert cli_main.main() == 1   # ours: "navgrasp_bag is not installed", not ros2cli's
+
+
+def test_bandwidth_report_units_and_window():
+    from navgrasp_cli.core.stats import Bandwidth
+    bw = Bandwidth(window=3)
+    assert bw.report(0) is None
+    for i in range(4):   # one every 0.1 s; the window keeps the last three: 306 B in 0.3 s
+        bw.add(i * 100_000_000, 100 + i)
+    assert bw.report(400_000_000) == ("1.02 KB/s from 3 messages\n"
+                                      "\tMessage size mean: 0.10 KB min: 0.10 KB max: 0.10 KB")
+    small = Bandwidth()
+    small.add(0, 10)
+    small.add(1_000_000_000, 10)
+    assert small.report(2_000_000_000).startswith("10 B/s from 2 messages\n\tMessage size mean: 10 B")
+
+
+def test_delay_report_and_no_new_messages():
+    from navgrasp_cli.core.stats import Delay
+    delay = Delay(window=2)
+    assert delay.report() is None
+    for receive, stamp in ((10, 0), (30, 0), (1_000_000_050, 1_000_000_000)):
+        delay.add(receive, stamp)
+    assert delay.report() == ("average delay: 0.000\n\tmin: 0.000s max: 0.000s "
+                              "std dev: 0.00000s window: 2")
+    assert delay.report() == "no new messages"
+
+
+def test_doctor_report_padding_and_summary():
+    from navgrasp_cli.core.report import checks_summary, report_text
+    assert report_text("NODE LIST", [("node", "/a")]) == "\n   NODE LIST\nnode    : /a\n"
+    assert report_text("X", [("subscriber count", 1), ("topic", "/t")]) == \
+        "\n   X\nsubscriber count    : 1\ntopic               : /t\n"
+    assert checks_summary([], 2) == "\nAll 2 checks passed\n\n"
+    assert checks_summary(["middleware"], 2) == \
+        "\n1/2 check(s) failed\n\nFailed modules: middleware\n"
+
+
+def test_interface_show_nests_and_strips_comments():
+    from navgrasp_cli.core.interface_text import show_text
+    files = {"p/msg/Outer": "# top comment\n\nInner inner # trailing\nint32 n\n",
+             "p/msg/Inner": "# inner comment\nfloat64 x # metres\n"}
+    assert show_text("p/msg/Outer", files.__getitem__) == \
+        "# top comment\n\nInner inner # trailing\n\tfloat64 x\nint32 n\n"
+    assert show_text("p/msg/Outer", files.__getitem__, comments=False) == \
+        "Inner inner\n\tfloat64 x\nint32 n\n"
+    assert show_text("p/msg/Outer", files.__getitem__, nested_comments=True) == \
+        "# top comment\n\nInner inner # trailing\n\t# inner comment\n\tfloat64 x # metres\nint32 n\n"
+    with pytest.raises(ValueError, match="three parts"):
+        show_text("p/Outer", files.__getitem__)

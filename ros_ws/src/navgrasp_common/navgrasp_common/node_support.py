@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import os
+import sys
 import time
 from typing import Any, Callable, Dict, Iterable, List, Optional
 
@@ -24,7 +25,7 @@ from rclpy.node import Node
 
 from .core.params import ParamTable
 from .lockstep import LockstepJoin, LockstepTimeout
-from .params import declare_parameters
+from .params import declare_parameters, watch_runtime_parameters
 
 JOIN_PERIOD_S = 0.05  # wall s between join checks while a node is joining the lockstep
 IDLE_SPIN_S = 0.5  # wall s an idle spin waits for work
@@ -48,7 +49,9 @@ class ThrottledWarnings:
 
 class NavgraspNode(Node):
     """A node whose parameters come from a :class:`ParamTable` (declared with their
-    descriptions; effective values in ``self.p``). A node that takes part in lockstep
+    descriptions; effective values in ``self.p``). Parameters are read-only unless their
+    row says ``runtime=True``: a set of one of those is checked, stored in ``self.p`` and
+    announced to :meth:`parameters_changed`. A node that takes part in lockstep
     sets ``self.lockstep_join`` (a :class:`~navgrasp_common.lockstep.LockstepJoin`)
     before :func:`spin_node` starts spinning it."""
 
@@ -56,7 +59,12 @@ class NavgraspNode(Node):
         super().__init__(table.node_name, **kwargs)
         self.params_table = table
         self.p: Dict[str, Any] = declare_parameters(self, table)
+        watch_runtime_parameters(self, table, self.p, self.parameters_changed)
         self.lockstep_join: Optional[LockstepJoin] = None
+
+    def parameters_changed(self, names: List[str]) -> None:
+        """Runtime parameters ``names`` were set (``self.p`` holds the new values); a node
+        whose runtime parameters feed derived state rebuilds it here."""
 
 
 def quiet_publisher() -> PublisherEventCallbacks:
@@ -104,9 +112,43 @@ def use_fastdds_profile(leader: bool = False) -> None:
         os.environ[PROFILE_VARIABLE] = _profile_path(leader)
 
 
+HELP_FLAGS = ("-h", "--help")
+ROS_ARGS_FLAG = "--ros-args"
+
+
+def usage_text(program: str, tables: Iterable[ParamTable] = ()) -> str:
+    """A node executable's --help: how to start it and, per node, its parameters."""
+    lines = [f"usage: {program} [-h] [--ros-args [-p NAME:=VALUE ...] [--params-file FILE] ...]",
+             "", "A navgrasp ROS 2 node: it runs until Ctrl-C. Parameters are set with",
+             "--ros-args -p NAME:=VALUE or --params-file FILE (`ros2 param dump` writes one);",
+             "(runtime) marks those that may also change while the node runs.", "",
+             "options:", "  -h, --help  show this help message and exit"]
+    for table in tables:
+        lines += ["", f"parameters of node '{table.node_name}' (default):"]
+        for p in table:
+            flag = " (runtime)" if p.runtime else ""
+            lines.append(f"  {p.name} ({table.default_of(p)!r}){flag}: {p.full_description}")
+    return "\n".join(lines) + "\n"
+
+
+def exit_on_help(args: Optional[List[str]] = None, tables: Iterable[ParamTable] = ()) -> None:
+    """Print :func:`usage_text` and exit 0 when ``-h`` or ``--help`` comes before any
+    ``--ros-args`` (``args`` includes the program name, as rclpy.init takes it; None:
+    ``sys.argv``). Every node executable's main calls it before rclpy.init."""
+    argv = list(sys.argv if args is None else args)
+    own = argv[1:argv.index(ROS_ARGS_FLAG)] if ROS_ARGS_FLAG in argv else argv[1:]
+    if any(a in HELP_FLAGS for a in own):
+        sys.stdout.write(usage_text(os.path.basename(argv[0]) if argv else "node", tables))
+        sys.stdout.flush()
+        raise SystemExit(0)
+
+
 def run_node(factory: Callable[[], Node], body: Callable[[Any], None], args: Optional[List[str]] = None, *,
-             leader: bool = False, close: Optional[Callable[[Any], None]] = None, **init_kwargs: Any) -> None:
-    """A navgrasp process's main: load the Fast DDS profile (``leader``: the lockstep
+             leader: bool = False, close: Optional[Callable[[Any], None]] = None,
+             params: Optional[ParamTable] = None, **init_kwargs: Any) -> None:
+    """A navgrasp process's main: ``-h`` / ``--help`` prints the usage (with ``params``'
+    parameters) and exits 0 (:func:`exit_on_help`); else load the Fast DDS profile
+    (``leader``: the lockstep
     leaders'), ``rclpy.init(args=args, **init_kwargs)``, ``node = factory()`` and
     ``body(node)``; then, however that ended, ``close(node)`` (when given), destroy the node
     and shut rclpy down.
@@ -117,6 +159,7 @@ def run_node(factory: Callable[[], Node], body: Callable[[Any], None], args: Opt
     :class:`~navgrasp_common.lockstep.LockstepTimeout` is logged as fatal and the process
     exits with status 3 (``EXIT_LOCKSTEP_TIMEOUT``). Any other exception propagates, after
     the clean-up."""
+    exit_on_help(args, [params] if params is not None else [])
     use_fastdds_profile(leader)
     rclpy.init(args=args, **init_kwargs)
     node = None
@@ -160,7 +203,8 @@ def spin(node: NavgraspNode, stop: Callable[[], bool] = lambda: False, idle_s: f
             join.poll()
 
 
-def spin_node(factory: Callable[[], NavgraspNode], args: Optional[List[str]] = None) -> None:
+def spin_node(factory: Callable[[], NavgraspNode], args: Optional[List[str]] = None,
+              params: Optional[ParamTable] = None) -> None:
     """A node's whole main: :func:`spin` the node ``factory()`` makes until SIGINT, with
-    :func:`run_node`'s start and exit handling."""
-    run_node(factory, spin, args)
+    :func:`run_node`'s start and exit handling (``params``: the table --help lists)."""
+    run_node(factory, spin, args, params=params)

@@ -18,7 +18,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
 from navgrasp_common import qos
 from navgrasp_common.lockstep import LockstepParticipant
-from navgrasp_common.node_support import NavgraspNode, use_fastdds_profile
+from navgrasp_common.node_support import NavgraspNode, exit_on_help, use_fastdds_profile
 from navgrasp_common.stamps import ns_of
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -123,6 +123,7 @@ class RefereeNode(NavgraspNode):
 
 
 def main(args: Optional[List[str]] = None) -> None:
+    exit_on_help(args, [REFEREE])
     use_fastdds_profile()
     rclpy.init(args=args)
     node = None

@@ -268,7 +268,7 @@ class PerceptionNode(NavgraspNode):
 
 
 def main(args: Optional[List[str]] = None) -> None:
-    spin_node(PerceptionNode, args)
+    spin_node(PerceptionNode, args, params=PARAMS)
 
 
 if __name__ == "__main__":

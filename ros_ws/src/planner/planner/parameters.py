@@ -27,7 +27,7 @@ def _set_icr(cfg: PlannerConfig, value) -> PlannerConfig:
 
 PARAMS = ParamTable(NODE_NAME, [
     # ---- costmap
-    Param("costmap_resolution", "Costmap cell size.", "m", field="costmap.resolution", read_only=True),
+    Param("costmap_resolution", "Costmap cell size.", "m", field="costmap.resolution"),
     Param("lethal_margin", "Added to the footprint's inscribed radius: the base centre stays at least "
           "this much farther from every obstacle.", "m", field="costmap.lethal_margin"),
     Param("inflation_radius", "Distance from an obstacle beyond which the cost is 0.", "m",

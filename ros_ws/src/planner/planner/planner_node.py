@@ -355,7 +355,7 @@ class PlannerNode(NavgraspNode):
 
 
 def main(args: Optional[List[str]] = None) -> None:
-    spin_node(PlannerNode, args)
+    spin_node(PlannerNode, args, params=PARAMS)
 
 
 if __name__ == "__main__":

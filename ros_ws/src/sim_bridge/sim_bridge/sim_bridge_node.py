@@ -542,7 +542,8 @@ def write_stats(node: SimBridgeNode, path: str) -> None:
 
 
 def main(args: Optional[List[str]] = None) -> None:
-    run_node(SimBridgeNode, _run_to_the_end, args, leader=True, close=lambda node: node.sim.close())
+    run_node(SimBridgeNode, _run_to_the_end, args, leader=True, close=lambda node: node.sim.close(),
+             params=PARAMS)
 
 
 def _run_to_the_end(node: SimBridgeNode) -> None:

@@ -38,3 +38,24 @@ def import_message(name: str) -> type:
         raise InterfaceError(f"{INVALID_TYPE}: '{name}' ('{package}' has no message "
                              f"'{type_name}')")
     return cls
+
+
+SERVICE_KIND = "srv"
+INVALID_SERVICE_TYPE = "The passed service type is invalid"
+
+
+def import_service(name: str) -> type:
+    """The generated service class of 'pkg/srv/Type' or 'pkg/Type'; InterfaceError with
+    ros2cli's messages otherwise."""
+    parts = name.split("/")
+    if len(parts) == 2:
+        parts = [parts[0], SERVICE_KIND, parts[1]]
+    if len(parts) != 3 or not all(parts):
+        raise InterfaceError(INVALID_SERVICE_TYPE)
+    try:
+        cls = getattr(importlib.import_module(f"{parts[0]}.{parts[1]}"), parts[2])
+    except (ImportError, AttributeError, ValueError):
+        raise InterfaceError(INVALID_SERVICE_TYPE) from None
+    if not (hasattr(cls, "Request") and hasattr(cls, "Response")):
+        raise InterfaceError("The passed type is not a service")
+    return cls

@@ -18,6 +18,7 @@ from rclpy.context import Context
 from rclpy.exceptions import NameValidationException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 
 from ..core.graph_text import HIDDEN_PREFIX
 from ..core.interfaces import InterfaceError
@@ -53,12 +54,13 @@ def cli_errors(verb: Verb) -> Verb:
 class CliNode:
     """A hidden node in its own context with an executor; use it as a context manager."""
 
-    def __init__(self, name: Optional[str] = None) -> None:
+    def __init__(self, name: Optional[str] = None, use_sim_time: bool = False) -> None:
         self.context = Context()
         rclpy.init(args=[], context=self.context)
         node_name = name or f"{HIDDEN_PREFIX}navgrasp_cli_{os.getpid()}"
         self.node = Node(node_name, context=self.context, start_parameter_services=False,
-                         enable_rosout=False)
+                         enable_rosout=False,
+                         parameter_overrides=[Parameter("use_sim_time", value=use_sim_time)])
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
 

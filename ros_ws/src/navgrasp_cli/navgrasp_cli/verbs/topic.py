@@ -1,6 +1,7 @@
-"""`ros2 topic list|echo|hz|info|pub`, with ros2cli's arguments and output.
+"""`ros2 topic list|echo|hz|info|pub|type|find|bw|delay`, with ros2cli's arguments and output.
 
-Own additions (documented in --help and README): `hz --count N` stops after N reports.
+Own additions (documented in --help and README): `hz`, `bw` and `delay --count N` stop
+after N reports.
 """
 from __future__ import annotations
 
@@ -18,10 +19,13 @@ from ..core.interfaces import import_message
 from ..core.msg_yaml import (DEFAULT_TRUNCATE_LENGTH, RenderOptions, fill_message,
                              parse_values, render_record, select_field, uses_clock)
 from ..core.rate import DEFAULT_WINDOW_SIZE, RateMonitor
+from ..core.stats import DEFAULT_WINDOW_SIZE as STATS_WINDOW_SIZE
+from ..core.stats import Bandwidth, Delay
 from ..errors import CliError
 from .graph import DEFAULT_SPIN_TIME_S, DISCOVERY_TIMEOUT_S, CliNode, cli_errors
 
 HZ_POLL_S = 0.1              # how often hz checks whether a report is due
+REPORT_PERIOD_S = 1.0        # bw and delay report once a wall second, as ros2cli
 DEFAULT_PUB_RATE_HZ = 1.0    # ros2cli's pub default
 DEFAULT_KEEP_ALIVE_S = 0.1   # pub: keep the publisher this long after the last message
 WAIT_LOG_PERIOD_S = 1.0      # pub: repeat the 'Waiting for ...' line this often
@@ -376,9 +380,130 @@ def _wait_for_subscriptions(cli: CliNode, pub, wanted: int, max_wait_s: Optional
         cli.spin_once()
 
 
+# ------------------------------------------------------------------- type, find
+
+def add_type_arguments(parser: argparse.ArgumentParser) -> None:
+    """Arguments of `ros2 topic type`."""
+    parser.add_argument("topic_name", help="Name of the ROS topic to get type (e.g. '/chatter')")
+    parser.add_argument("--include-hidden-topics", action="store_true",
+                        help="Consider hidden topics as well")
+
+
+def type_main(args: argparse.Namespace) -> int:
+    """The topic's type(s); exit 1 without a word when it is not in the graph (ros2cli)."""
+    with CliNode() as cli:
+        cli.spin_until(lambda: cli.topic_types(args.topic_name) is not None, DISCOVERY_TIMEOUT_S)
+        types = cli.topic_types(args.topic_name)
+    if types is None:
+        return 1
+    _write("".join(f"{t}\n" for t in types))
+    return 0
+
+
+def add_find_arguments(parser: argparse.ArgumentParser) -> None:
+    """Arguments of `ros2 topic find`."""
+    _add_spin_time(parser)
+    parser.add_argument("topic_type", help="Name of the ROS topic type to filter for (e.g. "
+                        "'std_msgs/msg/String')")
+    parser.add_argument("-c", "--count-topics", action="store_true",
+                        help="Only display the number of topics discovered")
+    parser.add_argument("--include-hidden-topics", action="store_true",
+                        help="Consider hidden topics as well")
+
+
+def find_main(args: argparse.Namespace) -> int:
+    """The topics of that type, sorted."""
+    with CliNode() as cli:
+        cli.settle(lambda: tuple((n, tuple(t)) for n, t in sorted(cli.topics())),
+                   min_s=args.spin_time)
+        names = topic_lines(cli.topics(), False, args.include_hidden_topics)
+        found = [n for n in names if args.topic_type in (cli.topic_types(n) or [])]
+    _write(f"{len(found)}\n" if args.count_topics else "".join(f"{n}\n" for n in found))
+    return 0
+
+
+# ---------------------------------------------------------------- bw and delay
+
+def _add_window_and_count(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--window", "-w", type=_positive_int, default=STATS_WINDOW_SIZE,
+                        help="maximum window size, in # of messages, for calculating rate "
+                             f"(default: {STATS_WINDOW_SIZE})")
+    parser.add_argument("--count", "-n", type=_positive_int,
+                        help="(navgrasp_cli) stop after this many reports; default: until Ctrl-C")
+    parser.add_argument("-s", "--use-sim-time", action="store_true",
+                        help="Enable ROS simulation time (/clock)")
+
+
+def add_bw_arguments(parser: argparse.ArgumentParser) -> None:
+    """Arguments of `ros2 topic bw`."""
+    parser.add_argument("topic", help="Topic name to monitor for bandwidth utilization")
+    _add_window_and_count(parser)
+
+
+def _report_each_second(cli: CliNode, report: Callable[[], Optional[str]],
+                        count: Optional[int]) -> None:
+    """Print report() (when not None) once a second of wall time until count reports."""
+    reports = 0
+    next_at = time.monotonic() + REPORT_PERIOD_S
+    while count is None or reports < count:
+        cli.spin_once(HZ_POLL_S)
+        if time.monotonic() >= next_at:
+            next_at += REPORT_PERIOD_S
+            text = report()
+            if text is not None:
+                _write(text + "\n")
+                reports += 1
+
+
+def bw_main(args: argparse.Namespace) -> int:
+    """'Subscribed to [topic]', then each second the bytes per second of the last window."""
+    with CliNode(use_sim_time=args.use_sim_time) as cli:
+        msg_type = import_message(_single_type(args.topic, cli.wait_for_topic(args.topic)))
+        stats = Bandwidth(args.window)
+        clock = cli.node.get_clock()
+        cli.node.create_subscription(msg_type, args.topic,
+                                     lambda data: stats.add(clock.now().nanoseconds, len(data)),
+                                     qos_profile_sensor_data, raw=True)
+        _write(f"Subscribed to [{args.topic}]\n")
+        _report_each_second(cli, lambda: stats.report(clock.now().nanoseconds), args.count)
+    return 0
+
+
+def add_delay_arguments(parser: argparse.ArgumentParser) -> None:
+    """Arguments of `ros2 topic delay`."""
+    parser.add_argument("topic", help="Topic name to calculate the delay for")
+    _add_window_and_count(parser)
+
+
+def delay_main(args: argparse.Namespace) -> int:
+    """Each second, the receive time (the node's clock: --use-sim-time for /clock) minus the
+    header stamps of the last window."""
+    with CliNode(use_sim_time=args.use_sim_time) as cli:
+        msg_type = import_message(_single_type(args.topic, cli.wait_for_topic(args.topic)))
+        if "header" not in msg_type.get_fields_and_field_types():
+            raise CliError("msg does not have header")
+        stats = Delay(args.window)
+        clock = cli.node.get_clock()
+
+        def on_message(msg) -> None:
+            now = clock.now().nanoseconds
+            if now:   # before the first /clock, sim time reads 0
+                stats.add(now, msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec)
+
+        cli.node.create_subscription(msg_type, args.topic, on_message, qos_profile_sensor_data)
+        _report_each_second(cli, stats.report, args.count)
+    return 0
+
+
 # ----------------------------------------------------------------------- wiring
 
 VERBS: Dict[str, Tuple[str, Callable, Callable]] = {
+    "bw": ("Display bandwidth used by topic", add_bw_arguments, cli_errors(bw_main)),
+    "delay": ("Display delay of topic from timestamp in header", add_delay_arguments,
+              cli_errors(delay_main)),
+    "find": ("Output a list of available topics of a given type", add_find_arguments,
+             cli_errors(find_main)),
+    "type": ("Print a topic's type", add_type_arguments, cli_errors(type_main)),
     "echo": ("Output messages from a topic", add_echo_arguments, cli_errors(echo_main)),
     "hz": ("Print the average publishing rate to screen", add_hz_arguments, cli_errors(hz_main)),
     "info": ("Print information about a topic", add_info_arguments, cli_errors(info_main)),

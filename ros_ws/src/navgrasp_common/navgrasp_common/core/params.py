@@ -6,7 +6,8 @@ default *is* that dataclass field's default, so the core, the node, the YAML fil
 the benchmarks can never disagree. Node-only parameters (lockstep, QoS, logging) carry
 their default in the table. From the table:
 
-- the node declares every parameter with its description (``navgrasp_common.params``);
+- the node declares every parameter with its description (``navgrasp_common.params``),
+  read-only unless the row says ``runtime=True``;
 - :meth:`ParamTable.config` builds the core config from the effective values;
 - :meth:`ParamTable.yaml_text` is the user-facing list of defaults in ``config/``
   (a test checks each package's YAML equals it; ``python -m navgrasp_common.param_yaml``
@@ -34,7 +35,13 @@ class Param:
     field: str = ""
     get: Optional[Getter] = None
     set: Optional[Setter] = None
-    read_only: bool = False  # only read at start: a runtime change is refused
+    # runtime=False (the default): only read at start, so a runtime set is refused (the
+    # parameter is declared read-only). runtime=True: the node reads the value where it
+    # uses it, and a set takes effect (after ``check``).
+    runtime: bool = False
+    # a value's problem as one line ("" when it is fine); applied at start and to each
+    # runtime set
+    check: Optional[Callable[[Any], str]] = None
 
     @property
     def in_config(self) -> bool:
