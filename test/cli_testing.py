@@ -44,6 +44,11 @@ def ros2_until(args: List[str], done: Callable[[subprocess.CompletedProcess], bo
             return result
 
 
+def stop_daemon() -> None:
+    """Stop the graph daemon the listings of this session's domain started (if any)."""
+    ros2("daemon", "stop")
+
+
 class Bridge(BridgeProcess):
     """The sim bridge in realtime mode, started with `ros2 run` in its own process."""
 

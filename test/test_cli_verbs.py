@@ -10,7 +10,8 @@ import time
 import pytest
 import yaml
 
-from cli_testing import BRIDGE_START_TIMEOUT_S, ROS2, Bridge, ros2, ros2_until, ros_env
+from cli_testing import (BRIDGE_START_TIMEOUT_S, ROS2, Bridge, ros2, ros2_until, ros_env,
+                         stop_daemon)
 
 DISCOVERY_S = 20.0          # re-run a listing at most this long until it shows the bridge
 IMU_RATE_HZ = 100.0
@@ -31,6 +32,7 @@ def bridge(tmp_path_factory):
         yield proc
     finally:
         proc.stop()
+        stop_daemon()
 
 
 def records(text: str):
@@ -294,6 +296,8 @@ def test_doctor_reports_a_qos_incompatible_pair(bridge):
                             "--qos-reliability", "reliable"], env=ros_env(),
                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
+        ros2_until(["topic", "info", "/cli_doctor"], lambda r: "Publisher count: 1\n" in
+                   r.stdout and "Subscription count: 1\n" in r.stdout, BRIDGE_START_TIMEOUT_S)
         result = ros2_until(["doctor"], lambda r: "check(s) failed" in r.stdout, DISCOVERY_S)
         assert result.stdout == "\n1/2 check(s) failed\n\nFailed modules: middleware\n"
         assert ("UserWarning: ERROR: QoS compatibility error found on topic '/cli_doctor': "

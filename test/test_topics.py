@@ -32,7 +32,7 @@ CONTRACT = {
     "/viz/scene": (MarkerArray, None, None),
 }
 LATCHED = {"/robot_description": String, "/semantic_map": String}
-STATIC = {"/viz/transforms": TransformStamped}  # transient_local, depth 20
+STATIC = {"/viz/transforms_static": TransformStamped}  # transient_local, depth 20
 
 
 def test_contract_topics_types_frames_rates_and_reset():
@@ -70,7 +70,7 @@ def test_contract_topics_types_frames_rates_and_reset():
         [stamp_s(m.header) for m in rec.messages["/camera/depth/image_raw"]]
     scan = rec.messages["/scan"][0]
     assert len(scan.ranges) == 36 and scan.range_max == 5.0
-    children = {m.child_frame_id for m in static.messages["/viz/transforms"]}
+    children = {m.child_frame_id for m in static.messages["/viz/transforms_static"]}
     assert {"lidar_link", "imu_link", "rgbd_camera_link", "rgbd_camera_optical_frame"} <= children
     scene = rec.messages["/viz/scene"][-1].markers
     assert {m.ns for m in scene} == {"room", "table", "cubes", "target", "robot"}

@@ -8,6 +8,7 @@
     ros2 pkg list | executables | prefix ...
     ros2 interface list | package | show ...
     ros2 doctor [--report] ...
+    ros2 daemon start | stop | status      (the graph daemon the listings ask)
     ros2 bag record | play | info ...      (forwarded to the navgrasp_bag executables)
 
 Where ros2cli is importable, a command goes to it when its ros2cli package is importable
@@ -34,6 +35,7 @@ SCRIPT_NAME = "ros2"
 # `ros2 run` never pays for importing rclpy
 COMMANDS = {
     "bag": ("navgrasp_cli.verbs.bag", "Record, play and inspect bags (navgrasp_bag)"),
+    "daemon": ("navgrasp_cli.verbs.daemon_verbs", "Various daemon related sub-commands"),
     "doctor": ("navgrasp_cli.verbs.doctor", "Check ROS setup and other potential issues"),
     "interface": ("navgrasp_cli.verbs.interface", "Show information about ROS interfaces"),
     "node": ("navgrasp_cli.verbs.node", "Various node related sub-commands"),
@@ -45,7 +47,7 @@ COMMANDS = {
 }
 # the ros2cli package that provides each command; where ros2cli is importable but that
 # package is not (rosbag2 has no wheel), the command is ours
-REAL_PACKAGES = {"bag": "ros2bag", "doctor": "ros2doctor", "interface": "ros2interface",
+REAL_PACKAGES = {"bag": "ros2bag", "daemon": "ros2cli", "doctor": "ros2doctor", "interface": "ros2interface",
                  "node": "ros2node", "param": "ros2param", "pkg": "ros2pkg", "run": "ros2run",
                  "service": "ros2service", "topic": "ros2topic"}
 
@@ -76,6 +78,42 @@ def _first_positional(argv: Sequence[str]) -> Optional[str]:
     return next((a for a in argv if not a.startswith("-")), None)
 
 
+COMPLETE_ENV = "_ARGCOMPLETE"   # set by the shell's argcomplete hook while completing
+
+
+def _graph_names(kind: str) -> Callable[..., List[str]]:
+    def names(**_kwargs) -> List[str]:
+        from . import daemon
+        graph = daemon.graph() or {}
+        return [n if kind == "nodes" else n[0] for n in graph.get(kind, [])]
+    return names
+
+
+def _packages(**_kwargs) -> List[str]:
+    from ament_index_python.packages import get_packages_with_prefixes
+    return sorted(get_packages_with_prefixes())
+
+
+# tab completion of positional arguments, by their dest (where ros2cli completes them)
+COMPLETERS = {"topic_name": _graph_names("topics"), "topic": _graph_names("topics"),
+              "node_name": _graph_names("nodes"), "service_name": _graph_names("services"),
+              "package_name": _packages}
+
+
+def _add_completers(parser: argparse.ArgumentParser) -> None:
+    for action in parser._actions:  # noqa: SLF001 (argparse has no public list)
+        if action.dest in COMPLETERS:
+            action.completer = COMPLETERS[action.dest]
+
+
+def complete() -> None:
+    """Tab completion with argcomplete (`eval "$(register-python-argcomplete ros2)"`):
+    commands, verbs, options, and topic, node, service and package names; exits."""
+    import argcomplete
+    words = os.environ.get("COMP_LINE", "").split()[1:]
+    argcomplete.autocomplete(build_parser(_first_positional(words)), exclude=["-h", "--help"])
+
+
 def _add_verbs(parser: argparse.ArgumentParser, module, command: str) -> None:
     """Sub-parsers for a command made of verbs (topic, node)."""
     if command == "topic":
@@ -85,6 +123,7 @@ def _add_verbs(parser: argparse.ArgumentParser, module, command: str) -> None:
     for verb, (help_text, add_arguments, verb_main) in sorted(module.VERBS.items()):
         verb_parser = verbs.add_parser(verb, help=help_text, description=help_text)
         add_arguments(verb_parser)
+        _add_completers(verb_parser)
         verb_parser.set_defaults(handler=verb_main)
 
 
@@ -104,12 +143,15 @@ def build_parser(selected: Optional[str]) -> argparse.ArgumentParser:
             _add_verbs(command_parser, module, name)
         else:
             module.add_arguments(command_parser)
+            _add_completers(command_parser)
             command_parser.set_defaults(handler=module.main)
     return parser
 
 
 def run(argv: List[str]) -> int:
     """Parse argv (without the program name), run the verb, return the exit code."""
+    if os.environ.get(COMPLETE_ENV):
+        complete()
     parser = build_parser(_first_positional(argv))
     args = parser.parse_args(argv)
     handler = getattr(args, "handler", None)

@@ -323,3 +323,21 @@ def test_interface_show_nests_and_strips_comments():
         "# top comment\n\nInner inner # trailing\n\t# inner comment\n\tfloat64 x # metres\nint32 n\n"
     with pytest.raises(ValueError, match="three parts"):
         show_text("p/Outer", files.__getitem__)
+
+
+def test_tab_completion_of_commands_verbs_and_packages():
+    import os
+    import subprocess
+
+    def complete(line: str) -> list:
+        env = {**os.environ, "NAVGRASP_CLI_OWN": "1", "COMP_LINE": line,
+               "COMP_POINT": str(len(line)), "_ARGCOMPLETE": "1", "_ARGCOMPLETE_IFS": "\n"}
+        result = subprocess.run([sys.executable, "-c", "import os, sys\n"
+                                 "from navgrasp_cli.main import run\n"
+                                 "os.dup2(1, 8)\nsys.exit(run([]))"],
+                                env=env, capture_output=True, text=True, timeout=60)
+        return result.stdout.split()
+
+    assert complete("ros2 pa") == ["param"]
+    assert complete("ros2 param ") == ["describe", "dump", "get", "list", "load", "set"]
+    assert complete("ros2 pkg executables sim_b") == ["sim_bridge"]

@@ -1,8 +1,8 @@
 """sim_bridge_node: owns the PyBullet world and is the robot's hardware on ROS 2.
 
 Publishes /clock, camera, /scan, /imu, /joint_states, /gripper/touch, the robot
-description, the semantic map, ground truth (evaluation only), /viz/transforms and
-/diagnostics; takes /cmd_vel, /arm_controller/joint_trajectory and
+description, the semantic map, ground truth (evaluation only), /viz/transforms_static (the
+fixed sensor frames, latched) and /diagnostics; takes /cmd_vel, /arm_controller/joint_trajectory and
 /gripper_controller/command; serves /sim/reset. See DESIGN.md sections 4-5.
 
 The node is a thin edge: world, robot and sensors live in ``sim_bridge.core``.
@@ -122,7 +122,7 @@ class SimBridgeNode(NavgraspNode):
         self.pub_gt_target = pub(PoseStamped, "/ground_truth/target_pose", qos.SENSOR)
         self.pub_gt_gripper = pub(PoseStamped, "/ground_truth/gripper_pose", qos.SENSOR)
         self.pub_gt_contacts = pub(String, "/ground_truth/contacts", qos.SENSOR)
-        self.pub_tf = pub(TransformStamped, "/viz/transforms", qos.STATIC_FRAMES)
+        self.pub_tf = pub(TransformStamped, "/viz/transforms_static", qos.STATIC_FRAMES)
         self.pub_diag = pub(DiagnosticArray, "/diagnostics", qos.SENSOR)
         self.pub_scene = pub(MarkerArray, "/viz/scene", qos.SENSOR)
         commands = [self.create_subscription(TwistStamped, "/cmd_vel", self._on_cmd_vel, qos.COMMAND),

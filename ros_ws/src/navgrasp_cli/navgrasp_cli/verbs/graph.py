@@ -1,9 +1,11 @@
 """The hidden rclpy node the topic and node verbs use, and how it waits for discovery.
 
-There is no ros2cli daemon here, so every command discovers the graph itself. Discovery
-takes 0.02-3.3 s at random (DESIGN.md section 1): listings spin at least --spin-time and
-then until the graph has not changed for GRAPH_SETTLE_S; commands about one topic or node
-poll for it up to DISCOVERY_TIMEOUT_S.
+Listings (topic list / find, node list, service list) ask the graph daemon
+(navgrasp_cli.daemon, started by the first of them), whose view is complete; with
+--no-daemon, or when no daemon answers, they discover the graph themselves: discovery takes
+0.02-3.3 s at random (DESIGN.md section 1), so they spin at least --spin-time and then
+until the graph has not changed for GRAPH_SETTLE_S. Commands about one topic or node poll
+for it up to DISCOVERY_TIMEOUT_S.
 """
 from __future__ import annotations
 
@@ -20,6 +22,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
+from .. import daemon
 from ..core.graph_text import HIDDEN_PREFIX
 from ..core.interfaces import InterfaceError
 from ..core.msg_yaml import FieldError
@@ -140,3 +143,22 @@ class CliNode:
         subs = self.node.get_subscriptions_info_by_topic(topic)
         return (tuple(sorted(bytes(i.endpoint_gid) for i in pubs)),
                 tuple(sorted(bytes(i.endpoint_gid) for i in subs)))
+
+
+def add_no_daemon(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--no-daemon", action="store_true",
+                        help="Do not spawn nor use an already running daemon")
+
+
+def graph_listing(kind: str, args: argparse.Namespace) -> list:
+    """The graph's 'topics' or 'services' ([(name, types)]) or 'nodes' (full names): from
+    the daemon, else (--no-daemon, or none answers) discovered here, settled."""
+    if not getattr(args, "no_daemon", False):
+        answer = daemon.graph()
+        if answer is not None:
+            return [tuple(x) for x in answer[kind]] if kind != "nodes" else list(answer[kind])
+    with CliNode() as cli:
+        query = {"topics": cli.topics, "nodes": cli.node_names,
+                 "services": cli.node.get_service_names_and_types}[kind]
+        cli.settle(lambda: repr(sorted(query())), min_s=args.spin_time)
+        return query()

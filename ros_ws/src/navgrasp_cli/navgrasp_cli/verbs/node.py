@@ -11,7 +11,8 @@ from rclpy.node import NodeNameNonExistentError
 
 from ..core.graph_text import node_info_text, node_lines, split_node_name
 from ..errors import CliError
-from .graph import DEFAULT_SPIN_TIME_S, DISCOVERY_TIMEOUT_S, CliNode, cli_errors
+from .graph import (DEFAULT_SPIN_TIME_S, DISCOVERY_TIMEOUT_S, CliNode, add_no_daemon, cli_errors,
+                    graph_listing)
 
 DUPLICATE_WARNING = ("WARNING: Be aware that there are nodes in the graph that share an exact "
                      "name, which can have unintended side effects.")
@@ -26,13 +27,12 @@ def add_list_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--spin-time", type=float, default=DEFAULT_SPIN_TIME_S,
                         help="Spin time to wait for discovery, in seconds (then until the "
                              "graph stops changing)")
+    add_no_daemon(parser)
 
 
 def list_main(args: argparse.Namespace) -> int:
     """Print the full names of the nodes in the graph, sorted."""
-    with CliNode() as cli:
-        cli.settle(lambda: tuple(sorted(cli.node_names())), min_s=args.spin_time)
-        names = cli.node_names()
+    names = graph_listing("nodes", args)
     lines = node_lines(names, args.all)
     if len(set(names)) != len(names):
         print(DUPLICATE_WARNING, file=sys.stderr)

@@ -10,7 +10,8 @@ from ..core.graph_text import topic_lines
 from ..core.interfaces import import_service
 from ..core.msg_yaml import fill_message, parse_values
 from ..errors import CliError
-from .graph import DEFAULT_SPIN_TIME_S, DISCOVERY_TIMEOUT_S, CliNode, cli_errors
+from .graph import (DEFAULT_SPIN_TIME_S, DISCOVERY_TIMEOUT_S, CliNode, add_no_daemon, cli_errors,
+                    graph_listing)
 
 
 def _write(text: str) -> None:
@@ -22,11 +23,6 @@ def _services(cli: CliNode):
     return cli.node.get_service_names_and_types()
 
 
-def _settled_services(cli: CliNode, spin_time: float):
-    cli.settle(lambda: tuple((n, tuple(t)) for n, t in sorted(_services(cli))), min_s=spin_time)
-    return _services(cli)
-
-
 def _add_spin_time(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--spin-time", type=float, default=DEFAULT_SPIN_TIME_S,
                         help="Spin time to wait for discovery, in seconds (then until the "
@@ -35,6 +31,7 @@ def _add_spin_time(parser: argparse.ArgumentParser) -> None:
 
 def add_list_arguments(parser: argparse.ArgumentParser) -> None:
     _add_spin_time(parser)
+    add_no_daemon(parser)
     parser.add_argument("-t", "--show-types", action="store_true",
                         help="Additionally show the service type")
     parser.add_argument("-c", "--count-services", action="store_true",
@@ -45,9 +42,8 @@ def add_list_arguments(parser: argparse.ArgumentParser) -> None:
 
 def list_main(args: argparse.Namespace) -> int:
     """The service names (and types), sorted."""
-    with CliNode() as cli:
-        lines = topic_lines(_settled_services(cli, args.spin_time), args.show_types,
-                            args.include_hidden_services)
+    lines = topic_lines(graph_listing("services", args), args.show_types,
+                        args.include_hidden_services)
     _write(f"{len(lines)}\n" if args.count_services else "".join(f"{x}\n" for x in lines))
     return 0
 

@@ -22,7 +22,8 @@ from ..core.rate import DEFAULT_WINDOW_SIZE, RateMonitor
 from ..core.stats import DEFAULT_WINDOW_SIZE as STATS_WINDOW_SIZE
 from ..core.stats import Bandwidth, Delay
 from ..errors import CliError
-from .graph import DEFAULT_SPIN_TIME_S, DISCOVERY_TIMEOUT_S, CliNode, cli_errors
+from .graph import (DEFAULT_SPIN_TIME_S, DISCOVERY_TIMEOUT_S, CliNode, add_no_daemon, cli_errors,
+                    graph_listing)
 
 HZ_POLL_S = 0.1              # how often hz checks whether a report is due
 REPORT_PERIOD_S = 1.0        # bw and delay report once a wall second, as ros2cli
@@ -137,6 +138,7 @@ def _single_type(topic: str, types) -> str:
 def add_list_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of `ros2 topic list`."""
     _add_spin_time(parser)
+    add_no_daemon(parser)
     parser.add_argument("-t", "--show-types", action="store_true",
                         help="Additionally show the topic type")
     parser.add_argument("-c", "--count-topics", action="store_true",
@@ -147,10 +149,7 @@ def add_list_arguments(parser: argparse.ArgumentParser) -> None:
 
 def list_main(args: argparse.Namespace) -> int:
     """Print the topic names (and types), sorted."""
-    with CliNode() as cli:
-        cli.settle(lambda: tuple((n, tuple(t)) for n, t in sorted(cli.topics())),
-                   min_s=args.spin_time)
-        lines = topic_lines(cli.topics(), args.show_types, args.include_hidden_topics)
+    lines = topic_lines(graph_listing("topics", args), args.show_types, args.include_hidden_topics)
     _write(f"{len(lines)}\n" if args.count_topics else "".join(f"{line}\n" for line in lines))
     return 0
 
@@ -403,6 +402,7 @@ def type_main(args: argparse.Namespace) -> int:
 def add_find_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of `ros2 topic find`."""
     _add_spin_time(parser)
+    add_no_daemon(parser)
     parser.add_argument("topic_type", help="Name of the ROS topic type to filter for (e.g. "
                         "'std_msgs/msg/String')")
     parser.add_argument("-c", "--count-topics", action="store_true",
@@ -413,11 +413,9 @@ def add_find_arguments(parser: argparse.ArgumentParser) -> None:
 
 def find_main(args: argparse.Namespace) -> int:
     """The topics of that type, sorted."""
-    with CliNode() as cli:
-        cli.settle(lambda: tuple((n, tuple(t)) for n, t in sorted(cli.topics())),
-                   min_s=args.spin_time)
-        names = topic_lines(cli.topics(), False, args.include_hidden_topics)
-        found = [n for n in names if args.topic_type in (cli.topic_types(n) or [])]
+    topics = graph_listing("topics", args)
+    names = topic_lines(topics, False, args.include_hidden_topics)
+    found = [n for n in names if args.topic_type in dict(topics).get(n, [])]
     _write(f"{len(found)}\n" if args.count_topics else "".join(f"{n}\n" for n in found))
     return 0
 
