@@ -248,10 +248,14 @@ def test_param_dump_and_load(bridge, tmp_path):
     assert dumped["mode"] == "realtime" and dumped["lockstep_participants"] == []
     assert dumped["initial_arm"] == [0.10, 0.0, -1.5, 2.5, 0.0, 0.0]
     path = tmp_path / "p.yaml"
-    path.write_text("/sim_bridge:\n  ros__parameters:\n    seed: 5\n")
+    # seed is a runtime parameter (read by /sim/reset), scan_rate_hz only read at start
+    path.write_text("/sim_bridge:\n  ros__parameters:\n    seed: 0\n    scan_rate_hz: 5.0\n")
     result = ros2("param", "load", "/sim_bridge", str(path))
-    assert result.returncode == 0
-    assert result.stderr == "Set parameter seed failed: Trying to set a read-only parameter: seed.\n"
+    assert (result.returncode, result.stdout) == (0, "Set parameter seed successful\n")
+    assert result.stderr == ("Set parameter scan_rate_hz failed: Trying to set a read-only "
+                             "parameter: scan_rate_hz.\n")
+    result = ros2("param", "set", "/sim_bridge", "seed", "-1")
+    assert result.stderr == "Setting parameter failed: seed: must be >= 0\n"
     result = ros2("param", "get", "/nowhere", "seed")
     assert (result.returncode, result.stderr) == (1, "Node not found\n")
 

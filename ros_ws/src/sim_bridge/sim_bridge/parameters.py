@@ -8,8 +8,9 @@ from navgrasp_common.core.params import Param, ParamTable
 from .core.sim import SimConfig
 
 PARAMS = ParamTable("sim_bridge", [
-    Param("seed", "World seed: table pose, target spot, cubes and all sensor noise derive from it.",
-          default=0),
+    Param("seed", "World seed: table pose, target spot, cubes and all sensor noise derive from it; "
+          "a runtime set takes effect at the next /sim/reset.", default=0,
+          runtime=True, check=lambda s: "" if s >= 0 else "must be >= 0"),
     Param("mode", "'lockstep' (step when the participants allow, see the package README) or 'realtime'.",
           default="lockstep"),
     Param("lockstep_participants", "Node names that must ack on /lockstep/ack (done up to an instant): "
