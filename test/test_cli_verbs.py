@@ -382,3 +382,19 @@ def test_interface_list_package_and_show():
         "bool data\n---\nbool success\nstring message\n"
     result = ros2("interface", "show", "std_msgs/msg/NoSuch")
     assert result.returncode == 1 and result.stderr.startswith("Could not find the interface")
+
+
+def test_daemon_serves_listings_and_stops(bridge):
+    ros2_until(["topic", "list"], lambda r: "/imu\n" in r.stdout, DISCOVERY_S)   # starts it
+    assert ros2("daemon", "status").stdout == "The daemon is running\n"
+    result = ros2("node", "list", "-a")
+    assert [n for n in result.stdout.splitlines() if n.startswith("/_navgrasp_cli_daemon_")]
+    assert ros2("daemon", "stop").stdout == "The daemon has been stopped\n"
+    assert ros2("daemon", "status").stdout == "The daemon is not running\n"
+    assert ros2("daemon", "stop").stdout == "The daemon is not running\n"
+    result = ros2_until(["topic", "list", "--no-daemon"], lambda r: "/imu\n" in r.stdout,
+                        DISCOVERY_S)
+    assert "/imu" in result.stdout.splitlines()
+    assert ros2("daemon", "status").stdout == "The daemon is not running\n"
+    assert ros2("daemon", "start").stdout == "The daemon has been started\n"
+    assert ros2("daemon", "start").stdout == "The daemon is already running\n"
