@@ -79,7 +79,7 @@ def start() -> bool:
 
 
 def graph(spawn: bool = True) -> Optional[Dict]:
-    """{'topics', 'nodes', 'services'} from the daemon (started when none runs and
+    """{'topics', 'endpoints', 'nodes', 'services'} from the daemon (started when none runs and
     ``spawn``), or None when there is none to ask (then the caller discovers itself)."""
     answer = request(GRAPH)
     if answer is None and spawn and start():
@@ -100,7 +100,12 @@ class _Graph:
 
     def _take(self) -> Dict:
         node = self.node
-        return {"topics": sorted((n, list(t)) for n, t in node.get_topic_names_and_types()),
+        topics = node.get_topic_names_and_types()
+        return {"topics": sorted((n, list(t)) for n, t in topics),
+                # how many publishers and subscriptions each topic has: what a command that
+                # discovers the graph itself must see before its view is complete
+                "endpoints": {n: (node.count_publishers(n), node.count_subscribers(n))
+                              for n, _ in topics},
                 "services": sorted((n, list(t)) for n, t in node.get_service_names_and_types()),
                 "nodes": sorted(ns.rstrip("/") + "/" + n
                                 for n, ns in node.get_node_names_and_namespaces())}

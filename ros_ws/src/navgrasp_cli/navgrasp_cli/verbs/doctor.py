@@ -87,6 +87,7 @@ def qos_check(cli: CliNode) -> Tuple[Warn, Warn, list]:
 
 def main(args: argparse.Namespace) -> int:
     with CliNode() as cli:
+        cli.catch_up_with_daemon()   # then every endpoint's QoS is known here too
         cli.settle(lambda: (tuple((n, tuple(t)) for n, t in sorted(cli.topics())),
                             tuple(sorted(cli.node_names()))), min_s=args.spin_time)
         results = {"topic": ("TOPIC LIST", topic_check(cli)),

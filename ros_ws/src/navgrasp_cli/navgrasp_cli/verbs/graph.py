@@ -104,6 +104,19 @@ class CliNode:
             self.spin_once()
         return True
 
+    def catch_up_with_daemon(self, timeout_s: float = MAX_DISCOVERY_S) -> bool:
+        """Spin until this node sees at least the endpoints the graph daemon counts on each
+        topic (its view is complete; ours, a moment old, may not be); False when no daemon
+        answers or timeout_s passes first."""
+        answer = daemon.graph()
+        if answer is None:
+            return False
+        expected = answer["endpoints"]
+        node = self.node
+        return self.spin_until(lambda: all(
+            node.count_publishers(t) >= pubs and node.count_subscribers(t) >= subs
+            for t, (pubs, subs) in expected.items()), timeout_s)
+
     def settle(self, snapshot: Callable[[], Hashable], min_s: float,
                settle_s: float = GRAPH_SETTLE_S, max_s: float = MAX_DISCOVERY_S) -> None:
         """Spin at least min_s, then until snapshot() stays the same for settle_s (<= max_s)."""
