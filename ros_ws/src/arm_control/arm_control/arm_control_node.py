@@ -580,8 +580,8 @@ class ArmControlNode(NavgraspNode):
                 self._placement = result
                 self._publish_base_goal(result, stamp_ns)
             return
-        if self.state.phase not in (P.Phase.IDLE, P.Phase.FAILED):
-            return  # the base stays where it is while the arm works
+        if self.state.phase not in (P.Phase.IDLE, P.Phase.FAILED, P.Phase.STOWING):
+            return  # the base stays where it is while the arm works on the object
         got = _latest(self._targets, stamp_ns - self._target_delay_ns)
         if got is None or stamp_ns - got[0] > self.p["target_max_age_s"] * 1e9:
             return

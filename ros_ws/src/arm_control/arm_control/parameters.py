@@ -177,7 +177,7 @@ PARAMS = ParamTable(NODE_NAME, [
     Param("placement_delay_s", "A base goal asked for at instant t (a target estimate that needs one) is "
           "published at t + this (sim time): the placement runs meanwhile, off the control loop; in lockstep "
           "the node waits there for it if it is late, so what is published never depends on the CPU.", "s",
-          default=3.0),
+          default=2.0),
     Param("placement_worker", "Run base placements in a worker process (false: in the instant of the "
           "request, blocking the control loop for 0.6-2.4 s; the same goals at the same instants).",
           default=True),

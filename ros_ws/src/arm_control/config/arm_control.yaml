@@ -43,7 +43,7 @@ arm_control:
     long_edges_only: true
     obstacle_clearance: 0.05
     replan_distance: 0.025
-    velocity_scale: 0.5
+    velocity_scale: 0.8
     ramp_time: 0.4
     sample_period: 0.1
     min_duration: 0.2
@@ -80,7 +80,7 @@ arm_control:
     command_topic: /arm/command
     target_topic: /perception/target_pose
     pose_topic: /localization/pose
-    placement_delay_s: 3.0
+    placement_delay_s: 2.0
     placement_worker: true
     placement_timeout_s: 60.0
     lockstep: true

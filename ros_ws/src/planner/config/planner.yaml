@@ -33,7 +33,7 @@ planner:
     turn_margin: 0.03
     stop_turn_angle: 0.1
     on_leg_lateral: 0.005
-    at_goal_distance: 0.015
+    at_goal_distance: 0.05
     on_leg_heading: 0.1
     icr_offset: 0.117
     control_period: 0.01

@@ -28,7 +28,7 @@ TIME_EPSILON = 1e-6  # s, points closer than this are merged
 
 @dataclass(frozen=True)
 class TrajectoryConfig:
-    velocity_scale: float = 0.5  # fraction of each joint's velocity limit used
+    velocity_scale: float = 0.8  # fraction of each joint's velocity limit used
     ramp_time: float = 0.4  # s, from rest to cruise speed (and back)
     sample_period: float = 0.1  # s between points
     min_duration: float = 0.2  # s, even for a move of nothing (a hold)

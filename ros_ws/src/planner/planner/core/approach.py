@@ -36,7 +36,7 @@ class ApproachConfig:
     stop_turn_angle: float = 0.10  # rad, a sharper join onto the final leg is a stop and a turn in place
     on_leg_lateral: float = 0.005  # m, a start this close to the final leg's line ...
     on_leg_heading: float = 0.10  # rad, ... and this well aligned drives the leg straight away
-    at_goal_distance: float = 0.015  # m, a start this close to the goal only turns on the spot
+    at_goal_distance: float = 0.05  # m, a start this close to the goal only turns on the spot
 
 
 @dataclass(frozen=True)
