@@ -172,6 +172,30 @@ def test_approach_hands_over_to_grasp_only_when_can_grasp_holds():
     assert mem.state is State.GRASP and only(actions, ArmGoal).target == TARGET
 
 
+def test_a_base_stopped_just_outside_the_planner_tolerance_grasps_when_can_grasp_holds():
+    mem = run_to_approach()
+    mem, actions = step(mem, obs(5.1, target=TARGET, base_goal=BASE_GOAL), CFG)
+    near = nav(only(actions, NavGoal), "failed", "missed_tolerance")
+    mem, _ = step(mem, obs(6.0, target=TARGET, base_goal=BASE_GOAL, nav=near, can_grasp=False), CFG)
+    assert mem.state is State.APPROACH  # the arm's reach decides, not the planner's centimetres
+    mem, actions = step(mem, obs(6.5, target=TARGET, base_goal=BASE_GOAL, nav=near, can_grasp=True), CFG)
+    assert mem.state is State.GRASP and only(actions, ArmGoal).target == TARGET
+    # any other planner failure in APPROACH is one
+    mem = run_to_approach()
+    mem, actions = step(mem, obs(5.1, target=TARGET, base_goal=BASE_GOAL), CFG)
+    mem, _ = step(mem, obs(6.0, target=TARGET, base_goal=BASE_GOAL, can_grasp=True,
+                           nav=nav(only(actions, NavGoal), "failed", "no_path")), CFG)
+    assert mem.state is State.FAILURE and mem.failure is Failure.NAVIGATION
+
+
+def test_a_standoff_missed_by_centimetres_goes_on_to_approach():
+    mem = run_to_navigate()
+    mem, actions = step(mem, obs(0.4, base_goal=BASE_GOAL), CFG)
+    goal = only(actions, NavGoal)
+    mem, _ = step(mem, obs(4.0, base_goal=BASE_GOAL, nav=nav(goal, "failed", "missed_tolerance")), CFG)
+    assert mem.state is State.APPROACH and mem.failures == 0
+
+
 def test_approach_without_can_grasp_fails_unreachable_and_recovers_through_navigate():
     mem = run_to_approach()
     mem, actions = step(mem, obs(5.1, target=TARGET, base_goal=BASE_GOAL), CFG)

@@ -177,3 +177,18 @@ def test_a_goal_at_the_start_with_another_heading_is_a_turn_nearly_on_the_spot()
         pos_err, yaw_err = errors(result, goal)
         assert result.done and pos_err < XY_TOL and yaw_err < YAW_TOL
         assert max(math.hypot(p.x, p.y) for p in result.poses) < 0.3
+
+
+@pytest.mark.parametrize("can_retreat, mode", [(True, Mode.RETREAT), (False, Mode.DONE)])
+def test_aligned_beside_the_goal_it_retries_only_with_room_behind(can_retreat, mode):
+    """Stopped and aligned 3 cm beside the goal: a retreat for a retry, or, with no room
+    behind, done at once outside the tolerance."""
+    path = straight_path()
+    cfg = FollowerConfig()
+    follower = PathFollower(cfg)
+    follower.set_path(path)
+    state = dataclasses.replace(follower.state, mode=Mode.ALIGN, prev_t=1.0)
+    cmd, state = follow(cfg, follower.track, state, Pose2D(2.0, 0.03, 0.0), 1.01, (0.0, 0.0), 0.0, can_retreat)
+    assert state.mode is mode
+    assert cmd.within_tolerance is False
+    assert cmd.done is (mode is Mode.DONE)

@@ -169,3 +169,15 @@ def test_free_space_goals_end_with_an_aligned_leg():
     assert k is not None
     assert math.hypot(*(res.path.poses[k, :2] - [goal.x, goal.y])) == pytest.approx(0.5, abs=1e-9)
     assert len(res.path.stops) == 2  # the join onto the leg is sharp: stop and turn there
+
+
+def test_nearly_at_a_goal_by_a_wall_facing_its_way_drives_straight_at_it():
+    """2 cm from a goal whose back is 22 cm from a wall and front 8 cm from the table,
+    heading 2 deg off: the path is the short leg itself, not a detour by a staging point
+    behind the goal (turning there sweeps the wall and the table)."""
+    cm = Costmap(room_map(table_pose=Pose2D(0.0, -3.8, 0.0)))
+    goal = Pose2D(0.0, -4.53, math.pi / 2)  # front 8 cm from the table's edge at y = -4.2
+    assert not turn_clear(cm, goal, 0.117, 0.03)
+    res = plan_path(cm, Pose2D(0.012, -4.545, math.pi / 2 + math.radians(2.0)), goal)
+    assert res.ok and res.path.length < 0.03 and len(res.path.stops) == 1
+    assert np.allclose(res.path.poses[:, 2], goal.yaw)

@@ -3,13 +3,14 @@ refused without motion, a goal is reached on an ideal base with the node's laten
 20 Hz poses, a base that never moves ends failed 'stuck' after the recoveries, and the
 command history carries a pose forward like the base moves."""
 import math
+from dataclasses import replace
 
 import pytest
 from maps import box, room_map
 from navgrasp_common.core.pose import Pose2D
 
 from planner.core.config import PlannerConfig
-from planner.core.follower import predict_pose
+from planner.core.follower import Mode, predict_pose
 from planner.core.navigator import (NO_POSE, OUTSIDE_ROOM, STUCK, CommandHistory, Event, NavigatorConfig,
                                     Navigator, NavState, next_state)
 
@@ -107,3 +108,16 @@ def test_history_prediction_applies_each_command_after_the_latency():
         v, w = (0.0, 0.0) if j < 0 else (0.2, 0.5 if j >= 5 else 0.0)
         expected = predict_pose(expected, v, w, STEP_NS / NS, 0.1)
     assert got.distance_to(expected) < 1e-9 and abs(got.heading_error_to(expected)) < 1e-9
+
+
+
+@pytest.mark.parametrize("y, room", [(-4.68, False), (-4.3, True), (0.0, True)])
+def test_room_to_back_up_is_the_footprint_clear_behind(y, room):
+    """Aligned at a goal whose back is 7 cm from a wall there is no room for a retry's
+    retreat; 45 cm out, or in open space, there is."""
+    nav = Navigator(PlannerConfig(), NavigatorConfig())
+    nav.set_map(room_map())
+    goal = Pose2D(0.0, y, math.pi / 2)
+    nav.set_goal(goal, 1, 0, Pose2D(0.03, y, math.pi / 2))
+    nav.follower.state = replace(nav.follower.state, mode=Mode.ALIGN)
+    assert nav._room_to_retreat(Pose2D(0.03, y, math.pi / 2)) is room

@@ -85,9 +85,12 @@ RECOVERY: Dict[Failure, State] = {
 
 STAGE = {State.IDLE: 0, State.SEARCH: 1, State.NAVIGATE: 2, State.APPROACH: 3, State.GRASP: 4,
          State.LIFT: 5, State.PLACE: 6, State.SUCCESS: 7}
-ARM_GRASPING = ("lifting", "holding")
+ARM_GRASPING = ("lifting", "holding")  # arm phases after the fingers closed on the object
 # planner reasons for which NAVIGATE drives to the base goal itself instead of its standoff
-STANDOFF_REFUSED = ("goal_in_obstacle", "outside_room", "outside_map", "no_approach")  # arm phases after the fingers closed on the object
+STANDOFF_REFUSED = ("goal_in_obstacle", "outside_room", "outside_map", "no_approach")
+# planner reasons that leave the base stopped near its goal, only outside the planner's own
+# (centimetre) tolerance: the arm's reach (can_grasp) decides, as after a success
+NEAR_ENOUGH = ("missed_tolerance",)
 
 
 # ---------------------------------------------------------------------- observations
@@ -262,7 +265,7 @@ def _navigate(mem: Memory, obs: Observation, cfg: FsmConfig) -> Result:
     status = _status_of(obs.nav, mem.nav_goal.stamp_ns)
     if status is None or status.state == "active":
         return mem, []
-    if status.state == "succeeded":
+    if status.state == "succeeded" or status.reason in NEAR_ENOUGH:
         return _enter(mem, State.APPROACH, t), []
     if not direct and status.reason in STANDOFF_REFUSED:  # no room behind it (a wall, a cube)
         new, actions = _send_nav(mem, obs.base_goal, t)
@@ -277,9 +280,9 @@ def _approach(mem: Memory, obs: Observation, cfg: FsmConfig) -> Result:
     if mem.nav_goal is None:
         return _send_nav(mem, obs.base_goal, t)
     status = _status_of(obs.nav, mem.nav_goal.stamp_ns)
-    if status is not None and status.state not in ("active", "succeeded"):
+    if status is not None and status.state not in ("active", "succeeded") and status.reason not in NEAR_ENOUGH:
         return _fail(mem, t, _nav_failure(status), status.reason)
-    reached = status is not None and status.state == "succeeded"
+    reached = status is not None and (status.state == "succeeded" or status.reason in NEAR_ENOUGH)
     if reached and obs.can_grasp:
         goal = ArmGoal(obs.target, t)
         return _enter(mem, State.GRASP, t, arm_stamp=t, picked=obs.target), [goal]

@@ -102,8 +102,8 @@ def choose_ending(costmap: Costmap, start: Pose2D, goal: Pose2D, cfg: ApproachCo
     """The path's ending for ``goal`` (whose footprint is clear), or None when no ending
     works (the goal is in the lethal zone and no straight leg reaches it).
 
-    Preference: the start already on the leg (or at the goal, with room to turn); the
-    nearest staging point at least
+    Preference: the start already on the leg (or at the goal facing its way, or with room
+    to turn there); the nearest staging point at least
     ``align_distance`` back where the base may turn, with a clear leg; the farthest such
     point nearer than that; the goal itself when the base may turn there; the nearest
     staging point outside the lethal zone with a clear leg; the goal itself when it is
@@ -111,9 +111,11 @@ def choose_ending(costmap: Costmap, start: Pose2D, goal: Pose2D, cfg: ApproachCo
     """
     if _on_leg(costmap, start, goal, cfg, margin):
         return Ending(None, 0.0, direct_leg=True)
-    if (math.hypot(goal.x - start.x, goal.y - start.y) <= cfg.at_goal_distance
-            and turn_clear(costmap, goal, cfg.icr_offset, cfg.turn_margin)):
-        return Ending(None, 0.0, direct_leg=True)  # there already: only a turn on the spot
+    if math.hypot(goal.x - start.x, goal.y - start.y) <= cfg.at_goal_distance:
+        if abs(wrap_angle(goal.yaw - start.yaw)) <= cfg.on_leg_heading:
+            return Ending(None, 0.0, direct_leg=True)  # there already, facing its way: straight at it
+        if turn_clear(costmap, goal, cfg.icr_offset, cfg.turn_margin):
+            return Ending(None, 0.0, direct_leg=True)  # there already: only a turn on the spot
     lethal_r = costmap.cfg.lethal_radius
     c, s = math.cos(goal.yaw), math.sin(goal.yaw)
     # the leg's poses every check_step back from the goal, as far as they are clear

@@ -24,7 +24,7 @@ Per control step (a few ms of Python):
   leg's final heading, capped so the base can stop in time (``sqrt(2 alpha e)``).
 - **retreat**: aligned at the goal but off it sideways by more than ``xy_tolerance``:
   back straight up ``retreat_distance`` and drive the last leg again (at most
-  ``max_retries`` times).
+  ``max_retries`` times, and only where the caller says there is room behind).
 - **done**: within ``xy_tolerance`` and ``yaw_tolerance`` of the goal, or out of retries
   (``Command.within_tolerance`` tells which); (0, 0).
 
@@ -208,11 +208,14 @@ def _clip(x: float, bound: float) -> float:
 
 
 def follow(cfg: FollowerConfig, track: Track, state: FollowerState, pose: Pose2D, t: float,
-           velocity: Optional[Tuple[float, float]] = None, cost: float = 0.0) -> Tuple[Command, FollowerState]:
+           velocity: Optional[Tuple[float, float]] = None, cost: float = 0.0,
+           can_retreat: bool = True) -> Tuple[Command, FollowerState]:
     """One control step at sim time ``t`` (s): the command and the next state.
 
     ``pose``: base_link in map; ``velocity``: (v m/s, omega rad/s) estimate, or None (the
-    last command is used); ``cost``: the costmap's cost in [0, 1] at the base.
+    last command is used); ``cost``: the costmap's cost in [0, 1] at the base;
+    ``can_retreat``: there is room to back up ``retreat_distance`` (False: no retry, done
+    with the error left).
     """
     goal = track.goal
     dist_goal = math.hypot(goal.x - pose.x, goal.y - pose.y)
@@ -248,7 +251,7 @@ def follow(cfg: FollowerConfig, track: Track, state: FollowerState, pose: Pose2D
                 return out(0.0, _limit(0.0, state.omega, cfg.max_alpha, dt), Mode.TRACK, leg=state.leg + 1,
                            index=0, integral=0.0, prev_error=None, derivative=0.0)
             w = _limit(0.0, state.omega, cfg.max_alpha, dt)
-            if dist_goal <= cfg.xy_tolerance or state.retries >= cfg.max_retries:
+            if dist_goal <= cfg.xy_tolerance or state.retries >= cfg.max_retries or not can_retreat:
                 return out(0.0, w, Mode.DONE if w == 0.0 else Mode.ALIGN)
             return out(0.0, w, Mode.RETREAT, retries=state.retries + 1,
                        retreat_from=(float(p[0]), float(p[1])))
@@ -360,11 +363,11 @@ class PathFollower:
         self.state = FollowerState()
 
     def step(self, pose: Pose2D, t: float, velocity: Optional[Tuple[float, float]] = None,
-             cost: float = 0.0) -> Command:
+             cost: float = 0.0, can_retreat: bool = True) -> Command:
         """The command for sim time ``t``; (0, 0) without a path."""
         if self.track is None:
             return Command(0.0, 0.0, Mode.DONE, 0.0, 0.0)
-        cmd, self.state = follow(self.cfg, self.track, self.state, pose, t, velocity, cost)
+        cmd, self.state = follow(self.cfg, self.track, self.state, pose, t, velocity, cost, can_retreat)
         return cmd
 
 

@@ -250,13 +250,15 @@ class Navigator:
                                                 "keeping the current path"))
 
         cost = self.costmap.cost_at(pose.x, pose.y)
-        cmd: Command = self.follower.step(pose, t, None, cost)
+        can_retreat = self._room_to_retreat(pose)
+        cmd: Command = self.follower.step(pose, t, None, cost, can_retreat)
         self._update_status(cmd)
         if cmd.done:
             if cmd.within_tolerance:
                 self.status = self._with(state=next_state(self.status.state, Event.REACHED))
             else:
-                self._fail(MISSED_TOLERANCE, f"out of retries {cmd.distance * 100:.1f} cm and "
+                why = "out of retries" if can_retreat else "no room to back up for a retry"
+                self._fail(MISSED_TOLERANCE, f"{why}: {cmd.distance * 100:.1f} cm and "
                            f"{math.degrees(cmd.heading_error):.2f} deg from the goal")
             self._stop_goal(keep_status=True)
             return 0.0, 0.0
@@ -318,6 +320,17 @@ class Navigator:
             return True
         start = self.path.approach_from
         return start is not None and self._remaining_index() >= start
+
+    def _room_to_retreat(self, pose: Pose2D) -> bool:
+        """At the goal, aligned: the footprint stays clear backing up ``retreat_distance``
+        along the heading (checked only where a retry could start)."""
+        if self.follower.state.mode is not Mode.ALIGN:
+            return True
+        back = self.cfg.follower.retreat_distance
+        steps = np.linspace(0.0, back, max(2, int(math.ceil(back / 0.05)) + 1))
+        c, s = math.cos(pose.yaw), math.sin(pose.yaw)
+        poses = np.column_stack([pose.x - steps * c, pose.y - steps * s, np.full(len(steps), pose.yaw)])
+        return bool(poses_clear_mask(self.costmap, poses, 0.0).all())
 
     def _path_blocked(self) -> bool:
         if self.path is None:
