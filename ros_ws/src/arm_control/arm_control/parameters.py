@@ -106,6 +106,9 @@ PARAMS = ParamTable(NODE_NAME, [
           "a route).", field="placement.long_edges_only"),
     Param("obstacle_clearance", "Nominal base footprint at least this far from mapped cubes and walls.",
           "m", field="placement.obstacle_clearance"),
+    Param("approach_room", "An edge whose base pose has less than this to the wall behind it is tried "
+          "after the others (the base drives in straight, and turns before that).", "m",
+          field="placement.approach_room"),
     Param("replan_distance", "A target estimate this far from the one the base goal was computed for "
           "calls for a new base goal.", "m", field="placement.replan_distance"),
     # --- trajectories

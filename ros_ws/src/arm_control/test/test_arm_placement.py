@@ -105,3 +105,21 @@ def test_needs_new_base_goal(placements):
     assert needs_new_base_goal(pl, t + np.array([0.02, 0.02, 0.0]))  # 2.8 cm > 2.5 cm
     assert needs_new_base_goal(pl, t + np.array([0.0, 0.0, 0.03]))
     assert needs_new_base_goal(None, t)
+
+
+def test_an_edge_with_a_wall_close_behind_is_tried_after_the_roomy_one(arm):
+    """A table 0.95 m from the wall at y = -5, the target nearer its -y edge: from there the
+    base would stand with its back 0.62 m from the wall (no room to drive in straight), so
+    the +y edge is chosen, where the grasp also reaches; in the open, the nearest edge.
+    A target the +y edge cannot reach still gets the cramped edge."""
+    near_wall = make_table(Pose2D(0.0, -3.65, 0.0))
+    spot = (0.0, -0.08)
+    pl = arm.placer.place(target_on(near_wall, *spot), near_wall, _map(near_wall))
+    assert pl.ok, pl.reason
+    assert pl.edge == LONG_PLUS
+    assert Walls(-5.0, 5.0, -5.0, 5.0).room_behind(pl.pose.x, pl.pose.y, pl.pose.yaw) >= PlacementConfig().approach_room
+    open_table = make_table(Pose2D(0.0, 0.0, 0.0))
+    free = arm.placer.place(target_on(open_table, *spot), open_table, _map(open_table))
+    assert free.ok and free.edge == LONG_MINUS
+    far = arm.placer.place(target_on(near_wall, 0.0, -0.12), near_wall, _map(near_wall))
+    assert far.ok and far.edge == LONG_MINUS

@@ -27,6 +27,9 @@ PARAMS = ParamTable(NODE_NAME, [
           field="room_margin_m"),
     Param("approach_standoff_m", "NAVIGATE stops this far behind the base goal; APPROACH drives the rest.",
           "m", field="approach_standoff_m"),
+    Param("approach_room_m", "Wall distance the planner's final straight leg and the turn before it need "
+          "behind the standoff; by a wall the standoff shrinks to leave it (below 0.1 m: none).", "m",
+          field="approach_room_m"),
     Param("goal_resend_m", "A base goal that moved farther than this is sent to the planner again.", "m",
           field="goal_resend_m"),
     Param("goal_resend_rad", "... or turned more than this.", "rad", field="goal_resend_rad"),

@@ -1,10 +1,12 @@
 """Search viewpoints and the standoff before the approach."""
 import math
 
+import pytest
+
 from navgrasp_common.core.pose import Pose2D, wrap_angle
 from navgrasp_common.core.semantic_map import Table, Walls
 
-from fsm.core.geometry import moved, search_viewpoints, standoff
+from fsm.core.geometry import moved, search_viewpoints, standoff, standoff_distance
 
 WALLS = Walls(-5.0, 5.0, -5.0, 5.0)
 
@@ -34,3 +36,13 @@ def test_moved_thresholds():
     assert not moved(a, Pose2D(0.04, 0.0, 0.04), 0.05, 0.05)
     assert moved(a, Pose2D(0.06, 0.0, 0.0), 0.05, 0.05)
     assert moved(a, Pose2D(0.0, 0.0, -0.06), 0.05, 0.05)
+
+
+def test_the_standoff_shrinks_by_a_wall_and_vanishes_where_there_is_no_room():
+    walls = Walls(-5.0, 5.0, -5.0, 5.0)
+    open_goal = Pose2D(0.0, 0.0, math.pi / 2)
+    assert standoff_distance(open_goal, walls, 0.6, 0.95) == pytest.approx(0.6)
+    by_wall = Pose2D(0.0, -3.77, math.pi / 2)  # 1.23 m to the wall behind
+    assert standoff_distance(by_wall, walls, 0.6, 0.95) == pytest.approx(0.28)
+    cramped = Pose2D(0.0, -4.0, math.pi / 2)  # 1.0 m behind: 5 cm of standoff is none
+    assert standoff_distance(cramped, walls, 0.6, 0.95) == 0.0

@@ -347,3 +347,15 @@ def test_a_refused_standoff_drives_to_the_base_goal_itself(reason):
     assert mem.state is State.NAVIGATE and not actions  # the old goal's status is not taken again
     mem, _ = step(mem, obs(5.0, base_goal=BASE_GOAL, nav=nav(direct, "failed", reason)), CFG)
     assert mem.state is State.FAILURE and mem.failure is Failure.NAVIGATION  # the base goal too: fail
+
+
+def test_navigate_shortens_the_standoff_by_a_wall_and_drops_it_without_room():
+    mem = run_to_navigate()
+    by_wall = Pose2D(3.2, -3.77, math.pi / 2)  # 1.23 m from the wall behind
+    mem, actions = step(mem, obs(0.4, base_goal=by_wall), CFG)
+    goal = only(actions, NavGoal).pose
+    assert goal.y == pytest.approx(by_wall.y - (1.23 - CFG.approach_room_m))
+    mem = run_to_navigate()
+    cramped = Pose2D(3.2, -4.2, math.pi / 2)
+    mem, actions = step(mem, obs(0.4, base_goal=cramped), CFG)
+    assert only(actions, NavGoal).pose == cramped

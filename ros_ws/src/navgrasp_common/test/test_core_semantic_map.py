@@ -108,3 +108,10 @@ def test_nan_in_json_text_is_refused():
     doc["table"]["pose"]["x"] = math.nan
     with pytest.raises(SemanticMapError, match="table.pose.x"):
         parse_semantic_map(json.dumps(doc))
+
+
+def test_room_behind_is_the_straight_back_distance_to_a_wall():
+    walls = Walls(-5.0, 5.0, -5.0, 5.0)
+    assert walls.room_behind(0.0, -4.5, math.pi / 2) == pytest.approx(0.5)
+    assert walls.room_behind(4.0, 0.0, math.pi) == pytest.approx(1.0)
+    assert walls.room_behind(0.0, 0.0, math.pi / 4) == pytest.approx(5.0 * math.sqrt(2.0))

@@ -1,7 +1,9 @@
 """Where the base should stand to grasp the target, checked against base pose error.
 
 Pure numpy. The base faces a table edge (the long edge nearest the target first, as the
-world generator's approach pose; the other edges only when that fails), standing square
+world generator's approach pose; the other edges only when that fails; an edge whose
+base pose has less than ``approach_room`` to the wall behind it only after the others,
+since the base cannot drive in straight there), standing square
 to it and level with the target along it. How far from the edge comes from the arm: every
 front gap from ``min_front_gap`` (the base's front at least 8 cm from the edge) to
 ``max_front_gap`` is planned (:class:`~arm_control.core.grasp.GraspPlanner`) and the gaps
@@ -52,6 +54,7 @@ class PlacementConfig:
     tolerance_samples: int = 3  # per axis of the tolerance box (3: corners, edges, faces, centre)
     long_edges_only: bool = True  # only the long edges (the world generator's approach side)
     obstacle_clearance: float = 0.05  # m, nominal footprint from mapped cubes and walls
+    approach_room: float = 0.90  # m, wall distance behind a base pose that the final drive in needs
     replan_distance: float = 0.025  # m, target estimate change that calls for a new base goal
 
 
@@ -86,6 +89,20 @@ def _edges(table: Table, local: Tuple[float, float], long_only: bool) -> List[st
     if not long_only:
         out += [e for _, e in shorts]
     return out
+
+
+def _roomy_first(edges: List[str], table: Table, local: Tuple[float, float], smap: Optional[SemanticMap],
+                 config: PlacementConfig) -> List[str]:
+    """``edges`` with those whose nearest base pose has less than ``approach_room`` to the
+    wall behind it moved to the end (kept in order): the base drives in straight, and
+    turns before that; by a wall it has no room for either."""
+    if smap is None:
+        return edges
+
+    def cramped(edge: str) -> bool:
+        pose = pose_facing_edge(table, local, edge, config.min_front_gap + config.footprint_front)
+        return smap.room.walls.room_behind(pose.x, pose.y, pose.yaw) < config.approach_room
+    return sorted(edges, key=cramped)
 
 
 def pose_facing_edge(table: Table, local: Tuple[float, float], edge: str, distance: float) -> Pose2D:
@@ -162,7 +179,7 @@ class BasePlacer:
         gaps = np.arange(cfg.min_front_gap, cfg.max_front_gap + 1e-9, cfg.gap_step)
         reasons = []
         samples = 0
-        for edge in _edges(table, local, cfg.long_edges_only):
+        for edge in _roomy_first(_edges(table, local, cfg.long_edges_only), table, local, smap, cfg):
             nominal = []
             for gap in gaps:
                 pose = pose_facing_edge(table, local, edge, float(gap) + cfg.footprint_front)

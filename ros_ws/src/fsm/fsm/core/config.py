@@ -20,6 +20,8 @@ class FsmConfig:
     room_margin_m: float = 0.6  # m, a viewpoint stays this far inside the walls
     approach_standoff_m: float = 0.6  # m, NAVIGATE stops this far behind the base goal (beyond the
     # planner's align_distance, so the last leg is a proper straight approach)
+    approach_room_m: float = 0.95  # m, wall distance the planner's final straight leg and the turn
+    # before it need behind the standoff: the standoff shrinks to leave it (no standoff below 0.1 m)
     goal_resend_m: float = 0.05  # m, a moved base goal is sent again beyond this
     goal_resend_rad: float = math.radians(3.0)  # rad, or beyond this heading change
     approach_max_adjust: int = 2  # base goals sent again in APPROACH after the first

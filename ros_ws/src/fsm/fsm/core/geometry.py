@@ -36,6 +36,13 @@ def standoff(goal: Pose2D, distance: float) -> Pose2D:
     return Pose2D(goal.x - distance * math.cos(goal.yaw), goal.y - distance * math.sin(goal.yaw), goal.yaw)
 
 
+def standoff_distance(goal: Pose2D, walls: Walls, nominal: float, room: float, least: float = 0.1) -> float:
+    """How far behind ``goal`` NAVIGATE stops: ``nominal``, less where the wall behind
+    leaves under ``room`` m beyond it; 0 (no standoff) when that is below ``least``."""
+    d = min(nominal, walls.room_behind(goal.x, goal.y, goal.yaw) - room)
+    return d if d >= least else 0.0
+
+
 def moved(a: Pose2D, b: Pose2D, metres: float, radians: float) -> bool:
     """True when ``a`` and ``b`` differ by more than ``metres`` or ``radians``."""
     return math.hypot(a.x - b.x, a.y - b.y) > metres or abs(wrap_angle(a.yaw - b.yaw)) > radians

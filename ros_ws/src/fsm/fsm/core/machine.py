@@ -14,9 +14,10 @@ States (:class:`State`) and what makes them end:
   nearest first, dwelling at each) until the knowledge base finds the goal object on the
   table (``target_found``); none left: FAILURE target_lost.
 - NAVIGATE: drives to a standoff behind the base pose arm_control chose for the
-  current estimate (sent again when that pose moves), until the planner succeeds; where
-  the planner refuses the standoff (in an obstacle, outside the room, no approach), to
-  the base pose itself.
+  current estimate (sent again when that pose moves), until the planner succeeds; the
+  standoff shrinks where the wall behind leaves less than ``approach_room_m`` beyond it;
+  where there is no room for one, or the planner refuses it (in an obstacle, outside the
+  room, no approach), to the base pose itself.
 - APPROACH: the last short drive to the base pose itself, then waits for ``can_grasp``
   (the arm's reach from where the base stands); the base pose may be sent again
   ``approach_max_adjust`` times as the closer look refines it.
@@ -44,7 +45,7 @@ from navgrasp_common.core.pose import Pose2D
 from navgrasp_common.core.semantic_map import Table, Walls
 
 from .config import FsmConfig
-from .geometry import moved, search_viewpoints, standoff
+from .geometry import moved, search_viewpoints, standoff, standoff_distance
 
 NS = 1_000_000_000
 
@@ -258,8 +259,9 @@ def _navigate(mem: Memory, obs: Observation, cfg: FsmConfig) -> Result:
     t = obs.t_ns
     if obs.base_goal is None:
         return mem, []  # arm_control has not placed the base yet (the timeout bounds this)
-    direct = mem.adjustments > 0  # the standoff was refused: the base goal itself
-    goal = obs.base_goal if direct else standoff(obs.base_goal, cfg.approach_standoff_m)
+    back = standoff_distance(obs.base_goal, obs.walls, cfg.approach_standoff_m, cfg.approach_room_m)
+    direct = mem.adjustments > 0 or back == 0.0  # refused, or no room for one: the base goal itself
+    goal = obs.base_goal if direct else standoff(obs.base_goal, back)
     if mem.nav_goal is None or moved(goal, mem.nav_goal.pose, cfg.goal_resend_m, cfg.goal_resend_rad):
         return _send_nav(mem, goal, t)
     status = _status_of(obs.nav, mem.nav_goal.stamp_ns)

@@ -37,6 +37,17 @@ class Walls:
         return (self.x_min + margin <= x <= self.x_max - margin
                 and self.y_min + margin <= y <= self.y_max - margin)
 
+    def room_behind(self, x: float, y: float, yaw: float) -> float:
+        """Distance (m) from (x, y) straight back, against heading ``yaw``, to a wall."""
+        dx, dy = -math.cos(yaw), -math.sin(yaw)
+        out = math.inf
+        for d, p, lo, hi in ((dx, x, self.x_min, self.x_max), (dy, y, self.y_min, self.y_max)):
+            if d > 1e-12:
+                out = min(out, (hi - p) / d)
+            elif d < -1e-12:
+                out = min(out, (lo - p) / d)
+        return out
+
 
 @dataclass(frozen=True)
 class Room:
