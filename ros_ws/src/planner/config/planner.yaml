@@ -4,7 +4,7 @@
 planner:
   ros__parameters:
     costmap_resolution: 0.05
-    lethal_margin: 0.03
+    lethal_margin: 0.06
     inflation_radius: 0.8
     cost_decay: 3.0
     footprint_front: 0.25
@@ -24,7 +24,7 @@ planner:
     smoothing_max_cut: 0.3
     path_spacing: 0.05
     start_escape_radius: 0.6
-    footprint_margin: 0.01
+    footprint_margin: 0.03
     connectivity_check_after: 3000
     align_distance: 0.5
     approach_max_backoff: 1.5
@@ -68,6 +68,7 @@ planner:
     align_tolerance: 0.005
     retreat_distance: 0.3
     retreat_speed: 0.15
+    retreat_margin: 0.1
     max_retries: 2
     stuck_window_s: 2.0
     stuck_min_progress: 0.1

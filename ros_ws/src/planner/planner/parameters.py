@@ -141,6 +141,8 @@ PARAMS = ParamTable(NODE_NAME, [
     Param("retreat_distance", "Backed up along the goal heading before retrying a missed goal.", "m",
           field="follower.retreat_distance"),
     Param("retreat_speed", "Retreat speed.", "m/s", field="follower.retreat_speed"),
+    Param("retreat_margin", "Footprint clearance a retry's retreat needs behind the base (else no retry).", "m",
+          field="follower.retreat_margin"),
     Param("max_retries", "Retreats before the goal is reported with the error left.",
           field="follower.max_retries"),
     # ---- progress and recovery

@@ -100,11 +100,11 @@ def test_table_and_walls_distances_are_exact():
 
 def test_lethal_and_inflated_costs():
     cfg = CostmapConfig()
-    assert cfg.lethal_radius == pytest.approx(0.28)
+    assert cfg.lethal_radius == pytest.approx(0.31)
     assert cfg.footprint.circumscribed_radius == pytest.approx(math.hypot(0.25, 0.25))
     cm = Costmap(room_map(obstacles=[box("c", 1.0, 1.0)]), cfg)
     cost, lethal = cm.cost(), cm.lethal()
-    for dx, expect_lethal in ((0.025, True), (0.275, True), (0.325, False), (0.525, False)):
+    for dx, expect_lethal in ((0.025, True), (0.285, True), (0.325, False), (0.525, False)):
         ix, iy = cm.world_to_cell(1.2 + dx, 1.0)
         assert lethal[ix, iy] == expect_lethal, dx
         if expect_lethal:

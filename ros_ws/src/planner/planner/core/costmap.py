@@ -84,7 +84,7 @@ class LiveLayerConfig:
 @dataclass(frozen=True)
 class CostmapConfig:
     resolution: float = 0.05  # m per cell
-    lethal_margin: float = 0.03  # m added to the inscribed radius: the lethal radius
+    lethal_margin: float = 0.06  # m added to the inscribed radius: the lethal radius
     inflation_radius: float = 0.80  # m, cost 0 beyond this distance from every obstacle
     cost_decay: float = 3.0  # 1/m, exponential fall-off of the cost beyond the lethal radius
     footprint: FootprintConfig = field(default_factory=FootprintConfig)

@@ -94,6 +94,7 @@ class FollowerConfig:
     icr_offset: float = 0.117  # m, the base turns on the spot about a point this far ahead
     retreat_distance: float = 0.30  # m backed up along the goal heading before a retry
     retreat_speed: float = 0.15  # m/s
+    retreat_margin: float = 0.10  # m, footprint clearance a retreat needs behind the base
     max_retries: int = 2  # retreats before the follower reports done with the error left
 
 

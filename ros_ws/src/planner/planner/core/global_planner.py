@@ -51,7 +51,7 @@ class SearchConfig:
     smoothing_max_cut: float = 0.30  # m, farthest a corner cut starts from the corner
     path_spacing: float = 0.05  # m between consecutive path poses
     start_escape_radius: float = 0.60  # m, a start in the lethal zone may leave it this far
-    footprint_margin: float = 0.01  # m, oriented-footprint clearance required along the path
+    footprint_margin: float = 0.03  # m, oriented-footprint clearance required along the path
     connectivity_check_after: int = 3000  # expansions before a coarse test for an unreachable goal
     approach: ApproachConfig = field(default_factory=ApproachConfig)
 

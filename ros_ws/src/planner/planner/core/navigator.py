@@ -322,15 +322,15 @@ class Navigator:
         return start is not None and self._remaining_index() >= start
 
     def _room_to_retreat(self, pose: Pose2D) -> bool:
-        """At the goal, aligned: the footprint stays clear backing up ``retreat_distance``
-        along the heading (checked only where a retry could start)."""
+        """At the goal, aligned: the footprint stays ``retreat_margin`` clear backing up
+        ``retreat_distance`` along the heading (checked only where a retry could start)."""
         if self.follower.state.mode is not Mode.ALIGN:
             return True
         back = self.cfg.follower.retreat_distance
         steps = np.linspace(0.0, back, max(2, int(math.ceil(back / 0.05)) + 1))
         c, s = math.cos(pose.yaw), math.sin(pose.yaw)
         poses = np.column_stack([pose.x - steps * c, pose.y - steps * s, np.full(len(steps), pose.yaw)])
-        return bool(poses_clear_mask(self.costmap, poses, 0.0).all())
+        return bool(poses_clear_mask(self.costmap, poses, self.cfg.follower.retreat_margin).all())
 
     def _path_blocked(self) -> bool:
         if self.path is None:
