@@ -8,6 +8,8 @@ ros2 run in lockstep, records a bag, and the referee judges from ground truth.
 - A missed grasp: the cylinder is nudged away (bridge world_edits) as the pads close in;
   the fingers close on nothing, the FSM recovers through APPROACH and the second grasp
   succeeds.
+- A map that lies: a cube stands (physics only) where seed 3's route passes; the LiDAR's
+  live layer sees it, the robot drives around it without touching it and still succeeds.
 """
 import glob
 import json
@@ -17,13 +19,18 @@ import shutil
 import subprocess
 
 import pytest
+from nav_msgs.msg import Odometry
+from navgrasp_bag.core.bagfile import read_messages
 from navgrasp_common.launch import ros_env
+from rclpy.serialization import deserialize_message
 from sim_bridge.core.world_gen import generate_world
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SEED = 3
 SHORT_BUDGET_S = 30.0
 NUDGE = '{"target_nudges": [[0.07, 0.0, 0.15]]}'  # 15 cm along the table as the pads close in
+CUBE_XY = (-1.25, -0.55)  # on seed 3's route to the table; the map keeps the pink cube at (4.6, 2.1)
+CUBE_IN_ROUTE = '{"unmapped_cubes": {"obstacle1": [%.2f, %.2f, 0.0]}}' % CUBE_XY
 
 
 def mission(*args, timeout=1500):
@@ -37,6 +44,15 @@ def mission(*args, timeout=1500):
     verdict = json.load(open(os.path.join(run_dir, "summary.json")))["referee"]
     history = json.load(open(os.path.join(run_dir, "fsm_history.json")))
     return proc.returncode, proc.stdout, run_dir, verdict, history
+
+
+def closest_approach(run_dir, xy):
+    """Least distance (m) of the true base_link track (/ground_truth/odom) to ``xy``."""
+    best = math.inf
+    for m in read_messages(run_dir, ["/ground_truth/odom"]):
+        p = deserialize_message(m.data, Odometry).pose.pose.position
+        best = min(best, math.hypot(p.x - xy[0], p.y - xy[1]))
+    return best
 
 
 def states(history, until_s=math.inf):
@@ -100,5 +116,19 @@ def test_a_missed_grasp_recovers_through_approach():
         after = [s for s, t, _ in history["history"] if t > failures[0][0]]
         assert after and after[0] == "approach", history["history"]
         assert code == 0 and verdict["success"] and history["state"] == "success", ctx
+    finally:
+        shutil.rmtree(run_dir, ignore_errors=True)
+
+
+def test_a_cube_moved_into_the_route_after_the_map_was_written_is_driven_around(full_run):
+    assert closest_approach(full_run[2], CUBE_XY) < 0.2  # the route the map alone gives crosses it
+    code, out, run_dir, verdict, history = mission("--world-edits", CUBE_IN_ROUTE)
+    try:
+        ctx = out[-3000:]
+        assert code == 0 and verdict["success"] and history["state"] == "success", ctx
+        assert "pink" not in verdict["cube_contacts"], verdict
+        assert verdict["cubes_pushed_m"]["pink"] < 0.01, verdict["cubes_pushed_m"]
+        # base_link kept the cube's half side plus the base's half width away
+        assert closest_approach(run_dir, CUBE_XY) > 0.45
     finally:
         shutil.rmtree(run_dir, ignore_errors=True)
