@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Regenerate a golden regression bag on purpose: scripts/regen_golden.sh <case>
-# (cases: see test/regression.py CASES). Review the change, then commit bags/golden/<case>.
+# (cases: test/regression.py CASES: sim_bridge_drive, localization_drive, perception_view,
+# planner_drive, fsm_mission). Review the change, then commit bags/golden/<case>.
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/_common.sh"
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$((10 + $$ % 90))}"

@@ -417,6 +417,130 @@ def replay_planner(golden: str) -> Dict[str, list]:
     return _planner_stamped(got, last)
 
 
+# -- the mission's state machine over its first FSM_CUT_NS of seed FSM_SEED (idle, search,
+#    the target found, navigate, approach): the whole graph live, then everything the FSM
+#    reads played into a fresh fsm_node that waits for the player's acks instead of its
+#    sources'. Its goals, commands, state and knowledge must be the live ones, exactly.
+FSM_SEED = 3
+FSM_DURATION = 27.0  # s the live graph runs
+FSM_CUT_NS = 25_000_000_000  # the golden segment: inputs and outputs stamped up to here
+FSM_INPUTS = ("/clock", "/semantic_map", "/localization/pose", "/perception/target_pose",
+              "/perception/detections", "/navigate/status", "/arm/status", "/arm/base_goal")
+FSM_OUTPUTS = {  # a pure transition function over stamped inputs: a replay is exact
+    "/fsm/state": Tolerance({"": 0.0}),
+    "/navigate/goal": Tolerance({"": 0.0}),
+    "/navigate/cancel": Tolerance({"": 0.0}),
+    "/arm/goal": Tolerance({"": 0.0}),
+    "/arm/command": Tolerance({"": 0.0}),
+    "/fsm/knowledge": Tolerance({"": 0.0}),
+}
+FSM_EXTRA = ("/ground_truth/odom",)  # kept for viewing (the plot of a run), not replayed
+
+
+def start_fsm(**params) -> NodeProcess:
+    return NodeProcess("fsm", "fsm_node", {"use_sim_time": True, **params})
+
+
+def stamp_of(msg) -> Optional[int]:
+    """The sim time a message refers to (ns): its header's stamp, a marker array's first
+    marker's, a JSON text's "stamp"; None when it has none (an empty marker array, the
+    semantic map)."""
+    if hasattr(msg, "header"):
+        return ns_of(msg.header.stamp)
+    if hasattr(msg, "markers"):
+        return ns_of(msg.markers[0].header.stamp) if msg.markers else None
+    if hasattr(msg, "clock"):
+        return ns_of(msg.clock)
+    if hasattr(msg, "stamp"):
+        return ns_of(msg.stamp)
+    try:
+        doc = json.loads(msg.data)
+    except ValueError:
+        return None
+    return int(doc["stamp"]) if isinstance(doc, dict) and "stamp" in doc else None
+
+
+def fsm_golden_from(raw: str, out_dir: str) -> None:
+    """The golden bag from a live recording: every FSM input and output stamped up to
+    FSM_CUT_NS, each logged at the first instant (/clock) at or after its stamp. The
+    recorder logs a message when it takes it, a few instants after its stamp at random
+    (the recorder acks ahead); the FSM reads its inputs by stamp, so in a replay each input
+    must be there by the instant of its stamp, as it was for the live FSM, which waited for
+    its sources' acks. Messages without a stamp (the latched map, empty marker arrays) keep
+    their log time, moved to the first instant at the earliest."""
+    import bisect
+    topics = read_topics(raw)
+    clocks = sorted(m.log_time_ns for m in read_messages(raw, ["/clock"]) if m.log_time_ns <= FSM_CUT_NS)
+    assert clocks, f"{raw} has no /clock"
+    rows = []
+    for i, m in enumerate(read_messages(raw, [*FSM_INPUTS, *FSM_OUTPUTS, *FSM_EXTRA])):
+        stamp = stamp_of(rclpy.serialization.deserialize_message(m.data, message_class(m.type)))
+        if stamp is not None and stamp > FSM_CUT_NS:
+            continue
+        at = bisect.bisect_left(clocks, m.log_time_ns if stamp is None else stamp)
+        if at == len(clocks):
+            continue  # after the segment's last instant
+        rows.append((clocks[at], i, m))
+    from navgrasp_bag.core.bagfile import BagWriter
+    if os.path.exists(out_dir):
+        shutil.rmtree(out_dir)
+    writer = BagWriter(out_dir)
+    for info in topics.values():
+        writer.add_topic(info.name, info.type, info.qos, info.type_hash)
+    for log_ns, _, m in sorted(rows, key=lambda r: r[:2]):
+        writer.write(m.topic, m.data, log_ns)
+    writer.close()
+
+
+def record_fsm(out_dir: str) -> None:
+    """The mission graph of scripts/run_mission.sh (without the referee) on seed FSM_SEED
+    for FSM_DURATION sim-s, in lockstep, the FSM's topics recorded; then the golden bag."""
+    raw = out_dir.rstrip("/") + "_raw"
+    rec = start_recorder(raw, [*FSM_INPUTS, *FSM_OUTPUTS, *FSM_EXTRA])
+    nodes = [start_filter(), start_perception(), start_planner(goal_sources=["fsm"]),
+             NodeProcess("arm_control", "arm_control_node", {"use_sim_time": True, "goal_sources": ["fsm"]}),
+             start_fsm()]
+    try:
+        with bridge(seed=FSM_SEED, duration_s=FSM_DURATION,
+                    lockstep_participants=["recorder", "particle_filter", "perception", "planner",
+                                           "arm_control", "fsm"],
+                    lockstep_followers=["recorder", "particle_filter", "perception"]) as proc:
+            code = proc.wait(FSM_DURATION * 40 + 120)
+            assert code == 0, f"sim bridge exited with {code}:\n{proc.log()[-2000:]}"
+    finally:
+        stop_all(*reversed(nodes), rec)
+    try:
+        fsm_golden_from(raw, out_dir)
+    finally:
+        shutil.rmtree(raw, ignore_errors=True)
+
+
+def _fsm_window(msgs: Dict[str, list], first_ns: int) -> Dict[str, list]:
+    """The outputs of the segment's instants: stamped from its first instant (not the
+    node's state at start-up, stamp 0, which a replay's listener may miss) to FSM_CUT_NS
+    (not the replay's closing instant)."""
+    return {t: [m for m in ms if first_ns <= stamp_of(m) <= FSM_CUT_NS] for t, ms in msgs.items()}
+
+
+def _first_clock(golden: str) -> int:
+    return min(m.log_time_ns for m in read_messages(golden, ["/clock"]))
+
+
+def golden_fsm(golden: str) -> Dict[str, list]:
+    return _fsm_window(load(golden, FSM_OUTPUTS), _first_clock(golden))
+
+
+def replay_fsm(golden: str) -> Dict[str, list]:
+    from geometry_msgs.msg import PoseStamped
+    from std_msgs.msg import Header, String
+    want = len(golden_fsm(golden)["/fsm/state"])
+    node = start_fsm(pose_source="player", target_source="player", nav_source="player", arm_source="player")
+    got = play_into(golden, node, "fsm", FSM_INPUTS,
+                    {"/fsm/state": String, "/navigate/goal": PoseStamped, "/navigate/cancel": Header,
+                     "/arm/goal": PoseStamped, "/arm/command": String, "/fsm/knowledge": String}, want)
+    return _fsm_window(got, _first_clock(golden))
+
+
 CASES: Dict[str, Case] = {c.name: c for c in (
     Case("sim_bridge_drive", SIM_BRIDGE_OUTPUTS, record_sim_bridge, replay_sim_bridge,
          counts={"/ground_truth/odom": int(SIM_BRIDGE_DURATION * 50)}),
@@ -428,6 +552,9 @@ CASES: Dict[str, Case] = {c.name: c for c in (
     Case("planner_drive", PLANNER_OUTPUTS, record_planner, replay_planner,
          counts={"/cmd_vel": int(PLANNER_DURATION * 100)}, nonempty=("/planner/path", "/navigate/status"),
          golden=golden_planner),
+    Case("fsm_mission", FSM_OUTPUTS, record_fsm, replay_fsm,
+         counts={}, nonempty=("/fsm/state", "/navigate/goal", "/navigate/cancel", "/arm/command"),
+         golden=golden_fsm),
 )}
 
 
