@@ -5,30 +5,8 @@ rosbag2_bagfile_information:
     nanoseconds: 24987500000
   starting_time: &id001
     nanoseconds_since_epoch: 12500000
-  message_count: 4755
+  message_count: 4757
   topics_with_message_count:
-  - topic_metadata:
-      name: /arm/status
-      type: std_msgs/msg/String
-      serialization_format: cdr
-      offered_qos_profiles:
-      - history: unknown
-        depth: 0
-        reliability: reliable
-        durability: transient_local
-        deadline:
-          sec: 9223372036
-          nsec: 854775807
-        lifespan:
-          sec: 9223372036
-          nsec: 854775807
-        liveliness: automatic
-        liveliness_lease_duration:
-          sec: 9223372036
-          nsec: 854775807
-        avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
-    message_count: 28
   - topic_metadata:
       name: /navigate/status
       type: std_msgs/msg/String
@@ -52,28 +30,6 @@ rosbag2_bagfile_information:
       type_description_hash: RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
     message_count: 30
   - topic_metadata:
-      name: /semantic_map
-      type: std_msgs/msg/String
-      serialization_format: cdr
-      offered_qos_profiles:
-      - history: unknown
-        depth: 0
-        reliability: reliable
-        durability: transient_local
-        deadline:
-          sec: 9223372036
-          nsec: 854775807
-        lifespan:
-          sec: 9223372036
-          nsec: 854775807
-        liveliness: automatic
-        liveliness_lease_duration:
-          sec: 9223372036
-          nsec: 854775807
-        avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
-    message_count: 1
-  - topic_metadata:
       name: /fsm/state
       type: std_msgs/msg/String
       serialization_format: cdr
@@ -96,6 +52,50 @@ rosbag2_bagfile_information:
       type_description_hash: RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
     message_count: 27
   - topic_metadata:
+      name: /arm/status
+      type: std_msgs/msg/String
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: unknown
+        depth: 0
+        reliability: reliable
+        durability: transient_local
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
+    message_count: 28
+  - topic_metadata:
+      name: /semantic_map
+      type: std_msgs/msg/String
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: unknown
+        depth: 0
+        reliability: reliable
+        durability: transient_local
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
+    message_count: 1
+  - topic_metadata:
       name: /clock
       type: rosgraph_msgs/msg/Clock
       serialization_format: cdr
@@ -116,29 +116,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
-    message_count: 2503
-  - topic_metadata:
-      name: /ground_truth/odom
-      type: nav_msgs/msg/Odometry
-      serialization_format: cdr
-      offered_qos_profiles:
-      - history: unknown
-        depth: 0
-        reliability: reliable
-        durability: volatile
-        deadline:
-          sec: 9223372036
-          nsec: 854775807
-        lifespan:
-          sec: 9223372036
-          nsec: 854775807
-        liveliness: automatic
-        liveliness_lease_duration:
-          sec: 9223372036
-          nsec: 854775807
-        avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
-    message_count: 1250
+    message_count: 2505
   - topic_metadata:
       name: /fsm/knowledge
       type: std_msgs/msg/String
@@ -161,6 +139,28 @@ rosbag2_bagfile_information:
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
     message_count: 25
+  - topic_metadata:
+      name: /ground_truth/odom
+      type: nav_msgs/msg/Odometry
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: unknown
+        depth: 0
+        reliability: reliable
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
+    message_count: 1250
   - topic_metadata:
       name: /localization/pose
       type: geometry_msgs/msg/PoseWithCovarianceStamped
@@ -323,6 +323,6 @@ rosbag2_bagfile_information:
   - path: fsm_mission_0.mcap
     starting_time: *id001
     duration: *id002
-    message_count: 4755
+    message_count: 4757
   custom_data: {}
   ros_distro: jazzy

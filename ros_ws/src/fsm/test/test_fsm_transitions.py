@@ -131,6 +131,12 @@ def _scenarios(seen):
         d.step(1.0, nav=GoalStatus("failed", reason, goal.stamp_ns))
         assert d.mem.failure is failure
 
+    d = Drive(seen).to_navigate().step()  # stopped near the goals (missed_tolerance): as reached
+    d.step(1.0, nav=GoalStatus("failed", "missed_tolerance", d.sent(NavGoal).stamp_ns))
+    assert d.state is State.APPROACH
+    d.step(nav=GoalStatus("failed", "missed_tolerance", d.approach_goal().stamp_ns), can_grasp=True)
+    assert d.state is State.GRASP
+
     d = Drive(seen)  # at the base pose but out of reach
     done = GoalStatus("succeeded", "", d.to_approach().approach_goal().stamp_ns)
     while d.state is State.APPROACH:
