@@ -4,15 +4,17 @@
 # lockstep on a seeded world, record every topic to MCAP (bags/run_<time>_seed<N>/), print
 # the FSM's state changes as they happen and one outcome line judged by the referee from
 # ground truth. Exits 0 only on a referee-confirmed success.
-#   scripts/run_mission.sh [--seed N] [--budget S] [--realtime] [--spawn-yaw RAD] [--world-edits JSON]
+#   scripts/run_mission.sh [--seed N] [--budget S] [--realtime] [--gui] [--spawn-yaw RAD] [--world-edits JSON]
 #   --budget: sim seconds for the whole mission (the FSM's mission_budget_s; default 150)
 #   --realtime: the bridge paced to the wall clock, nodes on timers (not deterministic)
+#   --gui: open PyBullet's window to watch (needs an X display); `--gui --realtime` to watch at 1x
 #   --spawn-yaw, --world-edits: test-only world changes (sim_bridge parameters spawn_yaw, world_edits)
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/_common.sh"
 SEED=3
 BUDGET=150
 MODE=lockstep
+GUI=false
 SPAWN_YAW=0.0
 EDITS=""
 while [ $# -gt 0 ]; do
@@ -20,10 +22,11 @@ while [ $# -gt 0 ]; do
     --seed) SEED="$2"; shift 2 ;;
     --budget) BUDGET="$2"; shift 2 ;;
     --realtime) MODE=realtime; shift ;;
+    --gui) GUI=true; shift ;;
     --spawn-yaw) SPAWN_YAW="$2"; shift 2 ;;
     --world-edits) EDITS="$2"; shift 2 ;;
-    -h|--help) sed -n '2,10p' "$0"; exit 0 ;;
-    *) echo "run_mission: unknown argument '$1' (use --seed N --budget S --realtime)" >&2; exit 2 ;;
+    -h|--help) sed -n '2,11p' "$0"; exit 0 ;;
+    *) echo "run_mission: unknown argument '$1' (use --seed N --budget S --realtime --gui)" >&2; exit 2 ;;
   esac
 done
 [[ "$SEED" =~ ^[0-9]+$ ]] || { echo "run_mission: --seed must be a non-negative integer" >&2; exit 2; }
@@ -33,10 +36,15 @@ SPAWN_YAW="$(printf '%.6f' "$SPAWN_YAW")"
 EDITS_YAML="'${EDITS//\'/\'\'}'"  # a YAML single-quoted scalar: the JSON stays a string
 BUDGET="$(printf '%.3f' "$BUDGET")"  # a double parameter, also for "150"
 DURATION="$(python -c "print(f'{$BUDGET + 10:.3f}')")"  # the bridge's end: after the FSM's budget
+if [ "$GUI" = true ]; then  # the bridge's own display check, before any node starts
+  GUI_PROBLEM="$(python -c 'import os; from sim_bridge.core.gui import display_problem
+print(display_problem(os.environ) or "")' 2>/dev/null | tail -n 1)"
+  [ -z "$GUI_PROBLEM" ] || { echo "run_mission: --gui: $GUI_PROBLEM" >&2; exit 2; }
+fi
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$((10 + $$ % 90))}"
 RUN_DIR="$NAVGRASP_ROOT/bags/run_$(date -u +%Y%m%dT%H%M%SZ)_seed${SEED}"
 mkdir -p "$RUN_DIR"
-echo "[mission] seed $SEED, budget $BUDGET s sim time, $MODE; output in ${RUN_DIR#$NAVGRASP_ROOT/}"
+echo "[mission] seed $SEED, budget $BUDGET s sim time, $MODE$([ "$GUI" = true ] && echo ", PyBullet window"); output in ${RUN_DIR#$NAVGRASP_ROOT/}"
 
 LOCK=true; [ "$MODE" = realtime ] && LOCK=false
 COMMON=(-p use_sim_time:=true -p lockstep:=$LOCK)
@@ -54,7 +62,7 @@ ros2_start FSM fsm fsm_node --ros-args "${COMMON[@]}" -p mission_budget_s:="$BUD
 ros2_start REFEREE navgrasp_eval referee --ros-args "${COMMON[@]}" -p duration_s:="$DURATION" \
   -p summary_path:="$RUN_DIR/summary.json" > "$RUN_DIR/referee.log" 2>&1
 ros2_start BRIDGE sim_bridge sim_bridge_node --ros-args -p seed:="$SEED" -p duration_s:="$DURATION" \
-  -p mode:="$MODE" -p target_pose_rate_hz:=10.0 -p spawn_yaw:="$SPAWN_YAW" -p "world_edits:=$EDITS_YAML" \
+  -p mode:="$MODE" -p gui:="$GUI" -p target_pose_rate_hz:=10.0 -p spawn_yaw:="$SPAWN_YAW" -p "world_edits:=$EDITS_YAML" \
   -p "lockstep_participants:=[referee, recorder, particle_filter, perception, planner, arm_control, fsm]" \
   -p "lockstep_followers:=[referee, recorder, particle_filter, perception]" \
   -p initial_map_path:="$RUN_DIR/initial_map.json" > "$RUN_DIR/sim_bridge.log" 2>&1

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
 # Set up everything navgrasp needs, idempotently:
+#   Debian packages (swi-prolog-nox; xvfb and Mesa GL for the PyBullet window's test),
 #   .venv (Python 3.12) with the pinned requirements.txt,
 #   ros_ws built with colcon (symlink install), and env.sh to source.
 # A second run with nothing changed takes seconds (hash stamps skip pip and colcon).
@@ -34,21 +35,45 @@ if [ ! -x "$VENV/bin/python" ]; then
   "$PY" -m venv "$VENV"
 fi
 
-# SWI-Prolog, the fsm's knowledge base (through pyswip): a Debian package
-if ! command -v swipl >/dev/null 2>&1; then
-  if [ "$(id -u)" = 0 ]; then
-    SUDO=()
-  elif command -v sudo >/dev/null 2>&1 && sudo -n true 2>/dev/null; then
-    SUDO=(sudo)
-  else
-    echo "[setup] error: SWI-Prolog is missing and this user can install no Debian package;" \
-         "run: sudo apt-get install -y --no-install-recommends swi-prolog-nox" >&2
-    exit 1
+# Debian packages, through apt-get: as root directly, else through sudo (without a password
+# prompt); where neither works, the one command to run. A package already there costs one
+# dpkg-query call.
+#   apt_need required|optional "what they are for" package...
+apt_need() {
+  local need="$1" what="$2" missing=() pkg
+  shift 2
+  for pkg in "$@"; do
+    dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")
+  done
+  [ ${#missing[@]} -gt 0 ] || return 0
+  local sudo=()
+  if [ "$(id -u)" != 0 ]; then
+    if command -v sudo >/dev/null 2>&1 && sudo -n true 2>/dev/null; then
+      sudo=(sudo)
+    elif [ "$need" = required ]; then
+      echo "[setup] error: ${missing[*]} ($what) missing and this user can install no Debian package;" \
+           "run: sudo apt-get install -y --no-install-recommends ${missing[*]}" >&2
+      exit 1
+    else
+      echo "[setup] warning: ${missing[*]} ($what) missing and this user can install no Debian package;" \
+           "run: sudo apt-get install -y --no-install-recommends ${missing[*]}" >&2
+      return 0
+    fi
   fi
-  log "installing the Debian package swi-prolog-nox (SWI-Prolog, for the fsm's knowledge base)"
-  apt_install() { DEBIAN_FRONTEND=noninteractive "${SUDO[@]}" apt-get install -y -q --no-install-recommends swi-prolog-nox >/dev/null; }
-  apt_install || { "${SUDO[@]}" apt-get update -q >/dev/null && apt_install; }
+  log "installing the Debian packages ${missing[*]} ($what)"
+  apt_install() { DEBIAN_FRONTEND=noninteractive "${sudo[@]}" apt-get install -y -q --no-install-recommends "${missing[@]}" >/dev/null; }
+  apt_install || { "${sudo[@]}" apt-get update -q >/dev/null && apt_install; }
+}
+
+# SWI-Prolog, the fsm's knowledge base (through pyswip)
+if ! command -v swipl >/dev/null 2>&1; then
+  apt_need required "SWI-Prolog, for the fsm's knowledge base" swi-prolog-nox
 fi
+# The sim bridge's gui:=true (run_mission.sh --gui) under a virtual X display, for its test
+# (test/test_gui.py, skipped without Xvfb): the X server, X11 and Mesa's GLX with its
+# software renderer, which PyBullet's OpenGL window loads
+apt_need optional "Xvfb and Mesa OpenGL, for the PyBullet window's test" \
+  xvfb libx11-6 libgl1 libglx-mesa0 libgl1-mesa-dri
 
 req_hash="$(sha256sum requirements.txt | cut -c1-16)"
 if [ "$(cat "$VENV/.requirements.sha" 2>/dev/null)" != "$req_hash" ]; then

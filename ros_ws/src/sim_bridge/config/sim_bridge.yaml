@@ -45,4 +45,7 @@ sim_bridge:
     initial_map_path: initial_map.json
     error_throttle_s: 1.0
     world_edits: ""
+    gui: false
+    gui_rate_hz: 25.0
+    gui_start_timeout_s: 60.0
     stats_path: ""

@@ -77,6 +77,16 @@ PARAMS = ParamTable("sim_bridge", [
     Param("world_edits", "Test-only world changes, one JSON object ('' : none): cubes moved in map "
           "and physics, unmapped_cubes moved in physics only (the map lies), target_moves "
           "[[t_s, dx, dy]] (see sim_bridge/core/world_edits.py).", default=""),
+    Param("gui", "Open PyBullet's own window (pybullet.GUI) to watch the run; read at start. The "
+          "simulation stays in its DIRECT client (same physics, sensors and lockstep results): the "
+          "window is a copy of the world in a child process, moved to the simulation's poses. Needs an "
+          "X display ($DISPLAY): without one the bridge stops at start (FATAL, exit status 2).",
+          default=False),
+    Param("gui_rate_hz", "With gui: how often (wall Hz) the window's bodies are moved to the simulation's "
+          "poses; a window still busy with the last ones skips a turn.", "Hz", default=25.0),
+    Param("gui_start_timeout_s", "With gui: wall seconds to wait for the window to show the world "
+          "before the first instant (then a warning, and the run goes on without waiting).", "s",
+          default=60.0),
     Param("stats_path", "At exit, write the run's lockstep and timing figures (JSON) to this file "
           "('' : none).", default=""),
 ], SimConfig)

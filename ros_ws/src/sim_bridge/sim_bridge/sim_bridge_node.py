@@ -38,6 +38,7 @@ from navgrasp_common.stamps import ns_of, time_of
 from .core import robot_model as rm
 from .core.commands import (CommandError, CommandSchedule, Trajectory, check_opening, check_twist,
                             parse_trajectory)
+from .core.gui import GuiUnavailable, GuiWindow, gui_camera
 from .core.lockstep import control_instant_step, rate_divisor
 from .core.sim import Simulation, camera_intrinsics
 from .core.world_edits import apply_edits, parse_world_edits
@@ -82,6 +83,11 @@ class SimBridgeNode(NavgraspNode):
         if unknown:
             raise ValueError(f"lockstep_followers {unknown} are not in lockstep_participants")
         self.commands = CommandSchedule(self.latency_ns if p["mode"] == "lockstep" else 0)
+        if p["gui"] and p["gui_rate_hz"] <= 0:
+            raise ValueError(f"gui_rate_hz must be > 0, got {p['gui_rate_hz']}")
+        # first, so that a machine without a display stops here (GuiUnavailable)
+        self.gui: Optional[GuiWindow] = GuiWindow() if p["gui"] else None
+        self._gui_next_wall = 0.0
         self._held: List[tuple] = []  # unstamped commands waiting for their sender's ack
         cfg = PARAMS.config(p)
         self.sim = Simulation(cfg)
@@ -169,6 +175,38 @@ class SimBridgeNode(NavgraspNode):
             f"mode {p['mode']}, participants {sorted(self.lockstep.participants) or 'none'}"
             + ("" if self.edits.empty else f"; test-only world_edits {p['world_edits']}"))
         self._publish_static_frames()
+        if self.gui is not None:
+            self.gui.show_world(self.sim, gui_camera((p["spawn_x"], p["spawn_y"]), physical.table))
+            self.gui.update(self.sim)  # the spawn pose and the initial arm
+
+    # ------------------------------------------------------------------ PyBullet's window
+    def wait_for_gui(self) -> None:
+        """With gui: wait until the window shows the world, so it shows the run from its start."""
+        if self.gui is None:
+            return
+        if self.gui.wait_ready(self.p["gui_start_timeout_s"]):
+            self.get_logger().info(f"PyBullet window open on display {os.environ.get('DISPLAY', '')}")
+        else:
+            self.get_logger().warning(
+                f"PyBullet window not shown within gui_start_timeout_s ({self.p['gui_start_timeout_s']} s)"
+                + (f": {self.gui.gone_reason}" if self.gui.gone_reason else "; going on without waiting"))
+
+    def update_gui(self) -> None:
+        """With gui: move the window's bodies to the simulation's poses, at most gui_rate_hz a
+        wall second; nothing simulated depends on it."""
+        gui = self.gui
+        if gui is None or not gui.alive or time.monotonic() < self._gui_next_wall:
+            return
+        self._gui_next_wall = time.monotonic() + 1.0 / self.p["gui_rate_hz"]
+        gui.update(self.sim)
+        if not gui.alive:
+            self.get_logger().warning(f"PyBullet window gone ({gui.gone_reason}); the run goes on without it")
+
+    def close(self) -> None:
+        """At exit: the window (its process ends), then the physics."""
+        if self.gui is not None:
+            self.gui.close()
+        self.sim.close()
 
     # ------------------------------------------------------------------ loop
     @property
@@ -504,6 +542,7 @@ def run(node: SimBridgeNode, executor) -> None:
     or the wall clock (realtime)."""
     lockstep = node.p["mode"] == "lockstep"
     period = 1.0 / (node.control_hz * node.p["realtime_factor"])
+    node.wait_for_gui()
     if lockstep:
         node.lockstep.wait_for_discovery(executor)
     node.first_instant_unix = time.time()
@@ -511,6 +550,7 @@ def run(node: SimBridgeNode, executor) -> None:
     next_wall = started
     while rclpy.ok() and not node.finished:
         node.advance()
+        node.update_gui()
         if lockstep:
             node.lockstep.wait(executor)  # acks, then the commands sent before them
             if node.instant % node.poll_every == 0:
@@ -542,7 +582,11 @@ def write_stats(node: SimBridgeNode, path: str) -> None:
 
 
 def main(args: Optional[List[str]] = None) -> None:
-    run_node(SimBridgeNode, _run_to_the_end, args, leader=True, close=lambda node: node.sim.close())
+    try:
+        run_node(SimBridgeNode, _run_to_the_end, args, leader=True, close=lambda node: node.close())
+    except GuiUnavailable as exc:  # gui:=true without a display: say so, no crash inside PyBullet
+        rclpy.logging.get_logger("sim_bridge").fatal(str(exc))
+        raise SystemExit(2) from None
 
 
 def _run_to_the_end(node: SimBridgeNode) -> None:

@@ -136,10 +136,13 @@ def linearize_depth(buffer: np.ndarray, near: float, far: float) -> np.ndarray:
 class Simulation:
     """One PyBullet world with the robot in it."""
 
-    def __init__(self, config: Optional[SimConfig] = None, urdf_dir: Optional[str] = None):
+    def __init__(self, config: Optional[SimConfig] = None, urdf_dir: Optional[str] = None,
+                 connection_mode: int = pybullet.DIRECT, options: str = ""):
+        """``connection_mode``/``options``: the BulletClient's; the simulation itself always
+        runs DIRECT (``core/gui.py`` builds a GUI copy of the world only to show it)."""
         self.cfg = config or SimConfig()
         self.geometry = self.cfg.geometry
-        self.client = BulletClient(connection_mode=pybullet.DIRECT)
+        self.client = BulletClient(connection_mode=connection_mode, options=options)
         self.urdf_text = rm.build_urdf(self.geometry)
         self._urdf_dir = urdf_dir or tempfile.mkdtemp(prefix="navgrasp_urdf_")
         self.urdf_path = os.path.join(self._urdf_dir, "navgrasp_robot.urdf")
