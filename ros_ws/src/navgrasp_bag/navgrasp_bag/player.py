@@ -164,7 +164,7 @@ def main(argv: Optional[List[str]] = None) -> None:
     import sys
     opts, ros_args = parse_args(sys.argv[1:] if argv is None else argv)
     try:  # leader: fast repair of a sample lost on the way (a leader's writers)
-        run_node(lambda: Player(opts), _play, ["player"] + ros_args, leader=True)
+        run_node(lambda: Player(opts), _play, ["player"] + ros_args, leader=True, own_signals=True)
     except (FileNotFoundError, ValueError) as exc:
         print(f"ros2 bag play: {exc}", file=sys.stderr)
         raise SystemExit(1)

@@ -18,7 +18,7 @@ from typing import Dict, List, Optional
 
 from navgrasp_common import qos
 from navgrasp_common.lockstep import LockstepJoin, LockstepParticipant
-from navgrasp_common.node_support import NavgraspNode, run_node, spin
+from navgrasp_common.node_support import EXIT_FATAL, NavgraspNode, NodeFatal, run_node, spin
 from navgrasp_common.stamps import ns_of
 from rclpy.clock import Clock as RosClock, ClockType
 from rclpy.event_handler import SubscriptionEventCallbacks
@@ -55,7 +55,11 @@ class Recorder(NavgraspNode):
                              "recorder acks ahead, it never holds an instant back")
         out = p["output"] or os.path.join("bags", time.strftime("rosbag2_%Y_%m_%d-%H_%M_%S",
                                                                  time.gmtime()))
-        self.writer = BagWriter(out, chunk_size=int(p["chunk_size"]))
+        self.output_error = ""  # one line, once an output error stopped the recording
+        try:
+            self.writer = BagWriter(out, chunk_size=int(p["chunk_size"]))
+        except OSError as exc:
+            raise NodeFatal(f"cannot create the bag {out!r}: {exc}") from None
         self.exclude = re.compile(p["exclude_regex"]) if p["exclude_regex"] else None
         self.wanted = set(p["topics"])
         self.sim_time = bool(self.get_parameter("use_sim_time").value)
@@ -109,7 +113,18 @@ class Recorder(NavgraspNode):
         sec and uint32 nanosec in the byte order the header names) and write it."""
         sec, nanosec = struct.unpack_from("<iI" if data[1] == 1 else ">iI", data, 4)
         self._take_clock(sec * 1_000_000_000 + nanosec)
-        self.writer.write("/clock", data, self._now_ns())
+        self._write("/clock", data)
+
+    def _write(self, topic: str, data: bytes) -> None:
+        """Write one message; an output error (disk full, a vanished directory) stops the
+        recording with one line (the main loop sees ``output_error``)."""
+        if self.output_error:
+            return
+        try:
+            self.writer.write(topic, data, self._now_ns())
+        except OSError as exc:
+            self.output_error = f"bag output failed on {topic}: {exc}"
+            _STOP.append("output_error")
 
     def _take_clock(self, ns: int) -> None:
         """A /clock stamp: the latest sim time, and (once joined) an instant to ack ahead."""
@@ -161,19 +176,25 @@ class Recorder(NavgraspNode):
             record = self._record_clock
         else:
             def record(data, t=topic):
-                self.writer.write(t, data, self._now_ns())
+                self._write(t, data)
         self._subs[topic] = self.create_subscription(cls, topic, record, qos, raw=True,
                                                      event_callbacks=QUIET)
         self.get_logger().info(f"subscribed to {topic} [{type_name}]")
 
     def close(self) -> None:
-        self.writer.close()
+        try:
+            self.writer.close()
+        except OSError as exc:
+            self.output_error = self.output_error or f"bag output failed at close: {exc}"
+        if self.output_error:
+            self.get_logger().fatal(self.output_error)
+            return
         counts = {t.name: t.count for t in self.writer.topics.values()}
         self.get_logger().info(f"bag finished: {self.writer.directory}, "
                                f"{sum(counts.values())} messages on {len(counts)} topics")
 
 
-_STOP = []  # set by SIGINT/SIGTERM; the main loop finishes the bag
+_STOP = []  # set by SIGINT/SIGTERM or an output error; the main loop finishes the bag
 
 
 def _interrupt(signum, frame) -> None:
@@ -195,6 +216,8 @@ def main(args: Optional[List[str]] = None) -> None:
 
     run_node(make, lambda node: spin(node, stop=lambda: bool(_STOP), idle_s=STOP_CHECK_S), args,
              close=Recorder.close, signal_handler_options=SignalHandlerOptions.NO)
+    if "output_error" in _STOP:
+        raise SystemExit(EXIT_FATAL)
 
 if __name__ == "__main__":
     main()

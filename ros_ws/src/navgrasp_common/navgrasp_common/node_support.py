@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import os
+import signal
 import time
 from typing import Any, Callable, Dict, Iterable, List, Optional
 
@@ -21,6 +22,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.logging import get_logger
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 
 from .core.params import ParamTable
 from .lockstep import LockstepJoin, LockstepTimeout
@@ -29,6 +31,12 @@ from .params import declare_parameters
 JOIN_PERIOD_S = 0.05  # wall s between join checks while a node is joining the lockstep
 IDLE_SPIN_S = 0.5  # wall s an idle spin waits for work
 EXIT_LOCKSTEP_TIMEOUT = 3  # exit status of a process whose lockstep timed out
+EXIT_FATAL = 4  # exit status of a process stopped by a NodeFatal (its state cannot go on)
+
+
+class NodeFatal(RuntimeError):
+    """A state the node cannot go on from (the physics went non-finite): :func:`run_node`
+    logs it as FATAL, in one line, and the process exits with status ``EXIT_FATAL``."""
 
 
 class ThrottledWarnings:
@@ -104,8 +112,20 @@ def use_fastdds_profile(leader: bool = False) -> None:
         os.environ[PROFILE_VARIABLE] = _profile_path(leader)
 
 
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+def _interrupt_once(signum, frame) -> None:
+    """The first SIGINT/SIGTERM: KeyboardInterrupt in the main thread; later ones are ignored
+    (the clean-up is under way)."""
+    for sig in STOP_SIGNALS:
+        signal.signal(sig, signal.SIG_IGN)
+    raise KeyboardInterrupt
+
+
 def run_node(factory: Callable[[], Node], body: Callable[[Any], None], args: Optional[List[str]] = None, *,
-             leader: bool = False, close: Optional[Callable[[Any], None]] = None, **init_kwargs: Any) -> None:
+             leader: bool = False, close: Optional[Callable[[Any], None]] = None,
+             own_signals: bool = False, **init_kwargs: Any) -> None:
     """A navgrasp process's main: load the Fast DDS profile (``leader``: the lockstep
     leaders'), ``rclpy.init(args=args, **init_kwargs)``, ``node = factory()`` and
     ``body(node)``; then, however that ended, ``close(node)`` (when given), destroy the node
@@ -115,18 +135,30 @@ def run_node(factory: Callable[[], Node], body: Callable[[Any], None], args: Opt
     rclpy's signal handler, or a RuntimeError raised once it is down (a message being
     taken at that moment fails with "Unable to convert call argument"). A
     :class:`~navgrasp_common.lockstep.LockstepTimeout` is logged as fatal and the process
-    exits with status 3 (``EXIT_LOCKSTEP_TIMEOUT``). Any other exception propagates, after
-    the clean-up."""
+    exits with status 3 (``EXIT_LOCKSTEP_TIMEOUT``), a :class:`NodeFatal` likewise with
+    status 4 (``EXIT_FATAL``). Any other exception propagates, after
+    the clean-up.
+
+    ``own_signals`` (a process whose main loop is its own, on a single-threaded executor:
+    the bridge, the player): rclpy installs no signal handler, so SIGINT/SIGTERM never
+    shut the context down under a running loop (a publish, a flush or the executor's
+    timeout timer then failed with RCLError, and the KeyboardInterrupt came later, in the
+    clean-up); instead the first one is a KeyboardInterrupt in the main thread, and from
+    the clean-up on both are ignored, so it runs to the end."""
     use_fastdds_profile(leader)
-    rclpy.init(args=args, **init_kwargs)
     node = None
     code = 0
     try:
+        if own_signals:
+            init_kwargs["signal_handler_options"] = SignalHandlerOptions.NO
+            for sig in STOP_SIGNALS:
+                signal.signal(sig, _interrupt_once)
+        rclpy.init(args=args, **init_kwargs)
         node = factory()
         body(node)
-    except LockstepTimeout as exc:
+    except (LockstepTimeout, NodeFatal) as exc:
         (node.get_logger() if node is not None else get_logger("navgrasp")).fatal(str(exc))
-        code = EXIT_LOCKSTEP_TIMEOUT
+        code = EXIT_LOCKSTEP_TIMEOUT if isinstance(exc, LockstepTimeout) else EXIT_FATAL
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RuntimeError:
@@ -134,6 +166,9 @@ def run_node(factory: Callable[[], Node], body: Callable[[Any], None], args: Opt
         if rclpy.ok():
             raise
     finally:
+        if own_signals:
+            for sig in STOP_SIGNALS:
+                signal.signal(sig, signal.SIG_IGN)
         if node is not None:
             if close is not None:
                 close(node)

@@ -44,11 +44,20 @@ def test_moving_or_missing_chain_is_refused(frame, words):
         fixed_chain_transform(URDF, "base_link", frame)
 
 
-@pytest.mark.parametrize("text, words", [("<robot", "not valid XML"), ("<model/>", "not <robot>"),
-                                         (URDF.replace('xyz="0.2 0 0.3"', 'xyz="0.2 0"'), "needs 3 numbers")])
-def test_bad_descriptions_are_refused(text, words):
-    with pytest.raises(InvalidInputError, match=words):
+NO_PARENT = ('<robot name="r"><link name="base_link"/><link name="cam"/>'
+             '<joint name="cam_joint" type="fixed"><child link="cam"/></joint></robot>')
+
+
+@pytest.mark.parametrize("text, words", [
+    ("<robot", "not XML"), ("<model/>", "not <robot>"),
+    (URDF.replace('xyz="0.2 0 0.3"', 'xyz="0.2 0"'), "needs 3 numbers"),
+    (NO_PARENT, "joint 'cam_joint' has no <parent"),  # issue 16 defect 3: AttributeError before
+    ("<robot>" + "<a>" * 100_000 + "</a>" * 100_000 + "</robot>", "no joint leads to 'cam'"),
+    (b"\xff\xfe", "not UTF-8"), (None, "expected text")])
+def test_bad_descriptions_are_refused_in_one_line(text, words):
+    with pytest.raises(InvalidInputError, match=words) as err:
         fixed_chain_transform(text, "base_link", "cam")
+    assert "\n" not in str(err.value)
 
 
 def test_planar_pose():

@@ -32,7 +32,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 from navgrasp_common import qos
 from navgrasp_common.core.pose import Pose2D
 from navgrasp_common.lockstep import LockstepLeader
-from navgrasp_common.node_support import NavgraspNode, flush_publishers, quiet_publisher, run_node
+from navgrasp_common.node_support import NavgraspNode, NodeFatal, flush_publishers, quiet_publisher, run_node
 from navgrasp_common.stamps import ns_of, time_of
 
 from .core import robot_model as rm
@@ -176,11 +176,15 @@ class SimBridgeNode(NavgraspNode):
         return self.sim.step_count * 1_000_000_000 // self.physics_hz
 
     def advance(self) -> None:
-        """Apply commands, step physics to the next control instant, publish what is due."""
+        """Apply commands, step physics to the next control instant, check its state is
+        finite (else :class:`NodeFatal`), publish what is due."""
         self._apply_commands()
         self.instant += 1
         target_step = control_instant_step(self.instant, self.physics_hz, self.control_hz)
         self.sim.step(target_step - self.sim.step_count)
+        problem = self.sim.state_problem()
+        if problem is not None:  # never publish it: stop, loudly
+            raise NodeFatal(f"physics diverged at t={self.now_ns / 1e9:.3f} s: {problem}; stopping")
         self._publish_sensors()
         self.lockstep.publish_instant(self.now_ns)
 
@@ -190,19 +194,23 @@ class SimBridgeNode(NavgraspNode):
         return d > 0 and self.now_ns >= int(d * 1e9)
 
     # ------------------------------------------------------------------ commands
-    def _throttled_error(self, key: str, text: str) -> None:
+    def _throttled_error(self, key: str, text: str, warning: bool = False) -> None:
+        """Log ``text`` (an error, or a warning) at most once per error_throttle_s per key."""
         now = time.monotonic()
         if now - self._last_error.get(key, -1e9) >= self.p["error_throttle_s"]:
             self._last_error[key] = now
-            self.get_logger().error(text)
+            (self.get_logger().warning if warning else self.get_logger().error)(text)
 
     def _on_cmd_vel(self, msg: TwistStamped, info) -> None:
         try:
-            cmd = check_twist(msg.twist.linear.x, msg.twist.angular.z)
+            v, omega, note = check_twist(msg.twist.linear.x, msg.twist.angular.z,
+                                         self.sim.drive.max_speed, self.sim.drive.max_turn_rate)
         except CommandError as exc:
             self._throttled_error("cmd_vel", f"/cmd_vel rejected: {exc}")
             return
-        self._schedule("cmd_vel", cmd, ns_of(msg.header.stamp), "/cmd_vel", info)
+        if note:
+            self._throttled_error("cmd_vel_clamped", f"/cmd_vel clamped: {note}", warning=True)
+        self._schedule("cmd_vel", (v, omega), ns_of(msg.header.stamp), "/cmd_vel", info)
 
     def _on_trajectory(self, msg: JointTrajectory, info) -> None:
         points = [(list(pt.positions), pt.time_from_start.sec + pt.time_from_start.nanosec * 1e-9)
@@ -542,7 +550,8 @@ def write_stats(node: SimBridgeNode, path: str) -> None:
 
 
 def main(args: Optional[List[str]] = None) -> None:
-    run_node(SimBridgeNode, _run_to_the_end, args, leader=True, close=lambda node: node.sim.close())
+    run_node(SimBridgeNode, _run_to_the_end, args, leader=True, own_signals=True,
+             close=lambda node: node.sim.close())
 
 
 def _run_to_the_end(node: SimBridgeNode) -> None:

@@ -20,9 +20,9 @@ def test_wheel_rates_round_trip_and_limit_keeps_curvature():
 
 def test_bad_twist_and_gripper_values_are_rejected():
     with pytest.raises(CommandError):
-        check_twist(float("nan"), 0.0)
+        check_twist(float("nan"), 0.0, 1.2, 5.33)
     with pytest.raises(CommandError):
-        check_twist(0.0, float("inf"))
+        check_twist(0.0, float("inf"), 1.2, 5.33)
     lo, hi = DEFAULT_GEOMETRY.opening_range
     assert check_opening((lo + hi) / 2, (lo, hi)) == (lo + hi) / 2
     for bad in (float("nan"), hi + 0.01, lo - 0.01):

@@ -25,6 +25,7 @@ from typing import Dict, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 from navgrasp_common.core.pose import rpy_matrix
+from navgrasp_common.core.text_input import guarded_parse
 
 BASE_LINK = "base_link"
 TCP_LINK = "gripper_grasp_link"
@@ -177,20 +178,16 @@ def _primitives(link: ET.Element, name: str, tag: str) -> List[Primitive]:
 
 
 def parse_urdf(text: str | bytes) -> UrdfModel:
-    """URDF text -> :class:`UrdfModel`. Raises :class:`UrdfError` for malformed input."""
-    if isinstance(text, bytes):
-        try:
-            text = text.decode("utf-8")
-        except UnicodeDecodeError as exc:
-            raise UrdfError(f"robot description: not UTF-8 ({exc.reason})") from None
-    if not isinstance(text, str) or not text.strip():
+    """URDF text -> :class:`UrdfModel`, through navgrasp_common's guarded entry point.
+    Raises :class:`UrdfError`, one line, for any malformed input."""
+    return guarded_parse(text, "robot description", _parse_urdf_text, error=UrdfError,
+                         max_chars=MAX_URDF_CHARS)
+
+
+def _parse_urdf_text(text: str) -> UrdfModel:
+    if not text.strip():
         raise UrdfError("robot description: empty")
-    if len(text) > MAX_URDF_CHARS:
-        raise UrdfError(f"robot description: {len(text)} characters, more than {MAX_URDF_CHARS}")
-    try:
-        root = ET.fromstring(text)
-    except ET.ParseError as exc:
-        raise UrdfError(f"robot description: not XML ({exc})") from None
+    root = ET.fromstring(text)
     if root.tag != "robot":
         raise UrdfError(f"robot description: root element is <{root.tag}>, expected <robot>")
     links: List[str] = []

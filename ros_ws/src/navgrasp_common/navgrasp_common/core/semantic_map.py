@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from typing import Any, List, Mapping, Tuple
 
 from .pose import Pose2D
+from .text_input import guarded_parse
 
 MAX_TEXT_BYTES = 1 << 20  # a semantic map is a few kB; refuse anything absurdly large
 
@@ -120,24 +121,11 @@ def _pose_dict(p: Pose2D) -> dict:
 
 # ---------------------------------------------------------------- parsing
 def parse_semantic_map(text: str | bytes) -> SemanticMap:
-    """The one guarded entry point for semantic map text (JSON). Raises
+    """The one guarded entry point for semantic map text (JSON), through
+    :func:`~navgrasp_common.core.text_input.guarded_parse`. Raises
     :class:`SemanticMapError`, one line, for anything malformed."""
-    if isinstance(text, bytes):
-        try:
-            text = text.decode("utf-8")
-        except UnicodeDecodeError as exc:
-            raise SemanticMapError(f"semantic_map: not UTF-8 text ({exc.reason})") from None
-    if not isinstance(text, str):
-        raise SemanticMapError(f"semantic_map: expected text, got {type(text).__name__}")
-    if len(text) > MAX_TEXT_BYTES:
-        raise SemanticMapError(f"semantic_map: {len(text)} characters, more than {MAX_TEXT_BYTES}")
-    try:
-        doc = json.loads(text)
-    except RecursionError:
-        raise SemanticMapError("semantic_map: JSON nested too deeply") from None
-    except ValueError as exc:  # json.JSONDecodeError
-        raise SemanticMapError(f"semantic_map: not JSON ({exc})") from None
-    return semantic_map_from_dict(doc)
+    return guarded_parse(text, "semantic_map", lambda t: semantic_map_from_dict(json.loads(t)),
+                         error=SemanticMapError, max_chars=MAX_TEXT_BYTES)
 
 
 def semantic_map_from_dict(doc: Any) -> SemanticMap:

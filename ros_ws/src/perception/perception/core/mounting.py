@@ -13,6 +13,7 @@ from typing import Dict, Sequence, Tuple
 
 import numpy as np
 from navgrasp_common.core.pose import rpy_matrix
+from navgrasp_common.core.text_input import guarded_parse
 
 from .errors import InvalidInputError
 from .geometry import make_transform
@@ -40,13 +41,15 @@ def _floats(text: str, what: str) -> Tuple[float, float, float]:
 
 
 def fixed_chain_transform(urdf: str, base: str, frame: str) -> np.ndarray:
-    """``T_base_frame`` from the URDF text; raises :class:`InvalidInputError` when the
-    text is not a URDF, ``frame`` is not connected to ``base``, or a joint on the way
-    is not fixed."""
-    try:
-        root = ET.fromstring(urdf)
-    except ET.ParseError as exc:
-        raise InvalidInputError(f"robot description is not valid XML: {exc}") from exc
+    """``T_base_frame`` from the URDF text (read through navgrasp_common's guarded entry
+    point); raises :class:`InvalidInputError`, one line, when the text is not a URDF,
+    ``frame`` is not connected to ``base``, a joint on the way is not fixed or lacks its
+    parent, or anything else in it is malformed."""
+    return guarded_parse(urdf, "robot description", lambda text: _chain(ET.fromstring(text), base, frame),
+                         error=InvalidInputError)
+
+
+def _chain(root: ET.Element, base: str, frame: str) -> np.ndarray:
     if root.tag != "robot":
         raise InvalidInputError(f"robot description root is <{root.tag}>, not <robot>")
     parent_joint: Dict[str, ET.Element] = {}
@@ -70,7 +73,10 @@ def fixed_chain_transform(urdf: str, base: str, frame: str) -> np.ndarray:
         xyz = _floats(origin.get("xyz", "0 0 0"), "xyz") if origin is not None else (0, 0, 0)
         rpy = _floats(origin.get("rpy", "0 0 0"), "rpy") if origin is not None else (0, 0, 0)
         T = transform_from_xyz_rpy(xyz, rpy) @ T
-        link = joint.find("parent").get("link")
+        parent = joint.find("parent")
+        if parent is None or not parent.get("link"):
+            raise InvalidInputError(f"robot description: joint '{joint.get('name')}' has no <parent link=...>")
+        link = parent.get("link")
     raise InvalidInputError(f"robot description: no way from '{frame}' to '{base}' "
                             f"within {MAX_CHAIN} joints")
 

@@ -17,10 +17,20 @@ class CommandError(ValueError):
     """A command that was rejected; the message says why."""
 
 
-def check_twist(v: float, omega: float) -> Tuple[float, float]:
+def check_twist(v: float, omega: float, max_speed: float, max_turn_rate: float) -> Tuple[float, float, str]:
+    """(v, omega, note): a body velocity (m/s, rad/s) within the base's physical limits.
+    Non-finite values are refused (:class:`CommandError`); a command beyond ``max_speed``
+    or ``max_turn_rate`` is scaled down, both components by the same factor (the path's
+    curvature is kept, and no later product can overflow), and ``note`` says so (empty
+    when the command was within the limits)."""
     if not (math.isfinite(v) and math.isfinite(omega)):
         raise CommandError(f"cmd_vel has non-finite values (linear.x={v}, angular.z={omega})")
-    return v, omega
+    scale = min(1.0, max_speed / abs(v) if v else 1.0, max_turn_rate / abs(omega) if omega else 1.0)
+    if scale >= 1.0:
+        return v, omega, ""
+    note = (f"cmd_vel (linear.x={v:.4g} m/s, angular.z={omega:.4g} rad/s) beyond the base's limits "
+            f"({max_speed:.3g} m/s, {max_turn_rate:.3g} rad/s): scaled by {scale:.3g}")
+    return v * scale, omega * scale, note
 
 
 def check_opening(opening: float, opening_range: Tuple[float, float]) -> float:

@@ -25,6 +25,16 @@ class DiffDrive:
             left, right = left * scale, right * scale
         return left, right
 
+    @property
+    def max_speed(self) -> float:
+        """Fastest forward speed (m/s): both wheels at their limit."""
+        return self.max_wheel_rate * self.wheel_radius
+
+    @property
+    def max_turn_rate(self) -> float:
+        """Fastest turn on the spot (rad/s): the wheels at their limit, opposite ways."""
+        return 2.0 * self.max_speed / self.track
+
     def body_velocity(self, left: float, right: float) -> Tuple[float, float]:
         """Inverse of :meth:`wheel_rates` (without limiting): (v, omega)."""
         v = self.wheel_radius * (left + right) / 2.0

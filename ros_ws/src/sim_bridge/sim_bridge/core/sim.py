@@ -351,6 +351,26 @@ class Simulation:
                 if ratio > self.peak_effort_ratio[name]:
                     self.peak_effort_ratio[name] = ratio
 
+    def state_problem(self) -> Optional[str]:
+        """What is not finite in the physics state (the robot's base pose and velocity, its
+        joints, every body's pose), in one line; None when all is finite. A NaN or inf in
+        PyBullet's state never recovers: the caller stops rather than publish it."""
+        c = self.client
+        pos, quat = c.getBasePositionAndOrientation(self.robot_id)
+        lin, ang = c.getBaseVelocity(self.robot_id)
+        for what, values in (("base position", pos), ("base orientation", quat),
+                             ("base linear velocity", lin), ("base angular velocity", ang)):
+            if not all(math.isfinite(v) for v in values):
+                return f"robot {what} is not finite {tuple(values)}"
+        for name, st in zip(self.actuated, c.getJointStates(self.robot_id, self.actuated_ids)):
+            if not all(math.isfinite(v) for v in (st[0], st[1], st[3])):
+                return f"joint {name} state is not finite (position {st[0]}, velocity {st[1]}, effort {st[3]})"
+        for body in (self.table_id, self.target_id, *self.cube_ids):
+            pos, quat = c.getBasePositionAndOrientation(body)
+            if not all(math.isfinite(v) for v in (*pos, *quat)):
+                return f"body {body} pose is not finite {tuple(pos)}"
+        return None
+
     @property
     def time(self) -> float:
         return self.step_count * self.dt

@@ -1,0 +1,65 @@
+"""Ctrl-C stops a busy bridge cleanly every time, and a recorder that cannot write says so
+in one line (issue 16 defect 8, issue 17 defect 4).
+
+A Ctrl-C in a terminal reaches every process of its group, and a launcher that forwards
+it (``ros2 run`` of ros2cli, a script's trap) sends a second one: with rclpy's own signal
+handler the first shut the context down under the running loop (RCLError from a publish
+or the executor's timer) and the second came in the clean-up (KeyboardInterrupt in
+``destroy_node`` or ``sim.close``, exit -2). Measured before the fix: 6 of 6 bad with two
+SIGINTs up to 0.3 s apart.
+"""
+import random
+import signal
+import subprocess
+import time
+
+from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import Image
+
+from navgrasp_common.launch import NodeProcess, executable, ros_env
+from navgrasp_common.node_support import EXIT_FATAL
+from navgrasp_eval.harness import ros_node, spin_until
+
+TRIES = 10  # half realtime (3x), half lockstep with nobody to wait for (as fast as it goes)
+START_TIMEOUT_S = 30.0
+STOP_TIMEOUT_S = 20.0
+
+
+def test_sigint_of_a_busy_bridge_exits_0_without_a_traceback_every_time():
+    rng = random.Random(16)
+    bad = []
+    with ros_node("clean_stop_probe") as (node, executor):
+        # a camera subscriber: the bridge renders every frame, its loop is busy
+        node.create_subscription(Image, "/camera/color/image_raw", lambda m: None, qos_profile_sensor_data)
+        for i in range(TRIES):
+            params = {"seed": 3, "mode": "realtime", "realtime_factor": 3.0} if i % 2 else \
+                {"seed": 3, "mode": "lockstep"}
+            proc = NodeProcess("sim_bridge", "sim_bridge_node", params)
+            try:
+                spin_until(executor, lambda: "world seed" in proc.log(), START_TIMEOUT_S, proc, "the bridge")
+                end = time.monotonic() + rng.uniform(0.2, 1.0)
+                while time.monotonic() < end:
+                    executor.spin_once(timeout_sec=0.02)
+                proc.proc.send_signal(signal.SIGINT)
+                if i % 5:  # and a second one (the terminal's and the launcher's), most times
+                    time.sleep(rng.uniform(0.0, 0.3))
+                    proc.proc.send_signal(signal.SIGINT)
+            finally:
+                code = proc.stop(STOP_TIMEOUT_S)
+            log = proc.log()
+            if code != 0 or "Traceback" in log or "RCLError" in log:
+                bad.append(f"try {i} ({params['mode']}): exit {code}\n{log[-1500:]}")
+    assert not bad, f"{len(bad)} of {TRIES} stops were not clean:\n" + "\n".join(bad)
+
+
+def test_a_recorder_that_cannot_create_its_bag_says_so_in_one_line(tmp_path):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a directory")
+    out = subprocess.run([executable("navgrasp_bag", "recorder_node"), "--ros-args", "-p",
+                          f"output:={blocker / 'bag'}"], env=ros_env(), capture_output=True, text=True,
+                         timeout=60)
+    text = (out.stdout + out.stderr).strip()
+    assert out.returncode == EXIT_FATAL, text
+    assert "Traceback" not in text, text
+    fatal = [line for line in text.splitlines() if "[FATAL]" in line]
+    assert len(fatal) == 1 and "cannot create the bag" in fatal[0] and "Not a directory" in fatal[0], text
