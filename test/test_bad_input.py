@@ -10,6 +10,7 @@ from std_msgs.msg import Float64
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from navgrasp_eval.harness import Recorder, bridge, ros_node, spin_until
+from node_testing import node_under_test
 
 QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
@@ -64,3 +65,70 @@ def test_bad_commands_are_rejected_and_change_nothing():
             for name, q in zip(rec.messages["/joint_states"][-1].name,
                                rec.messages["/joint_states"][-1].position)), 20, proc,
             "the gripper to follow a valid command")
+
+
+def test_a_huge_finite_cmd_vel_is_scaled_with_a_warning_and_the_physics_stays_finite():
+    """Issue 16 defect 1: angular.z = 1e308 passed the finite check and made NaN wheel
+    rates: /ground_truth/odom, /joint_states and /imu were NaN for good, without a word."""
+    with ros_node() as (node, executor), bridge(seed=3, mode="realtime", error_throttle_s=0.0) as proc:
+        rec = Recorder(node, {"/ground_truth/odom": Odometry, "/joint_states": JointState})
+        cmd = node.create_publisher(TwistStamped, "/cmd_vel", QOS)
+        spin_until(executor, lambda: len(rec.messages["/joint_states"]) > 5 and cmd.get_subscription_count(),
+                   30, proc, "the bridge's topics")
+        huge = TwistStamped()
+        huge.twist.angular.z = 1e308
+        for _ in range(5):
+            cmd.publish(huge)
+        spin_until(executor, lambda: "/cmd_vel clamped" in proc.log(), 20, proc, "the clamp warning")
+        n = len(rec.messages["/ground_truth/odom"])
+        spin_until(executor, lambda: len(rec.messages["/ground_truth/odom"]) > n + 25, 20, proc,
+                   "odometry after the huge command")
+        assert proc.alive(), proc.log()[-2000:]
+        assert "beyond the base's limits" in proc.log()
+        for msg in rec.messages["/ground_truth/odom"]:
+            p, q, w = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist.angular
+            assert all(math.isfinite(v) for v in (p.x, p.y, p.z, q.x, q.y, q.z, q.w, w.z)), msg
+        for msg in rec.messages["/joint_states"]:
+            assert all(math.isfinite(v) for v in (*msg.position, *msg.velocity, *msg.effort)), msg
+        turning = [abs(m.twist.twist.angular.z) for m in rec.messages["/ground_truth/odom"][-10:]]
+        assert max(turning) > 0.5, turning  # the base turns (at its limit), it is not poisoned
+
+
+def test_perception_survives_a_robot_description_whose_camera_joint_has_no_parent():
+    """Issue 16 defect 3: AttributeError in mounting.py killed the node, and the latched
+    description killed every restart too."""
+    from navgrasp_common.qos import LATCHED
+    from sim_bridge.core import robot_model as rm
+    from std_msgs.msg import String
+    import regression as rg
+    good = rm.build_urdf()
+    bad = good.replace('<parent link="rgbd_camera_link"/><child link="rgbd_camera_optical_frame"/>',
+                       '<child link="rgbd_camera_optical_frame"/>')
+    assert bad != good
+    proc = rg.start_perception(use_sim_time=False, lockstep=False, warn_throttle_s=0.0)
+    with node_under_test(proc, "test_description") as (node, executor):
+        pub = node.create_publisher(String, "/robot_description", LATCHED)
+        spin_until(executor, lambda: pub.get_subscription_count() > 0, 30, proc, "perception's subscription")
+        pub.publish(String(data=bad))
+        spin_until(executor, lambda: "has no <parent" in proc.log(), 20, proc, "the one-line refusal")
+        assert proc.alive() and "Traceback" not in proc.log(), proc.log()[-2000:]
+        pub.publish(String(data=good))
+        spin_until(executor, lambda: "camera mounting from /robot_description" in proc.log(), 20, proc,
+                   "the valid description taken afterwards")
+
+
+def test_the_filter_survives_a_deeply_nested_semantic_map():
+    """Issue 16 defect 2: 10,000 nested '[' raised RecursionError in the filter."""
+    from navgrasp_common.qos import LATCHED
+    from sim_bridge.core.world_gen import generate_world
+    from std_msgs.msg import String
+    import regression as rg
+    proc = rg.start_filter(use_sim_time=False, lockstep=False, warn_throttle_s=0.0)
+    with node_under_test(proc, "test_nested_map") as (node, executor):
+        pub = node.create_publisher(String, "/semantic_map", LATCHED)
+        spin_until(executor, lambda: pub.get_subscription_count() > 0, 30, proc, "the filter's subscription")
+        pub.publish(String(data="[" * 10_000))
+        spin_until(executor, lambda: "nested too deeply" in proc.log(), 20, proc, "the one-line refusal")
+        pub.publish(String(data=generate_world(3).semantic_map().to_json()))
+        spin_until(executor, lambda: "obstacles in the scan plane" in proc.log(), 20, proc, "the valid map")
+        assert "Traceback" not in proc.log(), proc.log()[-2000:]

@@ -23,11 +23,11 @@ PACKAGES = sorted(p.name for p in SRC.iterdir() if (p / "package.xml").exists())
 ROS_MODULES = {"rclpy", "builtin_interfaces", "rosidl_runtime_py", "rcl_interfaces", "ament_index_python",
                "std_srvs", "cv_bridge", "tf2_ros"}
 THIRD_PARTY = {  # per package, what its core may import besides the standard library
-    "navgrasp_common": {"numpy"},
+    "navgrasp_common": {"numpy", "yaml"},  # yaml: text_input.load_yaml (imported on use)
     "sim_bridge": {"numpy", "pybullet", "pybullet_utils", "navgrasp_common"},
     "localization": {"numpy", "navgrasp_common"},
     "perception": {"numpy", "cv2", "navgrasp_common"},
-    "navgrasp_bag": {"mcap", "rosidl_parser", "yaml"},
+    "navgrasp_bag": {"mcap", "rosidl_parser", "yaml", "navgrasp_common"},
     "navgrasp_cli": {"yaml", "numpy", "rosidl_parser"},
     "planner": {"numpy", "navgrasp_common"},
     "arm_control": {"numpy", "navgrasp_common"},

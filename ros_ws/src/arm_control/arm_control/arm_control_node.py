@@ -37,6 +37,7 @@ from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from navgrasp_common import qos
 from navgrasp_common.core.pose import DegenerateQuaternion, Pose2D, quaternion_of_yaw, yaw_of_quaternion
 from navgrasp_common.core.semantic_map import SemanticMapError, parse_semantic_map
+from navgrasp_common.core.text_input import load_json
 from navgrasp_common.lockstep import LockstepJoin, LockstepParticipant, parse_upstream
 from navgrasp_common.node_support import (IDLE_SPIN_S, JOIN_PERIOD_S, NavgraspNode, ThrottledWarnings,
                                           quiet_publisher, use_fastdds_profile, warn_incompatible_qos)
@@ -344,7 +345,7 @@ class ArmControlNode(NavgraspNode):
         self._arrivals += 1
         stamp = 0
         try:
-            doc = json.loads(msg.data)
+            doc = load_json(msg.data, "command", error=ValueError)
         except ValueError as exc:
             doc = Refusal("bad_command", f"command is not JSON ({exc}): {msg.data[:80]!r}")
         if isinstance(doc, dict):

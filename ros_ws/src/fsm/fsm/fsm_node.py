@@ -20,6 +20,7 @@ from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from navgrasp_common import qos
 from navgrasp_common.core.pose import Pose2D, quaternion_of_yaw
 from navgrasp_common.core.semantic_map import SemanticMapError, parse_semantic_map
+from navgrasp_common.core.text_input import guarded_parse
 from navgrasp_common.lockstep import LockstepJoin, LockstepParticipant
 from navgrasp_common.node_support import (NavgraspNode, ThrottledWarnings, quiet_publisher, spin_node,
                                           warn_incompatible_qos)
@@ -78,8 +79,12 @@ class Stamped:
 
 
 def _status(text: str) -> Tuple[int, GoalStatus]:
-    """(stamp, status) of a /navigate/status or /arm/status JSON text; ValueError if bad."""
-    doc = json.loads(text)
+    """(stamp, status) of a /navigate/status or /arm/status JSON text; ValueError (one
+    line, navgrasp_common's guarded entry point) if bad."""
+    return guarded_parse(text, "status", lambda t: _status_of(json.loads(t)), error=ValueError)
+
+
+def _status_of(doc) -> Tuple[int, GoalStatus]:
     if not isinstance(doc, dict) or not isinstance(doc.get("state"), str):
         raise ValueError("not an object with a 'state'")
     reason = doc.get("code") or doc.get("reason") or ""

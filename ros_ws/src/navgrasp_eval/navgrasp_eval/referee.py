@@ -17,6 +17,7 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
 from navgrasp_common import qos
+from navgrasp_common.core.text_input import TextInputError, load_json
 from navgrasp_common.lockstep import LockstepParticipant
 from navgrasp_common.node_support import NavgraspNode, use_fastdds_profile
 from navgrasp_common.stamps import ns_of
@@ -71,8 +72,22 @@ class RefereeNode(NavgraspNode):
             self.ref.sample(t, _xyz(target), _q(target), _xyz(tcp), _q(tcp))
         self._publish()
 
+    def _json(self, msg: String, topic: str):
+        """The JSON object in ``msg``, or None (logged in one line) if it is not one."""
+        try:
+            doc = load_json(msg.data, topic)
+        except TextInputError as exc:
+            self.get_logger().warning(f"{topic} ignored: {exc}")
+            return None
+        if not isinstance(doc, dict):
+            self.get_logger().warning(f"{topic} ignored: not a JSON object")
+            return None
+        return doc
+
     def _on_contacts(self, msg: String) -> None:
-        doc = json.loads(msg.data)
+        doc = self._json(msg, "/ground_truth/contacts")
+        if doc is None:
+            return
         self.ref.contacts(int(doc.get("stamp", 0)), doc.get("table", False), doc.get("walls", False),
                           doc.get("cubes", []))
 
@@ -89,7 +104,9 @@ class RefereeNode(NavgraspNode):
                         for m in msg.markers if m.ns == "cubes"})
 
     def _on_fsm(self, msg: String) -> None:
-        doc = json.loads(msg.data)
+        doc = self._json(msg, "/fsm/state")
+        if doc is None:
+            return
         self.ref.fsm(doc.get("state", ""), doc.get("final", False))
         if doc.get("final") and self.end_ns is None:
             self.end_ns = int(doc.get("stamp", self.now_ns)) + int(self.p["end_after_s"] * 1e9)

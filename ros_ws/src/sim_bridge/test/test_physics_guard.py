@@ -1,6 +1,5 @@
 """Issue 16 defect 1: a huge but finite /cmd_vel is scaled to the base's limits, and a
 non-finite physics state is detected (the bridge stops on it instead of publishing NaN)."""
-import math
 
 import pytest
 

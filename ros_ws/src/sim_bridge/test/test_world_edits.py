@@ -38,7 +38,7 @@ def test_target_moves_are_sorted_by_time_and_nudges_kept_in_order():
 
 
 @pytest.mark.parametrize("text, words", [
-    ("{", "not valid JSON"),
+    ("{", "world_edits: not JSON"),
     ("[1, 2]", "JSON object"),
     ('{"cube": {}}', "unknown keys ['cube']"),
     ('{"cubes": [1, 2, 3]}', "cubes must be an object"),

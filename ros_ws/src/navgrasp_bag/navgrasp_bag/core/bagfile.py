@@ -25,6 +25,7 @@ from mcap.reader import make_reader
 from mcap.records import Channel, Message, Schema
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, IndexType, Writer
+from navgrasp_common.core.text_input import guarded_parse
 
 from .msgdefs import full_definition
 
@@ -60,12 +61,16 @@ def parse_qos(text: str) -> List[QosProfile]:
     """Inverse of :func:`dump_qos`; accepts rosbag2's older integer enums too."""
     if not text:
         return []
+    return guarded_parse(text, "offered_qos_profiles", lambda t: _qos_of(yaml.safe_load(t)), error=ValueError)
+
+
+def _qos_of(doc) -> List[QosProfile]:
     names = {"history": {1: "keep_last", 2: "keep_all"},
              "reliability": {1: "reliable", 2: "best_effort"},
              "durability": {1: "transient_local", 2: "volatile"},
              "liveliness": {1: "automatic", 3: "manual_by_topic"}}
     out = []
-    for d in yaml.safe_load(text) or []:
+    for d in doc or []:
         kw = {}
         for key, table in names.items():
             v = d.get(key, QosProfile.__dataclass_fields__[key].default)

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 from typing import Dict, List, Tuple
 
 from navgrasp_common.core.pose import Pose2D
+from navgrasp_common.core.text_input import guarded_parse
 
 from .world_gen import WorldSpec
 
@@ -71,10 +72,10 @@ def parse_world_edits(text: str) -> WorldEdits:
     """The edits in ``text`` ('' or whitespace: none)."""
     if not text.strip():
         return WorldEdits()
-    try:
-        data = json.loads(text)
-    except (ValueError, RecursionError) as exc:
-        raise WorldEditsError(f"world_edits is not valid JSON: {exc}") from None
+    return guarded_parse(text, "world_edits", lambda t: _edits_of(json.loads(t)), error=WorldEditsError)
+
+
+def _edits_of(data) -> WorldEdits:
     if not isinstance(data, dict):
         raise WorldEditsError(f"world_edits must be a JSON object, got {type(data).__name__}")
     unknown = sorted(set(data) - set(KEYS))
