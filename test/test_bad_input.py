@@ -132,3 +132,40 @@ def test_the_filter_survives_a_deeply_nested_semantic_map():
         pub.publish(String(data=generate_world(3).semantic_map().to_json()))
         spin_until(executor, lambda: "obstacles in the scan plane" in proc.log(), 20, proc, "the valid map")
         assert "Traceback" not in proc.log(), proc.log()[-2000:]
+
+
+def test_initialpose_is_normalised_and_refused_outside_the_room_or_degenerate():
+    """Issue 16 defect 4: a quaternion scaled by 2 (yaw 0.3) re-initialised at yaw 0.964, a
+    zero quaternion was yaw 0, and (50, 50), outside the room, was accepted."""
+    from geometry_msgs.msg import PoseWithCovarianceStamped
+    from navgrasp_common.qos import LATCHED
+    from sim_bridge.core.world_gen import generate_world
+    from std_msgs.msg import String
+    import regression as rg
+
+    def initial(x, y, qz, qw):
+        msg = PoseWithCovarianceStamped()
+        msg.header.frame_id = "map"
+        p = msg.pose.pose
+        p.position.x, p.position.y, p.orientation.z, p.orientation.w = x, y, qz, qw
+        msg.pose.covariance[0] = msg.pose.covariance[7] = 0.01
+        msg.pose.covariance[35] = 0.01
+        return msg
+
+    proc = rg.start_filter(use_sim_time=False, lockstep=False, warn_throttle_s=0.0)
+    with node_under_test(proc, "test_initialpose") as (node, executor):
+        smap = node.create_publisher(String, "/semantic_map", LATCHED)
+        init = node.create_publisher(PoseWithCovarianceStamped, "/initialpose", QOS)
+        spin_until(executor, lambda: smap.get_subscription_count() and init.get_subscription_count(), 30, proc,
+                   "the filter's subscriptions")
+        smap.publish(String(data=generate_world(3).semantic_map().to_json()))
+        spin_until(executor, lambda: "obstacles in the scan plane" in proc.log(), 20, proc, "the map")
+        init.publish(initial(50.0, 50.0, 0.0, 1.0))
+        spin_until(executor, lambda: "position (50.00, 50.00) m is outside the room" in proc.log(), 20, proc,
+                   "the outside-the-room refusal")
+        init.publish(initial(1.0, 1.0, 0.0, 0.0))
+        spin_until(executor, lambda: "no orientation" in proc.log(), 20, proc, "the zero-quaternion refusal")
+        assert "re-initialising" not in proc.log()
+        init.publish(initial(1.0, 0.5, 2 * math.sin(0.15), 2 * math.cos(0.15)))
+        spin_until(executor, lambda: "re-initialising at x=1.000 y=0.500 yaw=0.300" in proc.log(), 20, proc,
+                   "the scaled quaternion's yaw")

@@ -35,9 +35,10 @@ from builtin_interfaces.msg import Duration
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from navgrasp_common import qos
-from navgrasp_common.core.pose import DegenerateQuaternion, Pose2D, quaternion_of_yaw, yaw_of_quaternion
+from navgrasp_common.core.pose import Pose2D, quaternion_of_yaw
 from navgrasp_common.core.semantic_map import SemanticMapError, parse_semantic_map
 from navgrasp_common.core.text_input import load_json
+from navgrasp_common.pose_msgs import PoseRejected, planar_pose_2d
 from navgrasp_common.lockstep import LockstepJoin, LockstepParticipant, parse_upstream
 from navgrasp_common.node_support import (IDLE_SPIN_S, JOIN_PERIOD_S, NavgraspNode, ThrottledWarnings,
                                           quiet_publisher, use_fastdds_profile, warn_incompatible_qos)
@@ -116,6 +117,7 @@ class ArmControlNode(NavgraspNode):
         super().__init__(PARAMS)
         p = self.p
         self._warnings = ThrottledWarnings(self, p["warn_throttle_s"])
+        self._walls = None  # the room's walls, once the semantic map came: poses outside are refused
         self._config = PARAMS.config(p)
         self._lockstep = bool(p["lockstep"])
         self._period_ns = int(round(1e9 / p["control_rate_hz"]))
@@ -245,6 +247,7 @@ class ArmControlNode(NavgraspNode):
             self._warnings.warn("map", f"semantic map ignored: {exc}")
             return
         self._smap, self._smap_json = smap, msg.data
+        self._walls = smap.room.walls
         self._placement, self._placement_pending = None, None
         self.get_logger().info(f"semantic map: table at ({smap.table.pose.x:.2f}, {smap.table.pose.y:.2f}), "
                                f"{len(smap.obstacles)} cubes")
@@ -314,14 +317,10 @@ class ArmControlNode(NavgraspNode):
             self._warnings.warn("pose", f"pose in frame '{msg.header.frame_id}' ignored: only "
                                         f"'{self.p['map_frame']}'")
             return
-        q, pos = msg.pose.pose.orientation, msg.pose.pose.position
         try:
-            pose = Pose2D(float(pos.x), float(pos.y), yaw_of_quaternion(q.x, q.y, q.z, q.w))
-        except DegenerateQuaternion as exc:
+            pose = planar_pose_2d(msg.pose.pose, self._walls)
+        except PoseRejected as exc:
             self._warnings.warn("pose", f"pose ignored: {exc}")
-            return
-        if not pose.is_finite():
-            self._warnings.warn("pose", "non-finite pose ignored")
             return
         _push(self._poses, ns_of(msg.header.stamp), pose)
 

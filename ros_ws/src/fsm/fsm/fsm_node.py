@@ -159,7 +159,8 @@ class FsmNode(NavgraspNode):
 
     def _pose_of(self, msg, what: str) -> Optional[Pose2D]:
         try:
-            return map_pose_2d(msg.header, msg.pose.pose if hasattr(msg.pose, "pose") else msg.pose)
+            return map_pose_2d(msg.header, msg.pose.pose if hasattr(msg.pose, "pose") else msg.pose,
+                               self.map.room.walls if self.map is not None else None)
         except PoseRejected as exc:
             self._warnings.warn(what, f"{what} ignored: {exc}")
             return None

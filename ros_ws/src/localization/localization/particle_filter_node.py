@@ -46,6 +46,7 @@ class ParticleFilterNode(NavgraspNode):
         self._scans = 0
         self._warnings = ThrottledWarnings(self, p["warn_throttle_s"])
         self._first_input_ns: Optional[int] = None
+        self._walls = None  # the room's walls, once the semantic map came: poses outside are refused
 
         # QoS events: publishers have no handlers, subscriptions only the incompatible-QoS
         # warning (each handler costs every executor wait)
@@ -81,16 +82,18 @@ class ParticleFilterNode(NavgraspNode):
     # ------------------------------------------------------------------ inputs
     def _on_map(self, msg: String) -> None:
         try:
-            world = WorldMap.from_semantic_map(parse_semantic_map(msg.data), scan_height=self.p["scan_height"])
+            semantic_map = parse_semantic_map(msg.data)
+            world = WorldMap.from_semantic_map(semantic_map, scan_height=self.p["scan_height"])
         except SemanticMapError as exc:
             self._warnings.warn("map", f"semantic map ignored: {exc}")
             return
+        self._walls = semantic_map.room.walls
         self.loc.set_map(world)
         self.get_logger().info(f"semantic map: {len(world.boxes)} obstacles in the scan plane")
 
     def _on_initial_pose(self, msg: PoseWithCovarianceStamped) -> None:
         try:
-            pose = map_pose_2d(msg.header, msg.pose.pose)
+            pose = map_pose_2d(msg.header, msg.pose.pose, self._walls)
         except PoseRejected as exc:
             self._warnings.warn("initialpose", f"/initialpose ignored: {exc}")
             return

@@ -77,6 +77,7 @@ class PlannerNode(NavgraspNode):
             pose_timeout_s=p["pose_timeout_s"], predict_pose=p["predict_pose"],
             actuation_latency_s=p["actuation_latency_s"]))
         self._warnings = ThrottledWarnings(self, p["warn_throttle_s"])
+        self._walls = None  # the room's walls, once the semantic map came: poses outside are refused
         self._lockstep = bool(p["lockstep"])
         self._pose_delay_ns = int(round(p["pose_delay_s"] * 1e9)) if self._lockstep else 0
         sources = parse_upstream(list(p["goal_sources"]), p["pose_delay_s"]) if self._lockstep else {}
@@ -136,12 +137,13 @@ class PlannerNode(NavgraspNode):
             self._warnings.warn("map", f"semantic map ignored: {exc}")
             return
         self.nav.set_map(semantic_map)
+        self._walls = semantic_map.room.walls
         self._costmap_dirty = True
         self.get_logger().info(f"semantic map: {len(semantic_map.obstacles)} cubes")
 
     def _on_pose(self, msg: PoseWithCovarianceStamped) -> None:
         try:
-            pose = map_pose_2d(msg.header, msg.pose.pose)
+            pose = map_pose_2d(msg.header, msg.pose.pose, self._walls)
         except PoseRejected as exc:
             self._warnings.warn("pose", f"/localization/pose ignored: {exc}")
             return

@@ -37,6 +37,14 @@ def yaw_of_quaternion(x: float, y: float, z: float, w: float) -> float:
     return math.atan2(2.0 * (w * z + x * y), n2 - 2.0 * (y * y + z * z))
 
 
+def tilt_of_quaternion(x: float, y: float, z: float, w: float) -> float:
+    """Angle (rad, 0 to pi) between the rotated frame's z axis and the parent's: 0 for a
+    pure yaw, of a quaternion of any (non-zero, finite) length."""
+    n2 = x * x + y * y + z * z + w * w
+    cos_tilt = 1.0 - 2.0 * (x * x + y * y) / n2  # R[2][2] of the normalised quaternion
+    return math.acos(max(-1.0, min(1.0, cos_tilt)))
+
+
 def quaternion_of_yaw(yaw: float) -> Quaternion:
     """Unit quaternion (x, y, z, w) of a rotation by ``yaw`` (rad) about +z."""
     return (0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0))
