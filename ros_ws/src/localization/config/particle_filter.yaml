@@ -14,6 +14,7 @@ particle_filter:
     gyro_timeout_s: 0.1
     max_input_gap_s: 1.0
     late_tolerance_s: 0.5
+    max_stamp_offset_s: 5.0
     wheel_joints: [FL, FR, BL, BR]
     wheel_radius: 0.1
     wheel_track: 0.45

@@ -29,8 +29,12 @@ PARAMS = ParamTable(NODE_NAME, [
     Param("max_input_gap_s", "A gap between inputs longer than this is not integrated.", "s",
           field="max_input_gap_s"),
     Param("late_tolerance_s", "An input up to this much older than the last one handled is dropped "
-          "as late; older still means time went back (bag loop): the filter resets.", "s",
+          "as late; older still means time went back (bag loop): the filter resets, unless /clock is "
+          "heard (then only /clock going back resets, and the input is dropped).", "s",
           field="late_tolerance_s"),
+    Param("max_stamp_offset_s", "Inputs stamped further than this from the latest /clock are dropped "
+          "with a warning (a stray stamp never resets the filter; /clock going back does). 0: no check.",
+          "s", default=5.0),
     Param("wheel_joints", "Wheel joint names in the order front-left, front-right, back-left, back-right.",
           default=["FL", "FR", "BL", "BR"]),
     Param("wheel_radius", "Wheel radius, as in the URDF.", "m", default=0.1),

@@ -16,6 +16,7 @@ import numpy as np
 from geometry_msgs.msg import Pose, PoseArray, PoseWithCovarianceStamped, TransformStamped
 from navgrasp_common import qos
 from navgrasp_common.cdr import CdrError, imu_gyro_z, imu_linear_acceleration, joint_state
+from navgrasp_common.clock_guard import ClockGuard
 from navgrasp_common.core.pose import quaternion_of_yaw
 from navgrasp_common.core.semantic_map import SemanticMapError, parse_semantic_map
 from navgrasp_common.lockstep import LockstepJoin, LockstepParticipant
@@ -47,6 +48,8 @@ class ParticleFilterNode(NavgraspNode):
         self._warnings = ThrottledWarnings(self, p["warn_throttle_s"])
         self._first_input_ns: Optional[int] = None
         self._walls = None  # the room's walls, once the semantic map came: poses outside are refused
+        self._clock = ClockGuard(self, p["max_stamp_offset_s"], on_back=self._on_clock_back,
+                                 warn=self._warnings.warn, on_first=self._on_first_clock)
 
         # QoS events: publishers have no handlers, subscriptions only the incompatible-QoS
         # warning (each handler costs every executor wait)
@@ -73,13 +76,22 @@ class ParticleFilterNode(NavgraspNode):
             # join only when every input is matched (and stays so): the bridge starts
             # stepping once it sees our ack publisher, and no input may be missed
             self.lockstep_join = LockstepJoin(
-                self, lambda: LockstepParticipant(self, self._process, name=NODE_NAME,
-                                                  inputs=[*others, *self._inputs]),
+                self, lambda: self._clock.forward_to(LockstepParticipant(
+                    self, self._process, name=NODE_NAME, inputs=[*others, *self._inputs],
+                    subscribe_clock=False)),
                 inputs=self._inputs, settle_s=p["lockstep_join_settle_s"])
         self.get_logger().info(f"{p['n_particles']} particles around {list(p['initial_pose'])}; "
                                f"yaw rate from {'gyro' if p['use_gyro'] else 'wheels'}")
 
     # ------------------------------------------------------------------ inputs
+    def _on_first_clock(self) -> None:
+        self.loc.resets_on_stamps = False  # from now on only /clock going back resets
+
+    def _on_clock_back(self) -> None:
+        self.loc.time_went_back()
+        self._warnings.warn("time", f"/clock went back to {self._clock.now_ns / 1e9:.3f} s (bag loop or "
+                                    "world reset): filter reset to the initial pose")
+
     def _on_map(self, msg: String) -> None:
         try:
             semantic_map = parse_semantic_map(msg.data)
@@ -104,6 +116,8 @@ class ParticleFilterNode(NavgraspNode):
                                       "positive semi-definite")
             return
         stamp = ns_of(msg.header.stamp)
+        if stamp > 0 and not self._clock.accepts(stamp, "/initialpose"):
+            return
         if stamp > 0:
             self.loc.add_initial_pose(stamp, mean, cov)  # applied in stamp order
         else:  # unstamped (typed on the command line): now
@@ -120,6 +134,8 @@ class ParticleFilterNode(NavgraspNode):
             return
         if not math.isfinite(wz):
             self._warnings.warn("imu", "/imu with a non-finite gyro z ignored")
+            return
+        if not self._clock.accepts(stamp, "/imu"):
             return
         self.loc.add_gyro(stamp, wz)
         if all(math.isfinite(a) for a in accel):
@@ -146,6 +162,8 @@ class ParticleFilterNode(NavgraspNode):
         if not all(math.isfinite(r) for r in rates):
             self._warnings.warn("joints", "/joint_states with non-finite wheel velocities ignored")
             return
+        if not self._clock.accepts(stamp, "/joint_states"):
+            return
         v, w = wheel_velocity(rates, self.p["wheel_radius"], self.p["wheel_track"])
         self.loc.add_wheels(stamp, v, w)
 
@@ -155,6 +173,8 @@ class ParticleFilterNode(NavgraspNode):
             self._warnings.warn("scan", f"scan ignored: {problem}")
             return
         stamp = ns_of(msg.header.stamp)
+        if not self._clock.accepts(stamp, "/scan"):
+            return
         self.loc.add_scan(stamp, *scan_arrays(msg.ranges, msg.angle_min, msg.angle_increment,
                                               msg.range_min, msg.range_max))
         if not self.p["lockstep"]:

@@ -131,6 +131,22 @@ def test_time_going_back_resets_and_late_inputs_are_dropped():
     assert np.allclose(out[-1].estimate.mean, 0.0)
 
 
+def test_with_a_clock_an_old_input_is_dropped_and_only_the_clock_resets():
+    """Issue 16 defect 5: one scan stamped far back reset the filter to the initial pose."""
+    loc = Localizer(dead_reckoning())
+    loc.resets_on_stamps = False  # the node hears /clock
+    feed(loc, drive_inputs(v=0.3, w=0.0, seconds=2.0))
+    loc.process_until(None)
+    loc.add_scan(100 * MS, np.full(36, np.inf), BEAMS)  # 1.9 s back, but /clock did not go back
+    assert loc.process_until(None) == []
+    assert [k for k, _ in loc.warnings] == ["late"]
+    loc.add_wheels(2_050 * MS, 0.3, 0.0)
+    assert loc.process_until(None) == [] and "time" not in [k for k, _ in loc.warnings]
+    loc.time_went_back()  # /clock went back: a bag loop
+    loc.add_scan(50 * MS, np.full(36, np.inf), BEAMS)
+    assert np.allclose(loc.process_until(None)[-1].estimate.mean, 0.0)
+
+
 def test_initial_pose_is_applied_in_stamp_order():
     loc = Localizer(dead_reckoning())
     feed(loc, drive_inputs(v=0.3, w=0.0, seconds=1.0))

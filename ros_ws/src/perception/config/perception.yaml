@@ -32,6 +32,7 @@ perception:
     max_pose_gap_s: 0.25
     max_pending_frames: 5
     late_tolerance_s: 0.5
+    max_stamp_offset_s: 5.0
     lockstep: true
     lockstep_join_settle_s: 0.2
     reliable_inputs: true

@@ -108,7 +108,11 @@ PARAMS = ParamTable(NODE_NAME, [
     Param("max_pending_frames", "Frames waiting for their pose; older ones are dropped.",
           field="sync.max_pending_frames"),
     Param("late_tolerance_s", "An input this much older than the newest means time went back (bag "
-          "loop): the node forgets its frames, poses and scene map.", "s", field="sync.late_tolerance_s"),
+          "loop): the node forgets its frames, poses and scene map; once /clock is heard only /clock "
+          "going back does.", "s", field="sync.late_tolerance_s"),
+    Param("max_stamp_offset_s", "Inputs stamped further than this from the latest /clock are dropped "
+          "with a warning (a stray stamp never resets the scene; /clock going back does). 0: no check.",
+          "s", default=5.0),
     Param("lockstep", "Take part in the sim bridge's lockstep barrier as node 'perception'.", default=True),
     Param("lockstep_join_settle_s", "Wall time the inputs must stay matched before joining the lockstep.",
           "s", default=0.2),

@@ -22,6 +22,7 @@ from navgrasp_common.core.pose import planar_pose_matrix
 from navgrasp_common.lockstep import LockstepJoin, LockstepParticipant
 from navgrasp_common.node_support import (NavgraspNode, ThrottledWarnings, quiet_publisher, spin_node,
                                           warn_incompatible_qos)
+from navgrasp_common.clock_guard import ClockGuard
 from navgrasp_common.pose_msgs import PoseRejected, map_pose_2d
 from navgrasp_common.stamps import ns_of, time_of
 from sensor_msgs.msg import CameraInfo, Image
@@ -64,6 +65,8 @@ class PerceptionNode(NavgraspNode):
         self._urdf_mount: Dict[str, Optional[np.ndarray]] = {}  # frame -> T (None: not in the URDF)
         self._intrinsics: Optional[CameraIntrinsics] = None  # the last camera_info's, for the log
         self._warnings = ThrottledWarnings(self, p["warn_throttle_s"])
+        self._clock = ClockGuard(self, p["max_stamp_offset_s"], on_back=self._on_clock_back,
+                                 warn=self._warnings.warn, on_first=self._on_first_clock)
 
         quiet, warn = quiet_publisher(), warn_incompatible_qos(self)
         self.pub_target = self.create_publisher(PoseStamped, "/perception/target_pose", qos.RELIABLE,
@@ -87,12 +90,22 @@ class PerceptionNode(NavgraspNode):
             # so): a pose published before its publisher was matched is lost for good, and
             # the frames waiting for it with it
             self.lockstep_join = LockstepJoin(
-                self, lambda: LockstepParticipant(self, self._on_instant, name=NODE_NAME,
-                                                  inputs=[description, *self._inputs]),
+                self, lambda: self._clock.forward_to(LockstepParticipant(
+                    self, self._on_instant, name=NODE_NAME, inputs=[description, *self._inputs],
+                    subscribe_clock=False)),
                 inputs=self._inputs, settle_s=p["lockstep_join_settle_s"])
         self.get_logger().info("waiting for camera images, camera_info and /localization/pose")
 
     # ------------------------------------------------------------------ inputs
+    def _on_first_clock(self) -> None:
+        self.sync.resets_on_stamps = False  # from now on only /clock going back resets
+
+    def _on_clock_back(self) -> None:
+        self.sync.reset()
+        self.scene = SceneMap(self.scene.params)
+        self._warnings.warn("reset", f"/clock went back to {self._clock.now_ns / 1e9:.3f} s (bag loop?): "
+                                     "frames, poses and scene map forgotten")
+
     def _on_description(self, msg: String) -> None:
         if not self.p["use_robot_description"]:
             return
@@ -134,10 +147,14 @@ class PerceptionNode(NavgraspNode):
             self.get_logger().info(f"camera {intr.width}x{intr.height}, fx {intr.fx:.1f} "
                                    f"fy {intr.fy:.1f} cx {intr.cx:.1f} cy {intr.cy:.1f}")
             self._intrinsics = intr
+        if not self._clock.accepts(ns_of(msg.header.stamp), "camera_info"):
+            return
         self.sync.add_info(ns_of(msg.header.stamp), intr)
         self._after_input()
 
     def _on_color(self, msg: Image) -> None:
+        if not self._clock.accepts(ns_of(msg.header.stamp), "colour image"):
+            return
         try:
             self.sync.add_color(ns_of(msg.header.stamp), (rgb_of(msg), msg.header.frame_id))
         except InvalidInputError as exc:
@@ -146,6 +163,8 @@ class PerceptionNode(NavgraspNode):
         self._after_input()
 
     def _on_depth(self, msg: Image) -> None:
+        if not self._clock.accepts(ns_of(msg.header.stamp), "depth image"):
+            return
         try:
             self.sync.add_depth(ns_of(msg.header.stamp), depth_of(msg))
         except InvalidInputError as exc:
@@ -158,6 +177,8 @@ class PerceptionNode(NavgraspNode):
             pose = map_pose_2d(msg.header, msg.pose.pose)
         except PoseRejected as exc:
             self._warnings.warn("pose", f"/localization/pose ignored: {exc}")
+            return
+        if not self._clock.accepts(ns_of(msg.header.stamp), "/localization/pose"):
             return
         self.sync.add_pose(ns_of(msg.header.stamp), pose.x, pose.y, pose.yaw)
         self._after_input()

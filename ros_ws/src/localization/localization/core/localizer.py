@@ -96,6 +96,10 @@ class Localizer:
                                  cfg.regularization, cfg.min_update_ess_ratio)
         self._queue: list = []
         self._order = itertools.count()  # FIFO among equal (stamp, kind)
+        # an input far older than the last one handled resets the filter (time went back)
+        # while nothing better tells; a node that hears /clock sets this False and calls
+        # time_went_back() when /clock goes back: such an input is then only dropped
+        self.resets_on_stamps = True
         self._reset_to_initial()
 
     # ------------------------------------------------------------------ state
@@ -118,6 +122,12 @@ class Localizer:
 
     def _reset_to_initial(self) -> None:
         self.reset(np.array(self.cfg.initial_pose, dtype=float), np.diag(np.square(self.cfg.initial_std)))
+
+    def time_went_back(self) -> None:
+        """The clock went back (a bag loop, a world reset): forget every queued input and
+        start again from the initial pose."""
+        self._queue.clear()
+        self._reset_to_initial()
 
     def set_map(self, world: WorldMap) -> None:
         self.world = world
@@ -155,7 +165,7 @@ class Localizer:
                 self.reset(*data, stamp_ns=max(stamp, self._t_ns or stamp))
                 continue
             if self._t_ns is not None and stamp < self._t_ns:
-                if self._t_ns - stamp <= self.cfg.late_tolerance_s * NS:
+                if self._t_ns - stamp <= self.cfg.late_tolerance_s * NS or not self.resets_on_stamps:
                     self.warnings.append(("late", f"input stamped {(self._t_ns - stamp) / 1e6:.0f} ms "
                                                   "before the last one handled: dropped"))
                     continue

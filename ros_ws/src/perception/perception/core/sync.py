@@ -60,6 +60,9 @@ class FrameSync:
         self.handed_ns = -1  # stamp of the newest frame handed out
         self.dropped: List[Tuple[int, str]] = []  # (stamp ns, reason), for the caller to report
         self.resets = 0
+        # an input far older than its newest means time went back while nothing better
+        # tells; a node that hears /clock sets this False (only /clock going back resets)
+        self.resets_on_stamps = True
 
     # ------------------------------------------------------------------ inputs
     def add_color(self, stamp_ns: int, image: Any) -> None:
@@ -102,7 +105,7 @@ class FrameSync:
         an input far older than the same input's newest means time went back (a bag
         loop): everything is forgotten and this input starts afresh. (Across inputs a
         large image may simply arrive after the next frame's camera_info.)"""
-        if stamp_ns < self._newest.get(kind, -1) - int(self.params.late_tolerance_s * 1e9):
+        if self.resets_on_stamps and stamp_ns < self._newest.get(kind, -1) - int(self.params.late_tolerance_s * 1e9):
             self.reset()
             self.resets += 1
         self._newest[kind] = max(self._newest.get(kind, -1), stamp_ns)
