@@ -169,3 +169,17 @@ def test_initialpose_is_normalised_and_refused_outside_the_room_or_degenerate():
         init.publish(initial(1.0, 0.5, 2 * math.sin(0.15), 2 * math.cos(0.15)))
         spin_until(executor, lambda: "re-initialising at x=1.000 y=0.500 yaw=0.300" in proc.log(), 20, proc,
                    "the scaled quaternion's yaw")
+
+
+def test_the_filter_survives_a_first_joint_state_without_names():
+    """Found by test_fuzz_nodes: a first /joint_states with no names matched the filter's
+    empty list of known names, and the wheel indices (None) were read: TypeError, exit 1."""
+    import regression as rg
+    proc = rg.start_filter(use_sim_time=False, lockstep=False, warn_throttle_s=0.0)
+    with node_under_test(proc, "test_empty_joints") as (node, executor):
+        pub = node.create_publisher(JointState, "/joint_states", QOS)
+        spin_until(executor, lambda: pub.get_subscription_count() > 0, 30, proc, "the filter's subscription")
+        pub.publish(JointState(velocity=[1.0]))
+        pub.publish(JointState(name=["FL"], velocity=[1.0]))
+        spin_until(executor, lambda: "lacks wheel joints" in proc.log(), 20, proc, "the one-line refusal")
+        assert proc.alive() and "Traceback" not in proc.log(), proc.log()[-2000:]

@@ -147,7 +147,7 @@ class ParticleFilterNode(NavgraspNode):
         except CdrError as exc:
             self._warnings.warn("joints", f"/joint_states ignored: {exc}")
             return
-        if names != self._wheel_names:
+        if self._wheel_index is None or names != self._wheel_names:  # (an empty first list too)
             wanted = [n.encode() for n in self.p["wheel_joints"]]
             try:
                 self._wheel_index = [names.index(n) for n in wanted]

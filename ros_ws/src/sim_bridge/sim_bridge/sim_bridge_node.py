@@ -199,7 +199,11 @@ class SimBridgeNode(NavgraspNode):
         now = time.monotonic()
         if now - self._last_error.get(key, -1e9) >= self.p["error_throttle_s"]:
             self._last_error[key] = now
-            (self.get_logger().warning if warning else self.get_logger().error)(text)
+            # two call sites: rclpy refuses a call site whose severity changes
+            if warning:
+                self.get_logger().warning(text)
+            else:
+                self.get_logger().error(text)
 
     def _on_cmd_vel(self, msg: TwistStamped, info) -> None:
         try:
