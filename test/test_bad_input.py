@@ -179,7 +179,10 @@ def test_the_filter_survives_a_first_joint_state_without_names():
     with node_under_test(proc, "test_empty_joints") as (node, executor):
         pub = node.create_publisher(JointState, "/joint_states", QOS)
         spin_until(executor, lambda: pub.get_subscription_count() > 0, 30, proc, "the filter's subscription")
-        pub.publish(JointState(velocity=[1.0]))
-        pub.publish(JointState(name=["FL"], velocity=[1.0]))
-        spin_until(executor, lambda: "lacks wheel joints" in proc.log(), 20, proc, "the one-line refusal")
+
+        def send():  # (again until taken: the filter's best-effort reader may match after our writer)
+            pub.publish(JointState(velocity=[1.0]))
+            pub.publish(JointState(name=["FL"], velocity=[1.0]))
+            return "lacks wheel joints" in proc.log()
+        spin_until(executor, send, 20, proc, "the one-line refusal")
         assert proc.alive() and "Traceback" not in proc.log(), proc.log()[-2000:]
