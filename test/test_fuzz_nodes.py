@@ -35,7 +35,7 @@ from navgrasp_common.lockstep import SettledMatch
 from navgrasp_common.stamps import ns_of, time_of
 from navgrasp_eval.harness import ros_node, spin_until
 
-EXAMPLES = 20  # hypothesis examples (batches) per node
+EXAMPLES = 40  # hypothesis examples (batches) per node
 GARBAGE_EVERY = 4  # every 4th batch also sends serialized garbage to one topic
 START_TIMEOUT_S = 40.0
 DISCOVERY_SETTLE_S = 1.0  # wall s the node's endpoints must stay the same before fuzzing
