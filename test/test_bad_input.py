@@ -181,7 +181,7 @@ def test_the_filter_survives_a_first_joint_state_without_names():
         spin_until(executor, lambda: pub.get_subscription_count() > 0, 30, proc, "the filter's subscription")
 
         def send():  # (again until taken: the filter's best-effort reader may match after our writer)
-            pub.publish(JointState(velocity=[1.0]))
+            pub.publish(JointState())  # no names, no velocities: as many of each
             pub.publish(JointState(name=["FL"], velocity=[1.0]))
             return "lacks wheel joints" in proc.log()
         spin_until(executor, send, 20, proc, "the one-line refusal")
