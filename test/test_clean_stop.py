@@ -63,3 +63,51 @@ def test_a_recorder_that_cannot_create_its_bag_says_so_in_one_line(tmp_path):
     assert "Traceback" not in text, text
     fatal = [line for line in text.splitlines() if "[FATAL]" in line]
     assert len(fatal) == 1 and "cannot create the bag" in fatal[0] and "Not a directory" in fatal[0], text
+
+
+def _private_tmpfs_works() -> bool:
+    try:
+        return subprocess.run(["unshare", "-m", "sh", "-c", "mount -t tmpfs -o size=64k tmpfs /mnt"],
+                              capture_output=True, timeout=20).returncode == 0
+    except (OSError, subprocess.TimeoutExpired):
+        return False
+
+
+def test_a_recorder_whose_disk_fills_says_so_in_one_line(tmp_path):
+    """The bag on a 64 kB filesystem (a tmpfs in the recorder's own mount namespace, gone
+    with it): the write that finds the disk full stops the recording with one FATAL line
+    and exit code 4, not a traceback per message."""
+    import pytest
+    from std_msgs.msg import String
+    if not _private_tmpfs_works():
+        pytest.skip("cannot mount a tmpfs in a private mount namespace here (needs unshare -m and mount)")
+    disk = tmp_path / "disk"
+    disk.mkdir()
+    recorder = executable("navgrasp_bag", "recorder_node")
+    script = (f"mount -t tmpfs -o size=64k tmpfs {disk} && exec {recorder} --ros-args "
+              f"-p output:={disk / 'bag'} -p chunk_size:=8192 -p topics:=\"['/filler']\"")
+    log = tmp_path / "recorder.log"
+    with open(log, "w") as fh:
+        proc = subprocess.Popen(["unshare", "-m", "sh", "-c", script], env=ros_env(), stdout=fh,
+                                stderr=subprocess.STDOUT)
+    try:
+        with ros_node("disk_filler") as (node, executor):
+            from navgrasp_eval.harness import RELIABLE
+            pub = node.create_publisher(String, "/filler", RELIABLE)
+            rng = random.Random(16)
+
+            def full():  # random text: the bag's zstd chunks do not shrink it much
+                pub.publish(String(data="".join(rng.choice("abcdefghijklmnopqrstuvwxyz0123456789")
+                                                for _ in range(4000))))
+                executor.spin_once(timeout_sec=0.01)
+                return proc.poll() is not None
+            spin_until(executor, full, 60.0, what="the recorder stopping on a full disk")
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        proc.wait(20)
+    text = log.read_text()
+    assert proc.returncode == EXIT_FATAL, text[-2000:]
+    assert "Traceback" not in text, text[-2000:]
+    fatal = [line for line in text.splitlines() if "[FATAL]" in line]
+    assert len(fatal) == 1 and "bag output failed" in fatal[0] and "No space left" in fatal[0], text[-2000:]
