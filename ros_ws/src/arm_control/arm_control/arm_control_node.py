@@ -38,10 +38,10 @@ from navgrasp_common import qos
 from navgrasp_common.core.pose import Pose2D, quaternion_of_yaw
 from navgrasp_common.core.semantic_map import SemanticMapError, parse_semantic_map
 from navgrasp_common.core.text_input import load_json
-from navgrasp_common.pose_msgs import PoseRejected, planar_pose_2d
 from navgrasp_common.lockstep import LockstepJoin, LockstepParticipant, parse_upstream
 from navgrasp_common.node_support import (IDLE_SPIN_S, JOIN_PERIOD_S, NavgraspNode, ThrottledWarnings,
                                           quiet_publisher, use_fastdds_profile, warn_incompatible_qos)
+from navgrasp_common.pose_msgs import PoseRejected, planar_pose_2d
 from navgrasp_common.stamps import ns_of, time_of
 from rclpy.clock import Clock as WallClock, ClockType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor

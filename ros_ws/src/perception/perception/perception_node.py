@@ -18,11 +18,11 @@ from typing import Dict, List, Optional
 import numpy as np
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from navgrasp_common import qos
+from navgrasp_common.clock_guard import ClockGuard
 from navgrasp_common.core.pose import planar_pose_matrix
 from navgrasp_common.lockstep import LockstepJoin, LockstepParticipant
 from navgrasp_common.node_support import (NavgraspNode, ThrottledWarnings, quiet_publisher, spin_node,
                                           warn_incompatible_qos)
-from navgrasp_common.clock_guard import ClockGuard
 from navgrasp_common.pose_msgs import PoseRejected, map_pose_2d
 from navgrasp_common.stamps import ns_of, time_of
 from sensor_msgs.msg import CameraInfo, Image
