@@ -35,12 +35,14 @@ from builtin_interfaces.msg import Duration
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from navgrasp_common import qos
-from navgrasp_common.core.pose import DegenerateQuaternion, Pose2D, quaternion_of_yaw, yaw_of_quaternion
+from navgrasp_common.core.pose import Pose2D, quaternion_of_yaw
 from navgrasp_common.core.semantic_map import SemanticMapError, parse_semantic_map
+from navgrasp_common.core.text_input import load_json
 from navgrasp_common.lockstep import LockstepJoin, LockstepParticipant, parse_upstream
 from navgrasp_common.node_support import (IDLE_SPIN_S, JOIN_PERIOD_S, NavgraspNode, ThrottledWarnings,
                                           exit_on_help, quiet_publisher, use_fastdds_profile,
                                           warn_incompatible_qos)
+from navgrasp_common.pose_msgs import PoseRejected, planar_pose_2d
 from navgrasp_common.stamps import ns_of, time_of
 from rclpy.clock import Clock as WallClock, ClockType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -116,6 +118,7 @@ class ArmControlNode(NavgraspNode):
         super().__init__(PARAMS)
         p = self.p
         self._warnings = ThrottledWarnings(self, p["warn_throttle_s"])
+        self._walls = None  # the room's walls, once the semantic map came: poses outside are refused
         self._config = PARAMS.config(p)
         self._lockstep = bool(p["lockstep"])
         self._period_ns = int(round(1e9 / p["control_rate_hz"]))
@@ -245,6 +248,7 @@ class ArmControlNode(NavgraspNode):
             self._warnings.warn("map", f"semantic map ignored: {exc}")
             return
         self._smap, self._smap_json = smap, msg.data
+        self._walls = smap.room.walls
         self._placement, self._placement_pending = None, None
         self.get_logger().info(f"semantic map: table at ({smap.table.pose.x:.2f}, {smap.table.pose.y:.2f}), "
                                f"{len(smap.obstacles)} cubes")
@@ -314,14 +318,10 @@ class ArmControlNode(NavgraspNode):
             self._warnings.warn("pose", f"pose in frame '{msg.header.frame_id}' ignored: only "
                                         f"'{self.p['map_frame']}'")
             return
-        q, pos = msg.pose.pose.orientation, msg.pose.pose.position
         try:
-            pose = Pose2D(float(pos.x), float(pos.y), yaw_of_quaternion(q.x, q.y, q.z, q.w))
-        except DegenerateQuaternion as exc:
+            pose = planar_pose_2d(msg.pose.pose, self._walls)
+        except PoseRejected as exc:
             self._warnings.warn("pose", f"pose ignored: {exc}")
-            return
-        if not pose.is_finite():
-            self._warnings.warn("pose", "non-finite pose ignored")
             return
         _push(self._poses, ns_of(msg.header.stamp), pose)
 
@@ -345,7 +345,7 @@ class ArmControlNode(NavgraspNode):
         self._arrivals += 1
         stamp = 0
         try:
-            doc = json.loads(msg.data)
+            doc = load_json(msg.data, "command", error=ValueError)
         except ValueError as exc:
             doc = Refusal("bad_command", f"command is not JSON ({exc}): {msg.data[:80]!r}")
         if isinstance(doc, dict):
@@ -581,8 +581,8 @@ class ArmControlNode(NavgraspNode):
                 self._placement = result
                 self._publish_base_goal(result, stamp_ns)
             return
-        if self.state.phase not in (P.Phase.IDLE, P.Phase.FAILED):
-            return  # the base stays where it is while the arm works
+        if self.state.phase not in (P.Phase.IDLE, P.Phase.FAILED, P.Phase.STOWING):
+            return  # the base stays where it is while the arm works on the object
         got = _latest(self._targets, stamp_ns - self._target_delay_ns)
         if got is None or stamp_ns - got[0] > self.p["target_max_age_s"] * 1e9:
             return

@@ -106,6 +106,9 @@ PARAMS = ParamTable(NODE_NAME, [
           "a route).", field="placement.long_edges_only"),
     Param("obstacle_clearance", "Nominal base footprint at least this far from mapped cubes and walls.",
           "m", field="placement.obstacle_clearance"),
+    Param("approach_room", "An edge whose base pose has less than this to the wall behind it is tried "
+          "after the others (the base drives in straight, and turns before that).", "m",
+          field="placement.approach_room"),
     Param("replan_distance", "A target estimate this far from the one the base goal was computed for "
           "calls for a new base goal.", "m", field="placement.replan_distance"),
     # --- trajectories
@@ -177,7 +180,7 @@ PARAMS = ParamTable(NODE_NAME, [
     Param("placement_delay_s", "A base goal asked for at instant t (a target estimate that needs one) is "
           "published at t + this (sim time): the placement runs meanwhile, off the control loop; in lockstep "
           "the node waits there for it if it is late, so what is published never depends on the CPU.", "s",
-          default=3.0),
+          default=2.0),
     Param("placement_worker", "Run base placements in a worker process (false: in the instant of the "
           "request, blocking the control loop for 0.6-2.4 s; the same goals at the same instants).",
           default=True),

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from typing import Any, List, Mapping, Tuple
 
 from .pose import Pose2D
+from .text_input import guarded_parse
 
 MAX_TEXT_BYTES = 1 << 20  # a semantic map is a few kB; refuse anything absurdly large
 
@@ -36,6 +37,17 @@ class Walls:
         """(x, y) at least ``margin`` inside the walls."""
         return (self.x_min + margin <= x <= self.x_max - margin
                 and self.y_min + margin <= y <= self.y_max - margin)
+
+    def room_behind(self, x: float, y: float, yaw: float) -> float:
+        """Distance (m) from (x, y) straight back, against heading ``yaw``, to a wall."""
+        dx, dy = -math.cos(yaw), -math.sin(yaw)
+        out = math.inf
+        for d, p, lo, hi in ((dx, x, self.x_min, self.x_max), (dy, y, self.y_min, self.y_max)):
+            if d > 1e-12:
+                out = min(out, (hi - p) / d)
+            elif d < -1e-12:
+                out = min(out, (lo - p) / d)
+        return out
 
 
 @dataclass(frozen=True)
@@ -120,24 +132,11 @@ def _pose_dict(p: Pose2D) -> dict:
 
 # ---------------------------------------------------------------- parsing
 def parse_semantic_map(text: str | bytes) -> SemanticMap:
-    """The one guarded entry point for semantic map text (JSON). Raises
+    """The one guarded entry point for semantic map text (JSON), through
+    :func:`~navgrasp_common.core.text_input.guarded_parse`. Raises
     :class:`SemanticMapError`, one line, for anything malformed."""
-    if isinstance(text, bytes):
-        try:
-            text = text.decode("utf-8")
-        except UnicodeDecodeError as exc:
-            raise SemanticMapError(f"semantic_map: not UTF-8 text ({exc.reason})") from None
-    if not isinstance(text, str):
-        raise SemanticMapError(f"semantic_map: expected text, got {type(text).__name__}")
-    if len(text) > MAX_TEXT_BYTES:
-        raise SemanticMapError(f"semantic_map: {len(text)} characters, more than {MAX_TEXT_BYTES}")
-    try:
-        doc = json.loads(text)
-    except RecursionError:
-        raise SemanticMapError("semantic_map: JSON nested too deeply") from None
-    except ValueError as exc:  # json.JSONDecodeError
-        raise SemanticMapError(f"semantic_map: not JSON ({exc})") from None
-    return semantic_map_from_dict(doc)
+    return guarded_parse(text, "semantic_map", lambda t: semantic_map_from_dict(json.loads(t)),
+                         error=SemanticMapError, max_chars=MAX_TEXT_BYTES)
 
 
 def semantic_map_from_dict(doc: Any) -> SemanticMap:

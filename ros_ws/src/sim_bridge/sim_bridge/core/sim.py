@@ -136,10 +136,13 @@ def linearize_depth(buffer: np.ndarray, near: float, far: float) -> np.ndarray:
 class Simulation:
     """One PyBullet world with the robot in it."""
 
-    def __init__(self, config: Optional[SimConfig] = None, urdf_dir: Optional[str] = None):
+    def __init__(self, config: Optional[SimConfig] = None, urdf_dir: Optional[str] = None,
+                 connection_mode: int = pybullet.DIRECT, options: str = ""):
+        """``connection_mode``/``options``: the BulletClient's; the simulation itself always
+        runs DIRECT (``core/gui.py`` builds a GUI copy of the world only to show it)."""
         self.cfg = config or SimConfig()
         self.geometry = self.cfg.geometry
-        self.client = BulletClient(connection_mode=pybullet.DIRECT)
+        self.client = BulletClient(connection_mode=connection_mode, options=options)
         self.urdf_text = rm.build_urdf(self.geometry)
         self._urdf_dir = urdf_dir or tempfile.mkdtemp(prefix="navgrasp_urdf_")
         self.urdf_path = os.path.join(self._urdf_dir, "navgrasp_robot.urdf")
@@ -350,6 +353,26 @@ class Simulation:
                 ratio = abs(st[3]) / self.limits[name].effort
                 if ratio > self.peak_effort_ratio[name]:
                     self.peak_effort_ratio[name] = ratio
+
+    def state_problem(self) -> Optional[str]:
+        """What is not finite in the physics state (the robot's base pose and velocity, its
+        joints, every body's pose), in one line; None when all is finite. A NaN or inf in
+        PyBullet's state never recovers: the caller stops rather than publish it."""
+        c = self.client
+        pos, quat = c.getBasePositionAndOrientation(self.robot_id)
+        lin, ang = c.getBaseVelocity(self.robot_id)
+        for what, values in (("base position", pos), ("base orientation", quat),
+                             ("base linear velocity", lin), ("base angular velocity", ang)):
+            if not all(math.isfinite(v) for v in values):
+                return f"robot {what} is not finite {tuple(values)}"
+        for name, st in zip(self.actuated, c.getJointStates(self.robot_id, self.actuated_ids)):
+            if not all(math.isfinite(v) for v in (st[0], st[1], st[3])):
+                return f"joint {name} state is not finite (position {st[0]}, velocity {st[1]}, effort {st[3]})"
+        for body in (self.table_id, self.target_id, *self.cube_ids):
+            pos, quat = c.getBasePositionAndOrientation(body)
+            if not all(math.isfinite(v) for v in (*pos, *quat)):
+                return f"body {body} pose is not finite {tuple(pos)}"
+        return None
 
     @property
     def time(self) -> float:
