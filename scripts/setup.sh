@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Set up everything navgrasp needs, idempotently:
-#   Debian packages (swi-prolog-nox; xvfb and Mesa GL for the PyBullet window's test),
+#   Debian packages (swi-prolog-nox; xvfb and Mesa GL for the PyBullet window's test;
+#   iproute2 for the two-hosts test),
 #   .venv (Python 3.12) with the pinned requirements.txt,
 #   ros_ws built with colcon (symlink install), and env.sh to source.
 # A second run with nothing changed takes seconds (hash stamps skip pip and colcon).
@@ -74,6 +75,9 @@ fi
 # software renderer, which PyBullet's OpenGL window loads
 apt_need optional "Xvfb and Mesa OpenGL, for the PyBullet window's test" \
   xvfb libx11-6 libgl1 libglx-mesa0 libgl1-mesa-dri
+# iproute2's ip, for the two-hosts test's network namespaces (test/test_two_hosts.py, skipped
+# without it or without root)
+apt_need optional "iproute2, for the two-hosts test's network namespaces" iproute2
 
 req_hash="$(sha256sum requirements.txt | cut -c1-16)"
 if [ "$(cat "$VENV/.requirements.sha" 2>/dev/null)" != "$req_hash" ]; then
