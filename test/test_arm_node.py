@@ -53,7 +53,7 @@ FAR = 1.5  # m beyond the cylinder, away from the base
 JOINTS_STILL = 0.01  # m / rad: measured joints stay this close to the spawn pose while refusing
 BASE_GOAL_XY, BASE_GOAL_YAW = 0.05, math.radians(3.0)  # the navigation tolerance
 MISS_MOVE = 0.25  # m the cylinder is moved along the table during the descent
-MISS_MOVE_S = 5.6  # sim s: while the arm descends onto it (the test checks the phase)
+MISS_MOVE_S = 5.0  # sim s: while the arm descends onto it, 4.4-5.5 s (the test checks the phase)
 MISS_DURATION_S = 16.0
 PREGRASP_RISE = 0.095  # m the lift rises backing off (pregrasp_height 0.1, top-down / side from above)
 

@@ -40,6 +40,18 @@ def records(text: str):
     return [yaml.safe_load(doc) for doc in text.split("---\n") if doc.strip()]
 
 
+def stop(proc) -> None:
+    """End a CLI process the test started, whatever happened: SIGINT, then SIGKILL after
+    10 s (a process left behind would publish into the next test's graph)."""
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
 # ------------------------------------------------------------------ without a graph
 
 def test_run_errors_are_ros2cli_messages():
@@ -137,8 +149,13 @@ def test_topic_echo_streams_until_ctrl_c(bridge, tmp_path):
         deadline = time.monotonic() + DISCOVERY_S
         while out.read_text().count("---") < ECHO_RECORDS and time.monotonic() < deadline:
             time.sleep(0.1)
-        proc.send_signal(signal.SIGINT)
-        assert proc.wait(10) == INTERRUPTED
+        records = out.read_text().count("---")
+        try:
+            assert records >= ECHO_RECORDS, f"{records} records in {DISCOVERY_S} s"
+            proc.send_signal(signal.SIGINT)
+            assert proc.wait(10) == INTERRUPTED
+        finally:
+            stop(proc)
     assert out.read_text().startswith("imu_link\n---\nimu_link\n---\n")
 
 
@@ -312,8 +329,7 @@ def test_doctor_reports_a_qos_incompatible_pair(bridge):
         assert "topic [type]            : /cli_doctor [std_msgs/msg/Bool]\n" in pairs
     finally:
         for proc in (pub, sub):
-            proc.send_signal(signal.SIGINT)
-            proc.wait(10)
+            stop(proc)
 
 
 # ----------------------------------------------------- topic type, find, bw, delay

@@ -181,3 +181,15 @@ def test_nearly_at_a_goal_by_a_wall_facing_its_way_drives_straight_at_it():
     res = plan_path(cm, Pose2D(0.012, -4.545, math.pi / 2 + math.radians(2.0)), goal)
     assert res.ok and res.path.length < 0.03 and len(res.path.stops) == 1
     assert np.allclose(res.path.poses[:, 2], goal.yaw)
+
+
+@pytest.mark.parametrize("yaw", [0.0, 0.5, 1.2, 2.0])
+def test_a_start_beside_the_table_after_a_grasp_plans_its_way_out(yaw):
+    """The base where a grasp leaves it, its front 8 cm from a table edge, facing the
+    table: a goal across the room is planned (the way out beside the table is exempt from
+    the footprint check, as from the lethal zone), not refused as no_path."""
+    table_pose = Pose2D(0.0, 0.0, yaw)
+    cm = Costmap(room_map(table_pose=table_pose))
+    start = table_pose.compose(Pose2D(0.0, -(0.4 + 0.08 + 0.25), math.pi / 2))
+    res = plan_path(cm, start, Pose2D(-3.0, -3.0, 0.0))
+    assert res.ok, res.message

@@ -239,9 +239,11 @@ def plan_path(costmap: Costmap, start: Pose2D, goal: Pose2D,
             return _fail(reason, f"{where} (start ({start.x:.2f}, {start.y:.2f}), goal "
                          f"({goal.x:.2f}, {goal.y:.2f}))", expansions)
         path = _assemble(cfg, pts, ending, goal)
-        # a start in the lethal zone: its way out is exempt from the footprint check
+        # a start where the footprint may not turn clear of what is near (beside the table
+        # after a grasp): its way out is exempt from the footprint check
+        near = costmap.cfg.footprint.circumscribed_radius + margin
         escape = float(np.hypot(pts[1, 0] - start.x, pts[1, 1] - start.y)) \
-            if costmap.distance_at(start.x, start.y) < costmap.cfg.lethal_radius and len(pts) > 1 else -1.0
+            if costmap.distance_at(start.x, start.y) < near and len(pts) > 1 else -1.0
         along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(path.poses[:, :2], axis=0).T))])
         skip = int(np.searchsorted(along, escape + 1e-9, side="right")) if escape >= 0.0 else 0
         if _poses_fit(costmap, path.poses, margin, skip_until=skip):
