@@ -375,7 +375,7 @@ def check_fsm(node, executor, proc, pubs, outputs):
     pose.header.stamp, pose.header.frame_id = time_of(_wall_ns(node)), "map"
     pose.pose.pose.orientation.w = 1.0
     pubs["/localization/pose"].publish(pose)
-    spin_until(executor, lambda: len(outputs.last["/fsm/state"]) > n or outputs.count > 0, VALID_TIMEOUT_S, proc,
+    spin_until(executor, lambda: len(outputs.last["/fsm/state"]) > n, VALID_TIMEOUT_S, proc,
                "the FSM publishing its state")
     states = _statuses(outputs, "/fsm/state")
     assert states and all(s.get("state") in FSM_STATES for s in states), states[-3:]
