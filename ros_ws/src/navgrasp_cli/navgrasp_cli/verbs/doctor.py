@@ -21,7 +21,7 @@ from rclpy.qos import QoSCompatibility, qos_check_compatible
 
 from ..core.graph_text import is_hidden, node_lines
 from ..core.report import checks_summary, report_text
-from .graph import DEFAULT_SPIN_TIME_S, CliNode
+from .graph import CliNode, add_spin_time
 
 SKIP_TOPICS = ("/parameter_events", "/rosout")   # as ros2doctor's topic check
 Warn = List[str]
@@ -34,9 +34,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                        help="Print reports of failed checks only.")
     parser.add_argument("--include-warnings", "-iw", action="store_true",
                         help="Include warnings as failed checks. Warnings are ignored by default.")
-    parser.add_argument("--spin-time", type=float, default=DEFAULT_SPIN_TIME_S,
-                        help="Spin time to wait for discovery, in seconds (then until the "
-                             "graph stops changing)")
+    add_spin_time(parser)
 
 
 def _topics(cli: CliNode, skip: Tuple[str, ...] = ()) -> List[Tuple[str, List[str]]]:

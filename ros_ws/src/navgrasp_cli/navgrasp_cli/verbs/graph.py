@@ -158,6 +158,14 @@ class CliNode:
                 tuple(sorted(bytes(i.endpoint_gid) for i in subs)))
 
 
+def add_spin_time(parser: argparse.ArgumentParser) -> None:
+    """``--spin-time`` of the listing verbs (ros2cli's option; here a minimum, then until
+    the graph stops changing)."""
+    parser.add_argument("--spin-time", type=float, default=DEFAULT_SPIN_TIME_S,
+                        help="Spin time to wait for discovery, in seconds (then until the "
+                             "graph stops changing)")
+
+
 def add_no_daemon(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-daemon", action="store_true",
                         help="Do not spawn nor use an already running daemon")

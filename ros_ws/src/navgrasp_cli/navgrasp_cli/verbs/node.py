@@ -11,7 +11,7 @@ from rclpy.node import NodeNameNonExistentError
 
 from ..core.graph_text import node_info_text, node_lines, split_node_name
 from ..errors import CliError
-from .graph import (DEFAULT_SPIN_TIME_S, DISCOVERY_TIMEOUT_S, CliNode, add_no_daemon, cli_errors,
+from .graph import (DISCOVERY_TIMEOUT_S, CliNode, add_no_daemon, add_spin_time, cli_errors,
                     graph_listing)
 
 DUPLICATE_WARNING = ("WARNING: Be aware that there are nodes in the graph that share an exact "
@@ -24,9 +24,7 @@ def add_list_arguments(parser: argparse.ArgumentParser) -> None:
                         help="Display all nodes even hidden ones")
     parser.add_argument("-c", "--count-nodes", action="store_true",
                         help="Only display the number of nodes discovered")
-    parser.add_argument("--spin-time", type=float, default=DEFAULT_SPIN_TIME_S,
-                        help="Spin time to wait for discovery, in seconds (then until the "
-                             "graph stops changing)")
+    add_spin_time(parser)
     add_no_daemon(parser)
 
 

@@ -10,7 +10,7 @@ from ..core.graph_text import topic_lines
 from ..core.interfaces import import_service
 from ..core.msg_yaml import fill_message, parse_values
 from ..errors import CliError
-from .graph import (DEFAULT_SPIN_TIME_S, DISCOVERY_TIMEOUT_S, CliNode, add_no_daemon, cli_errors,
+from .graph import (DISCOVERY_TIMEOUT_S, CliNode, add_no_daemon, add_spin_time, cli_errors,
                     graph_listing)
 
 
@@ -23,14 +23,8 @@ def _services(cli: CliNode):
     return cli.node.get_service_names_and_types()
 
 
-def _add_spin_time(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--spin-time", type=float, default=DEFAULT_SPIN_TIME_S,
-                        help="Spin time to wait for discovery, in seconds (then until the "
-                             "graph stops changing)")
-
-
 def add_list_arguments(parser: argparse.ArgumentParser) -> None:
-    _add_spin_time(parser)
+    add_spin_time(parser)
     add_no_daemon(parser)
     parser.add_argument("-t", "--show-types", action="store_true",
                         help="Additionally show the service type")

@@ -22,7 +22,7 @@ from ..core.rate import DEFAULT_WINDOW_SIZE, RateMonitor
 from ..core.stats import DEFAULT_WINDOW_SIZE as STATS_WINDOW_SIZE
 from ..core.stats import Bandwidth, Delay
 from ..errors import CliError
-from .graph import (DEFAULT_SPIN_TIME_S, DISCOVERY_TIMEOUT_S, CliNode, add_no_daemon, cli_errors,
+from .graph import (DISCOVERY_TIMEOUT_S, CliNode, add_no_daemon, add_spin_time, cli_errors,
                     graph_listing)
 
 HZ_POLL_S = 0.1              # how often hz checks whether a report is due
@@ -65,12 +65,6 @@ def _positive_float(text: str) -> float:
     if value <= 0:
         raise argparse.ArgumentTypeError("must be greater than zero")
     return value
-
-
-def _add_spin_time(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--spin-time", type=float, default=DEFAULT_SPIN_TIME_S,
-                        help="Spin time to wait for discovery, in seconds (then until the "
-                             "graph stops changing)")
 
 
 def _add_qos(parser: argparse.ArgumentParser, preset: str) -> None:
@@ -137,7 +131,7 @@ def _single_type(topic: str, types) -> str:
 
 def add_list_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of `ros2 topic list`."""
-    _add_spin_time(parser)
+    add_spin_time(parser)
     add_no_daemon(parser)
     parser.add_argument("-t", "--show-types", action="store_true",
                         help="Additionally show the topic type")
@@ -267,7 +261,7 @@ def add_info_arguments(parser: argparse.ArgumentParser) -> None:
                         help="Prints detailed information like the node name, node namespace, "
                              "topic type, GUID and QoS Profile of the publishers and "
                              "subscribers to this topic")
-    _add_spin_time(parser)
+    add_spin_time(parser)
 
 
 def info_main(args: argparse.Namespace) -> int:
@@ -401,7 +395,7 @@ def type_main(args: argparse.Namespace) -> int:
 
 def add_find_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of `ros2 topic find`."""
-    _add_spin_time(parser)
+    add_spin_time(parser)
     add_no_daemon(parser)
     parser.add_argument("topic_type", help="Name of the ROS topic type to filter for (e.g. "
                         "'std_msgs/msg/String')")
