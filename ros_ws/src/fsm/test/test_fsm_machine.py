@@ -3,20 +3,11 @@ actions out."""
 import math
 
 import pytest
+from fsm_scene import BASE_GOAL, CFG, NS, POSE, TABLE, TARGET, WALLS
 from navgrasp_common.core.pose import Pose2D
-from navgrasp_common.core.semantic_map import Table, Walls
 
-from fsm.core.config import FsmConfig
 from fsm.core.machine import (ArmCommand, ArmGoal, Failure, GoalStatus, Memory, NavCancel, NavGoal,
                               Observation, State, step, timeout_of)
-
-NS = 1_000_000_000
-CFG = FsmConfig()
-TABLE = Table(Pose2D(3.0, 1.0, 0.0), (1.5, 0.8), 0.625, 0.05, 0.06, ())
-WALLS = Walls(-5.0, 5.0, -5.0, 5.0)
-POSE = Pose2D(0.0, 0.0, 0.0)
-TARGET = (3.2, 0.9, 0.685)
-BASE_GOAL = Pose2D(3.2, 0.0, math.pi / 2)
 
 
 def obs(t_s, **kw):

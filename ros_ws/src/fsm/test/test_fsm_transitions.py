@@ -2,26 +2,16 @@
 scripted observations drive ``step()`` through every state and failure category, every
 transition made must be a row of the table and every row must be made. And the README's
 generated diagram must equal what the table gives."""
-import math
 import os
 
 import pytest
-from navgrasp_common.core.pose import Pose2D
-from navgrasp_common.core.semantic_map import Table, Walls
+from fsm_scene import BASE_GOAL, CFG, NS, POSE, TABLE, TARGET, WALLS
 
 from fsm import diagram
-from fsm.core.config import FsmConfig
 from fsm.core.machine import (ArmCommand, ArmGoal, Failure, GoalStatus, Memory, NavGoal, Observation, State,
                               step, timeout_of)
 from fsm.core.transitions import ACTIVE, TIMED, TRANSITIONS, mermaid, observed, table_markdown
 
-NS = 1_000_000_000
-CFG = FsmConfig()
-TABLE = Table(Pose2D(3.0, 1.0, 0.0), (1.5, 0.8), 0.625, 0.05, 0.06, ())
-WALLS = Walls(-5.0, 5.0, -5.0, 5.0)
-POSE = Pose2D(0.0, 0.0, 0.0)
-TARGET = (3.2, 0.9, 0.685)
-BASE_GOAL = Pose2D(3.2, 0.0, math.pi / 2)
 README = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "README.md")
 
 
