@@ -28,3 +28,34 @@ def node_under_test(proc: NodeProcess, name: str):
             raise
         code = proc.stop(STOP_TIMEOUT_S)
         assert code == 0, f"{proc.name} exited with {code}\n{proc.log()[-3000:]}"
+
+
+def rendered_view(seed: int, behind: float = 0.6) -> dict:
+    """A real frame from the sim bridge's renderer: the robot ``behind`` m back from world
+    ``seed``'s approach pose, facing the table. ``rgb``, ``depth`` (float32, little
+    endian), ``pose`` (x, y, yaw), ``info`` (CameraInfo intrinsics, no header), ``truth``
+    (the target's true centre) and ``urdf`` (the robot description)."""
+    import math
+
+    import numpy as np
+    from navgrasp_common.core.pose import quaternion_of_yaw
+    from sensor_msgs.msg import CameraInfo
+    from sim_bridge.core import robot_model as rm
+    from sim_bridge.core.sim import SimConfig, Simulation, camera_intrinsics
+    from sim_bridge.core.world_gen import generate_world
+    spec = generate_world(seed)
+    a = spec.approach
+    pose = (a.x - behind * math.cos(a.yaw), a.y - behind * math.sin(a.yaw), a.yaw)
+    sim = Simulation(SimConfig())
+    try:
+        sim.build(spec)
+        sim.place_base((pose[0], pose[1], 0.0), quaternion_of_yaw(pose[2]))
+        frame = sim.camera()
+        truth, _ = sim.body_pose(sim.target_id)
+        cfg = sim.cfg.camera
+        fx, fy, cx, cy = camera_intrinsics(cfg)
+        info = CameraInfo(width=cfg.width, height=cfg.height, k=[fx, 0.0, cx, 0.0, fy, cy, 0.0, 0.0, 1.0])
+    finally:
+        sim.close()
+    return {"rgb": frame.rgb, "depth": frame.depth.astype("<f4"), "pose": pose, "info": info,
+            "truth": np.asarray(truth), "urdf": rm.build_urdf()}

@@ -34,6 +34,7 @@ from navgrasp_common.launch import NodeProcess
 from navgrasp_common.lockstep import SettledMatch
 from navgrasp_common.stamps import ns_of, time_of
 from navgrasp_eval.harness import ros_node, spin_until
+from node_testing import rendered_view
 
 EXAMPLES = 40  # hypothesis examples (batches) per node
 GARBAGE_EVERY = 4  # every 4th batch also sends serialized garbage to one topic
@@ -260,36 +261,21 @@ def check_filter(node, executor, proc, pubs, outputs):
 def check_perception(node, executor, proc, pubs, outputs):
     from geometry_msgs.msg import PoseWithCovarianceStamped
     from navgrasp_common.core.pose import quaternion_of_yaw
-    from sensor_msgs.msg import CameraInfo, Image
+    from sensor_msgs.msg import Image
     from sim_bridge.core import robot_model as rm
-    from sim_bridge.core.sim import SimConfig, Simulation, camera_intrinsics
-    from sim_bridge.core.world_gen import generate_world
-    from std_msgs.msg import String
-    spec = generate_world(9)
-    a = spec.approach
-    pose = (a.x - 0.6 * math.cos(a.yaw), a.y - 0.6 * math.sin(a.yaw), a.yaw)
-    sim = Simulation(SimConfig())
-    try:
-        sim.build(spec)
-        sim.place_base((pose[0], pose[1], 0.0), quaternion_of_yaw(pose[2]))
-        frame = sim.camera()
-        truth = np.asarray(sim.body_pose(sim.target_id)[0])
-        cfg = sim.cfg.camera
-        fx, fy, cx, cy = camera_intrinsics(cfg)
-    finally:
-        sim.close()
-    pubs["/robot_description"].publish(String(data=rm.build_urdf()))
+    from std_msgs.msg import Header, String
+    view = rendered_view(9)
+    pose, truth, info = view["pose"], view["truth"], view["info"]
+    pubs["/robot_description"].publish(String(data=view["urdf"]))
     t = 6 * S
     _clock_back(executor, proc, pubs, t)
     header = dict(stamp=time_of(t), frame_id=rm.CAMERA_OPTICAL_FRAME)
-    h, w = frame.depth.shape
-    from std_msgs.msg import Header
+    h, w = view["depth"].shape
     color = Image(header=Header(**header), height=h, width=w, encoding="rgb8", step=3 * w,
-                  data=frame.rgb.tobytes())
+                  data=view["rgb"].tobytes())
     depth = Image(header=Header(**header), height=h, width=w, encoding="32FC1", step=4 * w,
-                  data=frame.depth.astype("<f4").tobytes())
-    info = CameraInfo(header=Header(**header), width=cfg.width, height=cfg.height,
-                      k=[fx, 0.0, cx, 0.0, fy, cy, 0.0, 0.0, 1.0])
+                  data=view["depth"].tobytes())
+    info.header = Header(**header)
     loc = PoseWithCovarianceStamped()
     loc.header.stamp, loc.header.frame_id = time_of(t), "map"
     loc.pose.pose.position.x, loc.pose.pose.position.y = pose[0], pose[1]

@@ -11,12 +11,8 @@ from std_msgs.msg import String
 from visualization_msgs.msg import MarkerArray
 
 import regression as rg
-from node_testing import node_under_test
+from node_testing import node_under_test, rendered_view
 from navgrasp_eval.harness import RELIABLE, spin_for, spin_until, wait_matched
-from sim_bridge.core import robot_model as rm
-from sim_bridge.core.sim import SimConfig, Simulation, camera_intrinsics
-from sim_bridge.core.world_gen import generate_world
-from navgrasp_common.core.pose import quaternion_of_yaw
 from navgrasp_common.stamps import ns_of, time_of
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -29,22 +25,7 @@ S = 1_000_000_000
 def rendered():
     """A real frame from the sim bridge's renderer: the robot 0.6 m behind world 9's
     approach pose, facing the table; with its pose, camera_info and the target's truth."""
-    spec = generate_world(SEED)
-    a = spec.approach
-    pose = (a.x - 0.6 * math.cos(a.yaw), a.y - 0.6 * math.sin(a.yaw), a.yaw)
-    sim = Simulation(SimConfig())
-    try:
-        sim.build(spec)
-        sim.place_base((pose[0], pose[1], 0.0), quaternion_of_yaw(pose[2]))
-        frame = sim.camera()
-        truth, _ = sim.body_pose(sim.target_id)
-        cfg = sim.cfg.camera
-        fx, fy, cx, cy = camera_intrinsics(cfg)
-        info = CameraInfo(width=cfg.width, height=cfg.height, k=[fx, 0.0, cx, 0.0, fy, cy, 0.0, 0.0, 1.0])
-    finally:
-        sim.close()
-    return {"rgb": frame.rgb, "depth": frame.depth.astype("<f4"), "pose": pose, "info": info,
-            "truth": np.asarray(truth), "urdf": rm.build_urdf()}
+    return rendered_view(SEED)
 
 
 @pytest.fixture
