@@ -26,6 +26,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import time
 from typing import Sequence
 
 import pytest
@@ -37,14 +38,6 @@ from navgrasp_eval.drive_scripts import MIXED
 from navgrasp_eval.harness import DRIVER
 from sim_bridge.core.lockstep import control_instant_step
 from sim_bridge.core.sim import SimConfig
-
-# On main the bridge inside namespace A discovers none of its lockstep participants (not
-# even the recorder beside it) and exits 3 after 10 s; the test passed on its branch,
-# before the merge of issue 17's parameter and CLI changes. Until that is found it runs
-# only on request, so the suite does not carry a known failure.
-pytestmark = pytest.mark.skipif(os.environ.get("NAVGRASP_TWO_HOSTS") != "1",
-                                reason="known failure on main (lockstep participants not discovered "
-                                       "across the namespaces); NAVGRASP_TWO_HOSTS=1 runs it")
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 TAG = str(os.getpid())
@@ -69,6 +62,8 @@ CONTROL_HZ, SCAN_HZ = 100, 20  # the bridge's defaults (instants, /scan)
 MAX_ERROR_M = 0.05
 RUN_TIMEOUT_S = 90.0  # wall s for the bridge to finish the drive
 STOP_TIMEOUT_S = 20.0
+LINK_UP_TIMEOUT_S = 10.0  # wall s for the veth pair to be running (measured: 0 to 0.9 s)
+LINK_POLL_S = 0.02
 TOPICS = ["/clock", "/scan", "/localization/pose", "/ground_truth/odom", "/cmd_vel"]
 
 
@@ -81,6 +76,40 @@ def _delete_namespaces() -> None:
         _ip("netns", "delete", ns)  # takes its end of the veth, and so the pair, with it
 
 
+def _link_states(ends) -> dict:
+    """{device: operstate} of each (namespace, device): "UP" is the kernel's IFF_RUNNING."""
+    states = {}
+    for ns, dev in ends:
+        out = _ip("-n", ns, "-j", "link", "show", "dev", dev)
+        assert out.returncode == 0, f"ip -n {ns} link show dev {dev}: {out.stderr}"
+        states[dev] = json.loads(out.stdout)[0].get("operstate", "?")
+    return states
+
+
+def _wait_running(ends) -> None:
+    """Return once every (namespace, device) is running (operstate UP, IFF_RUNNING).
+
+    ``ip link set up`` returns before the kernel's link watch has marked the veth running:
+    measured here, getifaddrs inside a freshly made namespace found it not running in 3 of
+    6 tries, once for 0.87 s. Fast DDS takes the interfaces that are running when a
+    participant is created and does not add one later, so a node started in that window
+    announces and listens on loopback only and is never found across the link: the bridge
+    then discovers none of its participants, not even the recorder beside it (it waits for
+    the other side's topics), and exits 3. How often depends on how fast the first nodes
+    start: without this wait the test failed so in both runs at load 4-5 and passed in
+    both at load 18-20. On this kernel (6.18) the query below answered UP the first time
+    in every try, getifaddrs agreeing after it (a single-device query seems to bring the
+    state up to date); the loop is for kernels where it does not."""
+    deadline = time.monotonic() + LINK_UP_TIMEOUT_S
+    while True:
+        states = _link_states(ends)
+        if all(state == "UP" for state in states.values()):
+            return
+        if time.monotonic() > deadline:
+            pytest.fail(f"the veth pair is not running {LINK_UP_TIMEOUT_S} s after it was set up: {states}")
+        time.sleep(LINK_POLL_S)
+
+
 def _veth_bytes(ns: str, dev: str) -> int:
     """Bytes received on ``dev`` inside ``ns`` (the veth's own counter)."""
     out = _ip("-n", ns, "-s", "-j", "link", "show", "dev", dev)
@@ -90,8 +119,9 @@ def _veth_bytes(ns: str, dev: str) -> int:
 
 @pytest.fixture
 def namespaces():
-    """NS_A and NS_B joined by a veth pair, addressed and up, loopback up in each; both
-    deleted afterwards, whatever happened. Skips when namespaces cannot be made here."""
+    """NS_A and NS_B joined by a veth pair, addressed and running (:func:`_wait_running`),
+    loopback up in each; both deleted afterwards, whatever happened. Skips when namespaces
+    cannot be made here."""
     if shutil.which("ip") is None:
         pytest.skip("no 'ip' command (iproute2): scripts/setup.sh installs it as root")
     made = _ip("netns", "add", NS_A)
@@ -110,6 +140,7 @@ def namespaces():
                          ("link", "set", dev, "up")):
                 out = _ip("-n", ns, *step)
                 assert out.returncode == 0, f"ip -n {ns} {' '.join(step)}: {out.stderr}"
+        _wait_running([(NS_A, VETH_A), (NS_B, VETH_B)])  # before any node starts
         yield
     finally:
         _delete_namespaces()
