@@ -218,8 +218,13 @@ def test_lockstep_drive_with_the_filter_across_two_namespaces(namespaces, tmp_pa
 
     # the bag recorded in A is complete: every instant's /clock and /scan, every pose from B
     got = load(bag, TOPICS)
+    # (an instant's /clock is sent again when an ack is CLOCK_RESEND_S late, as under load;
+    # the recorder keeps every message on the topic, the repeats too, each right after its
+    # instant's first: exactly as many as the bridge counted)
     clocks = [ns_of(m.clock) for m in got["/clock"]]
-    assert clocks == stepped, f"/clock: {len(clocks)} recorded, {instants} stepped"
+    distinct = [t for i, t in enumerate(clocks) if i == 0 or t != clocks[i - 1]]
+    assert distinct == stepped, f"/clock: {len(distinct)} instants recorded, {instants} stepped"
+    assert len(clocks) - len(distinct) == stats["clock_resends"], (len(clocks), stats["clock_resends"])
     scan_stamps = [ns_of(m.header.stamp) for m in got["/scan"]]
     assert scan_stamps == stepped[CONTROL_HZ // SCAN_HZ - 1::CONTROL_HZ // SCAN_HZ], scan_stamps
     pose_stamps = [ns_of(m.header.stamp) for m in got["/localization/pose"]]
@@ -243,5 +248,6 @@ def test_lockstep_drive_with_the_filter_across_two_namespaces(namespaces, tmp_pa
     assert moved > 0.5, f"the robot hardly moved ({moved:.2f} m): no drive to localize"
     assert worst < MAX_ERROR_M, f"filter position error up to {worst * 100:.1f} cm"
     print(f"[two hosts, {discovery}] {instants} instants acked across the veth ({rx_b} B to {NS_B}, {rx_a} B back); "
-          f"bag: {len(clocks)} /clock, {len(scan_stamps)} /scan, {len(pose_stamps)} poses; "
+          f"bag: {len(clocks)} /clock ({stats['clock_resends']} sent again), {len(scan_stamps)} /scan, "
+          f"{len(pose_stamps)} poses; "
           f"driven {moved:.2f} m, filter error <= {worst * 100:.2f} cm")
