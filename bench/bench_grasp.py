@@ -19,8 +19,16 @@ grasp (after the hold), the largest effort ratio of the lift, arm and finger joi
 
 The same worlds and spawns with the seed report's method (navgrasp_eval.seed_grasp: fixed
 orientation, z = detected_z - 0.02 but >= 0.65 m, approach 15 cm above, timed phases, no
-validation), driven by this script, judged over the 3 s after its lift. Not measured yet:
-executed-vs-validated IK error. Exit code 0 when every target of ours is met, 1 otherwise.
+validation), driven by this script, judged over the 3 s after its lift.
+
+Executed vs validated IK: each validated solve of ours (pre-grasp, grasp, lift) is judged
+where the arm has reached it (the next phase's first /arm/status): the TCP of the
+simulator's own robot model posed with that instant's /joint_states, in base_link, against
+the TCP the solve was validated for (``tcp_targets`` in /arm/status); a solve more than
+5 mm off as executed is counted. ``--plot`` draws one grasp (the first held world of ours):
+the arm at the pre-grasp, the grasp and the lift, rendered from the robot model, and the
+effort ratios over the run with the phases. Exit code 0 when every target of ours is met,
+1 otherwise.
 """
 from __future__ import annotations
 
@@ -29,16 +37,17 @@ import math
 import os
 import sys
 import time
-from typing import List, Optional
+from pathlib import Path
+from typing import List, Optional, Tuple
 
 import benchlib
 import numpy as np
 from benchlib import Figure
 from navgrasp_common.core.pose import Pose2D
-from navgrasp_common.stamps import time_of
+from navgrasp_common.stamps import ns_of, time_of
 from navgrasp_eval import seed_grasp
-from navgrasp_eval.grasp_eval import (HOLD_S, LOOK, RobotModel, at, effort_ratios, judge_grasp, judge_hold,
-                                      pose_msg, run_arm_graph, table_contacts, world_setup)
+from navgrasp_eval.grasp_eval import (EXECUTED_AT, HOLD_S, LOOK, RobotModel, at, effort_ratios, judge_grasp,
+                                      judge_hold, pose_msg, run_arm_graph, table_contacts, world_setup)
 from navgrasp_eval.harness import use_own_domain
 
 from arm_control.core.arm import make_arm
@@ -47,6 +56,8 @@ from sim_bridge.core import robot_model as rm
 FIRST_SEED = 500
 POSITION_ERROR, YAW_ERROR = 0.05, math.radians(3.0)  # the navigation tolerance (placement box)
 TARGET_T_S = 8.0  # median goal -> verified lift
+IK_MISS_M = 0.005  # a validated solve further off than this as executed is a miss
+PLOT_PATH = Path(__file__).resolve().parents[1] / "ros_ws" / "src" / "arm_control" / "doc" / "grasp.png"
 ERROR_SEED = 20261216  # the spawn errors
 
 
@@ -60,6 +71,7 @@ def parse_args(argv: Optional[List[str]]) -> argparse.Namespace:
     ap.add_argument("--methods", nargs="+", choices=("ours", "seed"), default=["ours", "seed"])
     ap.add_argument("--velocity-scale", type=float, default=None,
                     help="arm_control's velocity_scale for this run (default: its parameter default)")
+    ap.add_argument("--plot", action="store_true", help=f"write {benchlib.shown_path(PLOT_PATH)}")
     opts = ap.parse_args(argv)
     benchlib.require_positive(ap, opts, "worlds", "duration")
     benchlib.require(ap, 0 < opts.goal_at < opts.duration, "--goal-at must be inside the run")
@@ -74,11 +86,12 @@ def spawn_error(seed: int) -> Pose2D:
 
 
 def run_world(seed: int, placer, goal_at_s: float, duration_s: float, method: str,
-              arm_params: Optional[dict] = None) -> dict:
+              arm_params: Optional[dict] = None) -> Tuple[dict, Optional[dict]]:
+    """(figures, the recorded run or None)."""
     spec, _, placement = world_setup(seed, placer)
     if not placement.ok:
         return {"seed": seed, "method": method, "succeeded": False, "held": False, "state": "no base pose",
-                "reason": placement.reason}
+                "reason": placement.reason}, None
     err = spawn_error(seed)
     spawn = placement.pose.compose(err)
     goal_ns = int(round(goal_at_s * 1e9))
@@ -99,7 +112,7 @@ def run_world(seed: int, placer, goal_at_s: float, duration_s: float, method: st
     truth = np.array([*spec.target_xy, spec.target_z])
     f.update(seed=seed, method=method, wall_s=wall, spawn_error=[err.x, err.y, math.degrees(err.yaw)],
              goal_error=float(np.linalg.norm(sent[0] - truth)) if sent else math.nan)
-    return f
+    return f, dict(run, spec=spec, spawn=spawn, goal_ns=goal_ns)
 
 
 def seed_run(seed: int, spec, spawn: Pose2D, goal_ns: int, duration_s: float, sent: list):
@@ -160,6 +173,10 @@ def line(f: dict) -> str:
             f"table contacts {f['table_contacts']}")
     if f["held"] or f["succeeded"]:
         text += f"; lift {f['lift_min'] * 100:.1f} cm, slip {f['slip'] * 1000:.1f} mm"
+    if f.get("tcp_errors"):
+        text += "; executed TCP off " + ", ".join(f"{k} {v * 1000:.1f}" for k, v in f["tcp_errors"].items()) + " mm"
+    if f.get("phases_s"):
+        text += "; phases " + " ".join(f"{k} {v:.2f}" for k, v in f["phases_s"].items()) + " s"
     if f["reason"]:
         text += f"; {f['reason']}"
     return text + f" [{f['wall_s']:.0f} wall s]"
@@ -174,10 +191,16 @@ def main(argv: Optional[List[str]] = None) -> int:
     placer = make_arm(rm.build_urdf()).placer
     arm_params = {} if opts.velocity_scale is None else {"velocity_scale": opts.velocity_scale}
     results = {m: [] for m in opts.methods}
+    plotted = not opts.plot
     for k, seed in enumerate(seeds):
         for method in opts.methods:
-            results[method].append(run_world(seed, placer, opts.goal_at, opts.duration, method, arm_params))
-            benchlib.progress(k + 1, len(seeds), line(results[method][-1]))
+            f, run = run_world(seed, placer, opts.goal_at, opts.duration, method, arm_params)
+            results[method].append(f)
+            benchlib.progress(k + 1, len(seeds), line(f))
+            if not plotted and method == "ours" and f["held"]:
+                plot_grasp(run, f, PLOT_PATH)
+                plotted = True
+                print(f"plot of seed {seed}: {benchlib.shown_path(PLOT_PATH)}", flush=True)
     doc = {"machine": benchlib.machine(), "seeds": seeds, "worlds": results, "figures": {}}
     failed = False
     for method in opts.methods:
@@ -201,6 +224,15 @@ def figures(results: List[dict], method: str) -> List[Figure]:
     contacts = sum(r.get("table_contacts", 0) for r in results)
     n = len(results)
     median = benchlib.percentile(t_verified, 50)
+    executed = [e for r in results for e in r.get("tcp_errors", {}).values()]
+    misses = sum(e > IK_MISS_M for e in executed)
+    ik = [] if method != "ours" else [
+        Figure(f"validated solves executed > {IK_MISS_M * 1000:.0f} mm off", misses, "", "0",
+               bool(executed) and misses == 0, f"{misses}/{len(executed)}"),
+        Figure("largest executed TCP error", 1000 * max(executed) if executed else math.nan, "mm", decimals=1),
+        Figure("median executed TCP error", 1000 * benchlib.percentile(executed, 50) if executed else math.nan, "mm",
+               decimals=1),
+    ]
     return [
         Figure("grasps held (truth)", len(held), "", f"{n} of {n}", len(held) == n, f"{len(held)}/{n}"),
         Figure("median goal -> verified lift (after the 3 s hold)", median, "sim-s", f"<= {TARGET_T_S:.0f}",
@@ -209,7 +241,82 @@ def figures(results: List[dict], method: str) -> List[Figure]:
         Figure("largest effort ratio (lift, arm, fingers)", max(efforts) if efforts else math.nan, "", "< 1.0",
                bool(efforts) and max(efforts) < 1.0, decimals=2),
         Figure("table contacts (10 Hz samples)", contacts, "", "0", contacts == 0, str(contacts)),
+        *ik,
     ]
+
+
+def plot_grasp(run: dict, f: dict, path: Path) -> None:
+    """One grasp: the robot model (measured joints, true base and cylinder) rendered where
+    the pre-grasp, grasp and lift solves were reached, and the effort ratios of the lift,
+    arm and finger joints over the run, the phases shaded."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import pybullet as pb
+    goal_ns = run["goal_ns"]
+    st = [s for s in run["statuses"] if s.get("goal_stamp") == goal_ns]
+    model = RobotModel(run["spec"], run["spawn"])
+    shots = []
+    try:
+        c = model.sim.client
+        for name, phase in EXECUTED_AT.items():
+            s = next((s for s in st if s["state"] == phase), None)
+            if s is None:
+                continue
+            model.pose(at(run["/joint_states"], s["stamp"]), at(run["/ground_truth/odom"], s["stamp"]))
+            cyl = at(run["/ground_truth/target_pose"], s["stamp"]).pose
+            c.resetBasePositionAndOrientation(model.sim.target_id, [cyl.position.x, cyl.position.y, cyl.position.z],
+                                              [cyl.orientation.x, cyl.orientation.y, cyl.orientation.z,
+                                               cyl.orientation.w])
+            base, _ = model.sim.link_pose("base_link")
+            tcp, _ = model.sim.link_pose(rm.TCP_LINK)
+            ahead = np.asarray(tcp[:2]) - np.asarray(base[:2])
+            ahead /= max(float(np.linalg.norm(ahead)), 1e-6)
+            side = np.array([-ahead[1], ahead[0]])
+            look = np.array([(base[0] + tcp[0]) / 2, (base[1] + tcp[1]) / 2, 0.6])
+            eye = look + np.array([*(1.6 * side - 0.4 * ahead), 0.5])
+            view = c.computeViewMatrix(eye.tolist(), look.tolist(), [0, 0, 1])
+            proj = c.computeProjectionMatrixFOV(50, 4 / 3, 0.05, 10.0)
+            img = c.getCameraImage(480, 360, view, proj, renderer=pb.ER_TINY_RENDERER)[2]
+            shots.append((f"{name} reached ({phase} at {(s['stamp'] - goal_ns) / 1e9:.2f} s)",
+                          np.reshape(img, (360, 480, 4))[:, :, :3]))
+    finally:
+        model.close()
+    fig = plt.figure(figsize=(13, 7.5))
+    grid = fig.add_gridspec(2, 3, height_ratios=[1.0, 0.8])
+    for k, (title, img) in enumerate(shots):
+        ax = fig.add_subplot(grid[0, k])
+        ax.imshow(img)
+        ax.set_title(title, fontsize=9)
+        ax.axis("off")
+    ax = fig.add_subplot(grid[1, :])
+    series: dict = {}
+    for d in run["/diagnostics"]:
+        t = (ns_of(d.header.stamp) - goal_ns) / 1e9
+        for kv in d.status[0].values:
+            joint = kv.key.split(".")[0]
+            if kv.key.endswith(".peak_ratio") and joint not in rm.WHEEL_JOINTS:
+                series.setdefault(joint, []).append((t, float(kv.value)))
+    for joint, pts in series.items():
+        a = np.array(pts)
+        ax.plot(a[:, 0], a[:, 1], lw=1.2, label=joint)
+    changes = [(s["stamp"], s["state"]) for i, s in enumerate(st) if i == 0 or s["state"] != st[i - 1]["state"]]
+    for k, ((t0, phase), (t1, _)) in enumerate(zip(changes, changes[1:] + [(changes[-1][0] + int(1e9), "")])):
+        ax.axvspan((t0 - goal_ns) / 1e9, (t1 - goal_ns) / 1e9, color=f"C{k % 10}", alpha=0.08)
+        ax.text((t0 - goal_ns) / 1e9 + 0.03, 1.02, phase, fontsize=7, rotation=30, va="bottom")
+    ax.axhline(1.0, color="k", ls="--", lw=0.8)
+    ax.set_xlabel("sim s after the goal")
+    ax.set_ylabel("peak |effort| / limit")
+    ax.set_ylim(0, 1.15)
+    ax.set_xlim(-0.5, None)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, ncol=4, loc="lower right")
+    fig.suptitle(f"seed {f['seed']}: {f['grasp']} grasp, verified {f['t_verified_s']:.2f} s after the goal; "
+                 f"largest effort ratio {f['effort_max']:.2f}", fontsize=10)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=72)
+    plt.close(fig)
 
 
 if __name__ == "__main__":

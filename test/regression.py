@@ -455,27 +455,40 @@ def stamp_of(msg) -> Optional[int]:
         return ns_of(msg.stamp)
     try:
         doc = json.loads(msg.data)
-    except ValueError:
+    except (TypeError, ValueError):  # not text (a Float64, a Bool), or not JSON
         return None
     return int(doc["stamp"]) if isinstance(doc, dict) and "stamp" in doc else None
 
 
-def fsm_golden_from(raw: str, out_dir: str) -> None:
-    """The golden bag from a live recording: every FSM input and output stamped up to
-    FSM_CUT_NS, each logged at the first instant (/clock) at or after its stamp. The
+def golden_by_stamp(raw: str, out_dir: str, topics_kept: Sequence[str], cut_ns: int,
+                    paired: Optional[Dict[str, str]] = None) -> None:
+    """The golden bag from a live recording: every message of ``topics_kept`` stamped up to
+    ``cut_ns``, each logged at the first instant (/clock) at or after its stamp. The
     recorder logs a message when it takes it, a few instants after its stamp at random
-    (the recorder acks ahead); the FSM reads its inputs by stamp, so in a replay each input
-    must be there by the instant of its stamp, as it was for the live FSM, which waited for
-    its sources' acks. Messages without a stamp (the latched map, empty marker arrays) keep
-    their log time, moved to the first instant at the earliest."""
+    (the recorder acks ahead); the nodes read their inputs by stamp, so in a replay each
+    input must be there by the instant of its stamp, as it was for the live node, which
+    waited for its sources' acks. ``paired`` {topic: stamped topic}: an unstamped topic the
+    bridge publishes in the same instants as a stamped one (/gripper/touch with
+    /joint_states, both 50 Hz): its k-th message takes the k-th stamp of the other (DDS
+    keeps each writer's order), so that a replay publishes it before the /clock of its
+    instant, as the bridge did. Other messages without a stamp (the latched map, empty
+    marker arrays) keep their log time, moved to the first instant at the earliest."""
     import bisect
     topics = read_topics(raw)
-    clocks = sorted(m.log_time_ns for m in read_messages(raw, ["/clock"]) if m.log_time_ns <= FSM_CUT_NS)
+    clocks = sorted(m.log_time_ns for m in read_messages(raw, ["/clock"]) if m.log_time_ns <= cut_ns)
     assert clocks, f"{raw} has no /clock"
+    paired = paired or {}
+    pair_stamps = {t: [stamp_of(rclpy.serialization.deserialize_message(m.data, message_class(m.type)))
+                       for m in read_messages(raw, [other])] for t, other in paired.items()}
+    seen = {t: 0 for t in paired}
     rows = []
-    for i, m in enumerate(read_messages(raw, [*FSM_INPUTS, *FSM_OUTPUTS, *FSM_EXTRA])):
+    for i, m in enumerate(read_messages(raw, topics_kept)):
         stamp = stamp_of(rclpy.serialization.deserialize_message(m.data, message_class(m.type)))
-        if stamp is not None and stamp > FSM_CUT_NS:
+        if m.topic in paired:
+            stamps, k = pair_stamps[m.topic], seen[m.topic]
+            assert k < len(stamps), f"{raw}: more {m.topic} than {paired[m.topic]} messages"
+            stamp, seen[m.topic] = stamps[k], k + 1
+        if stamp is not None and stamp > cut_ns:
             continue
         at = bisect.bisect_left(clocks, m.log_time_ns if stamp is None else stamp)
         if at == len(clocks):
@@ -510,7 +523,7 @@ def record_fsm(out_dir: str) -> None:
     finally:
         stop_all(*reversed(nodes), rec)
     try:
-        fsm_golden_from(raw, out_dir)
+        golden_by_stamp(raw, out_dir, [*FSM_INPUTS, *FSM_OUTPUTS, *FSM_EXTRA], FSM_CUT_NS)
     finally:
         shutil.rmtree(raw, ignore_errors=True)
 
@@ -541,6 +554,106 @@ def replay_fsm(golden: str) -> Dict[str, list]:
     return _fsm_window(got, _first_clock(golden))
 
 
+# -- one grasp: arm_control with the filter (no perception: the goal is the true cylinder
+#    centre, sent by the driver), the robot spawned where arm_control's own placement stands
+#    it for world ARM_SEED; /joint_states, /gripper/touch, /diagnostics, the poses, the goal,
+#    the URDF and the map played into a fresh arm_control that waits for the player's acks.
+#    Its trajectories, gripper commands and statuses must be the live ones, exactly.
+ARM_SEED = 3
+ARM_DURATION = 13.0
+ARM_GOAL_NS = 1_000_000_000
+ARM_CUT_NS = 12_500_000_000
+ARM_INPUTS = ("/clock", "/robot_description", "/semantic_map", "/joint_states", "/gripper/touch", "/diagnostics",
+              "/localization/pose", "/arm/goal")
+ARM_OUTPUTS = {  # a pure phase machine over stamped inputs: a replay is exact
+    "/arm_controller/joint_trajectory": Tolerance({"": 0.0}),
+    "/gripper_controller/command": Tolerance({"": 0.0}),
+    "/arm/status": Tolerance({"": 0.0}),
+}
+ARM_CARRY = [0.45, 0.0, -1.5, 2.5, 0.0, 0.0]
+
+
+def start_arm(**params) -> NodeProcess:
+    return NodeProcess("arm_control", "arm_control_node", {"use_sim_time": True, "target_sources": [],
+                                                           "publish_base_goal": False, **params})
+
+
+def arm_spawn():
+    """(world spec, the true cylinder centre, the base pose arm_control's placement picks)."""
+    from arm_control.core.arm import make_arm
+    from sim_bridge.core import robot_model as rm
+    from sim_bridge.core.world_gen import generate_world
+    spec = generate_world(ARM_SEED)
+    smap = spec.semantic_map()
+    truth = [*spec.target_xy, spec.target_z]
+    placement = make_arm(rm.build_urdf()).placer.place(truth, smap.table, smap)
+    assert placement.ok, placement.reason
+    return spec, truth, placement.pose
+
+
+def record_arm(out_dir: str) -> None:
+    """Bridge, particle filter, arm_control and recorder in lockstep; the driver sends the
+    true cylinder centre at ARM_GOAL_NS; then the golden bag (log times moved to stamps)."""
+    from geometry_msgs.msg import PoseStamped
+    from navgrasp_common.stamps import time_of
+    _, truth, spawn = arm_spawn()
+    raw = out_dir.rstrip("/") + "_raw"
+    rec = start_recorder(raw, [*ARM_INPUTS, *ARM_OUTPUTS])
+    pf = start_filter(initial_pose=[spawn.x, spawn.y, spawn.yaw])
+    arm = start_arm(goal_sources=[DRIVER])
+    try:
+        with ros_node() as (node, executor), bridge(
+                seed=ARM_SEED, duration_s=ARM_DURATION, camera_rate_hz=1.0, initial_arm=ARM_CARRY,
+                spawn_x=spawn.x, spawn_y=spawn.y, spawn_yaw=spawn.yaw,
+                lockstep_participants=[DRIVER, "recorder", "particle_filter", "arm_control"],
+                lockstep_followers=["particle_filter", DRIVER]) as proc:
+            pub = node.create_publisher(PoseStamped, "/arm/goal", QOS)
+            msg = PoseStamped()
+            msg.header.stamp, msg.header.frame_id = time_of(ARM_GOAL_NS), "map"
+            msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(v) for v in truth)
+            msg.pose.orientation.w = 1.0
+            sent = []
+
+            def on_instant(stamp_ns: int) -> None:
+                if stamp_ns >= ARM_GOAL_NS and not sent:
+                    sent.append(stamp_ns)
+                    pub.publish(msg)
+
+            run_lockstep(node, executor, proc, on_instant)
+    finally:
+        stop_all(arm, pf, rec)
+    try:
+        golden_by_stamp(raw, out_dir, [*ARM_INPUTS, *ARM_OUTPUTS], ARM_CUT_NS,
+                        paired={"/gripper/touch": "/joint_states"})
+    finally:
+        shutil.rmtree(raw, ignore_errors=True)
+
+
+def _arm_window(msgs: Dict[str, list], first_ns: int) -> Dict[str, list]:
+    """The outputs of the segment's instants (the gripper's Float64 has no stamp: all of
+    them; the idle statuses before the goal depend on the first instant: left out)."""
+    def keep(topic, m):
+        stamp = stamp_of(m)
+        if stamp is None:
+            return True
+        return (ARM_GOAL_NS if topic == "/arm/status" else first_ns) <= stamp <= ARM_CUT_NS
+    return {t: [m for m in ms if keep(t, m)] for t, ms in msgs.items()}
+
+
+def golden_arm(golden: str) -> Dict[str, list]:
+    return _arm_window(load(golden, ARM_OUTPUTS), _first_clock(golden))
+
+
+def replay_arm(golden: str) -> Dict[str, list]:
+    from std_msgs.msg import Float64, String
+    from trajectory_msgs.msg import JointTrajectory
+    want = len(golden_arm(golden)["/arm_controller/joint_trajectory"])
+    got = play_into(golden, start_arm(pose_sources=["player"], goal_sources=["player"]), "arm_control",
+                    ARM_INPUTS, {"/arm_controller/joint_trajectory": JointTrajectory,
+                                 "/gripper_controller/command": Float64, "/arm/status": String}, want)
+    return _arm_window(got, _first_clock(golden))
+
+
 CASES: Dict[str, Case] = {c.name: c for c in (
     Case("sim_bridge_drive", SIM_BRIDGE_OUTPUTS, record_sim_bridge, replay_sim_bridge,
          counts={"/ground_truth/odom": int(SIM_BRIDGE_DURATION * 50)}),
@@ -552,6 +665,9 @@ CASES: Dict[str, Case] = {c.name: c for c in (
     Case("planner_drive", PLANNER_OUTPUTS, record_planner, replay_planner,
          counts={"/cmd_vel": int(PLANNER_DURATION * 100)}, nonempty=("/planner/path", "/navigate/status"),
          golden=golden_planner),
+    Case("arm_grasp", ARM_OUTPUTS, record_arm, replay_arm,
+         counts={}, nonempty=("/arm_controller/joint_trajectory", "/gripper_controller/command", "/arm/status"),
+         golden=golden_arm),
     Case("fsm_mission", FSM_OUTPUTS, record_fsm, replay_fsm,
          counts={}, nonempty=("/fsm/state", "/navigate/goal", "/navigate/cancel", "/arm/command"),
          golden=golden_fsm),

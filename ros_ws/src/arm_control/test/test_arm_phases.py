@@ -111,6 +111,8 @@ def test_the_whole_grasp_succeeds(setup):
     status = P.status_of(r.state, P.Observation(r.t, r.joints, r.fingers, True), setup[0])
     assert status["state"] == "succeeded" and status["reason"] == "" and status["holding"]
     assert status["goal_stamp"] == pytest.approx(0.01) and status["grasp"] == plan.candidate
+    assert status["tcp_targets"]["grasp"] == pytest.approx(plan.grasp.target.position, abs=1e-4)
+    assert status["tcp_targets"]["lift"][2] > status["tcp_targets"]["grasp"][2]
 
 
 def test_phases_end_on_joint_states_not_on_time(setup):

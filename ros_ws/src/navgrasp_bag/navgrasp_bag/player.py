@@ -26,7 +26,7 @@ from __future__ import annotations
 import argparse
 import itertools
 import time
-from typing import Dict, List, Optional
+from typing import Dict, List, Optional, Tuple
 
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
@@ -95,7 +95,9 @@ class Player(Node):
 
     def play(self, executor: SingleThreadedExecutor) -> None:
         lockstep = bool(self.lockstep.participants)
+        early, early_ns = set(), None
         if lockstep:
+            early, early_ns = self._publish_latched_first(executor)
             self.lockstep.wait_for_discovery(executor)
         else:
             self._wait_for_subscribers(executor)
@@ -111,6 +113,8 @@ class Player(Node):
                 while rclpy.ok() and time.monotonic() < due:
                     executor.spin_once(timeout_sec=max(0.0, due - time.monotonic()))
             for m in group:
+                if log_ns == early_ns and m.topic in early:
+                    continue  # published before the first instant
                 if m.topic in self.pubs:
                     self.pubs[m.topic].publish(m.data)  # raw bytes, as recorded
                     self.published += 1
@@ -120,6 +124,26 @@ class Player(Node):
                 self.lockstep.publish_instant(log_ns)
             if lockstep:
                 self.lockstep.wait(executor)
+
+    def _publish_latched_first(self, executor: SingleThreadedExecutor) -> Tuple[set, Optional[int]]:
+        """Publish the first instant's messages of latched (transient_local) topics before
+        waiting for the participants, as the bridge publishes /robot_description and
+        /semantic_map before its first instant: a node that joins the lockstep only once it
+        has them (arm_control) would otherwise never join. Returns (those topics, the log
+        time they were recorded at)."""
+        latched = {t for t, p in self.pubs.items() if p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL}
+        first = next(iter(read_messages(self.opts.bag, self.topics)), None)
+        if first is None or not latched:
+            return set(), None
+        done = set()
+        for m in read_messages(self.opts.bag, sorted(latched)):
+            if m.log_time_ns != first.log_time_ns:
+                break
+            self.pubs[m.topic].publish(m.data)
+            self.published += 1
+            done.add(m.topic)
+        executor.spin_once(timeout_sec=0.0)
+        return done, first.log_time_ns
 
     def finish(self, executor: SingleThreadedExecutor) -> None:
         """Wait until every reader has every sample, then (lockstep) publish the closing

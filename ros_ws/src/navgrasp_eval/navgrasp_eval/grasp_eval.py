@@ -215,10 +215,50 @@ def table_contacts(model: RobotModel, run: dict) -> int:
                for js in run["/joint_states"][::5])
 
 
+def phase_times(statuses: Sequence[dict], goal_ns: int) -> Dict[str, float]:
+    """Sim s spent in each phase of the grasp of ``goal_ns`` (from /arm/status: first stamp
+    of a phase to the first stamp of the next), in the order entered; a phase entered twice
+    (a refinement re-plans) adds up."""
+    out: Dict[str, float] = {}
+    changes = [(s["stamp"], s["state"]) for i, s in enumerate(statuses)
+               if i == 0 or s["state"] != statuses[i - 1]["state"]]
+    for (t0, phase), (t1, _) in zip(changes, changes[1:]):
+        out[phase] = out.get(phase, 0.0) + (t1 - t0) / 1e9
+    if changes:
+        out = {"goal": (changes[0][0] - goal_ns) / 1e9, **out}
+    return out
+
+
+#: where a validated solve is judged as executed: the first /arm/status of the next phase
+#: (the arm has reached the solve's joints within tolerance and dwelt there)
+EXECUTED_AT = {"pregrasp": "descending", "grasp": "lifting", "lift": "succeeded"}
+
+
+def executed_tcp_errors(model: RobotModel, run: dict, statuses: Sequence[dict]) -> Dict[str, float]:
+    """Per waypoint of the plan (pregrasp, grasp, lift): the distance (m) from the TCP the
+    validated solve reaches (``tcp_targets`` in /arm/status, base_link) to the TCP as
+    executed: this robot model (the simulator's URDF, not arm_control's kinematics) posed
+    with the /joint_states of the instant the next phase began, in base_link (the true base
+    pose taken out). A refinement's re-plan counts its own targets (the status carries them)."""
+    out: Dict[str, float] = {}
+    for name, phase in EXECUTED_AT.items():
+        s = next((s for s in statuses if s["state"] == phase and name in s.get("tcp_targets", {})), None)
+        if s is None:
+            continue
+        model.pose(at(run["/joint_states"], s["stamp"]), at(run["/ground_truth/odom"], s["stamp"]))
+        tcp, _ = model.sim.link_pose(rm.TCP_LINK)
+        base, quat = model.sim.link_pose("base_link")
+        rot = np.array(model.sim.client.getMatrixFromQuaternion(quat)).reshape(3, 3)
+        tcp_base = rot.T @ (np.asarray(tcp) - np.asarray(base))
+        out[name] = float(np.linalg.norm(tcp_base - np.asarray(s["tcp_targets"][name])))
+    return out
+
+
 def judge_grasp(spec, spawn: Pose2D, run: dict, goal_ns: int, contacts: bool = False) -> Dict[str, object]:
     """Figures of arm_control's grasp of the goal stamped ``goal_ns`` (see the module doc);
     ``held`` is the verdict from truth over the hold before the node's success, ``succeeded``
-    the node's own."""
+    the node's own; ``phases_s`` (:func:`phase_times`) and ``tcp_errors``
+    (:func:`executed_tcp_errors`)."""
     st = [s for s in run["statuses"] if s.get("goal_stamp") == goal_ns]
     done = next((s for s in st if s["state"] in ("succeeded", "failed")), None)
     lifted = next((s for s in st if s["state"] == "holding"), None)
@@ -229,12 +269,14 @@ def judge_grasp(spec, spawn: Pose2D, run: dict, goal_ns: int, contacts: bool = F
                               "refinements": st[-1]["refinements"] if st else 0,
                               "t_lift_s": (lifted["stamp"] - goal_ns) / 1e9 if lifted else math.nan,
                               "t_verified_s": (done["stamp"] - goal_ns) / 1e9 if succeeded else math.nan}
+    out["phases_s"] = phase_times(st, goal_ns)
     ratios = effort_ratios(run)
     out["effort_max"] = max(ratios) if ratios else math.nan
     model = RobotModel(spec, spawn)
     try:
         if contacts:
             out["table_contacts"] = table_contacts(model, run)
+        out["tcp_errors"] = executed_tcp_errors(model, run, st)
         if succeeded:
             out.update(judge_hold(model, run, done["stamp"] - int(HOLD_S * 1e9), done["stamp"]))
         else:

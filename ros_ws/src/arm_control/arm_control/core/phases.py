@@ -541,6 +541,9 @@ def status_of(state: GraspState, obs: Optional[Observation] = None, ctx: Optiona
            "refinements": state.refinements}
     if state.plan is not None and state.plan.ok:
         out["margin_m"] = round(state.plan.margin, 4)
+        # the TCP positions (base_link) the validated solves reach: what execution is judged by
+        out["tcp_targets"] = {wp.name: [round(float(v), 4) for v in wp.target.position]
+                              for wp in (state.plan.pregrasp, state.plan.grasp, state.plan.lift) if wp is not None}
     if obs is not None and ctx is not None:
         held = _holding(obs, ctx)
         out["holding"] = bool(held) if held is not None else False
