@@ -57,7 +57,7 @@ FIRST_SEED = 500
 POSITION_ERROR, YAW_ERROR = 0.05, math.radians(3.0)  # the navigation tolerance (placement box)
 TARGET_T_S = 8.0  # median goal -> verified lift
 IK_MISS_M = 0.005  # a validated solve further off than this as executed is a miss
-PLOT_PATH = Path(__file__).resolve().parents[1] / "ros_ws" / "src" / "arm_control" / "doc" / "grasp.png"
+PLOT_PATH = benchlib.ROOT / "ros_ws" / "src" / "arm_control" / "doc" / "grasp.png"
 ERROR_SEED = 20261216  # the spawn errors
 
 
@@ -273,8 +273,8 @@ def plot_grasp(run: dict, f: dict, path: Path) -> None:
             ahead = np.asarray(tcp[:2]) - np.asarray(base[:2])
             ahead /= max(float(np.linalg.norm(ahead)), 1e-6)
             side = np.array([-ahead[1], ahead[0]])
-            look = np.array([(base[0] + tcp[0]) / 2, (base[1] + tcp[1]) / 2, 0.6])
-            eye = look + np.array([*(1.6 * side - 0.4 * ahead), 0.5])
+            look = np.array([0.35 * base[0] + 0.65 * tcp[0], 0.35 * base[1] + 0.65 * tcp[1], 0.7])
+            eye = look + np.array([*(1.25 * side - 0.25 * ahead), 0.35])
             view = c.computeViewMatrix(eye.tolist(), look.tolist(), [0, 0, 1])
             proj = c.computeProjectionMatrixFOV(50, 4 / 3, 0.05, 10.0)
             img = c.getCameraImage(480, 360, view, proj, renderer=pb.ER_TINY_RENDERER)[2]
@@ -301,14 +301,15 @@ def plot_grasp(run: dict, f: dict, path: Path) -> None:
         a = np.array(pts)
         ax.plot(a[:, 0], a[:, 1], lw=1.2, label=joint)
     changes = [(s["stamp"], s["state"]) for i, s in enumerate(st) if i == 0 or s["state"] != st[i - 1]["state"]]
+    end_s = (changes[-1][0] - goal_ns) / 1e9 + 1.0
     for k, ((t0, phase), (t1, _)) in enumerate(zip(changes, changes[1:] + [(changes[-1][0] + int(1e9), "")])):
         ax.axvspan((t0 - goal_ns) / 1e9, (t1 - goal_ns) / 1e9, color=f"C{k % 10}", alpha=0.08)
-        ax.text((t0 - goal_ns) / 1e9 + 0.03, 1.02, phase, fontsize=7, rotation=30, va="bottom")
+        ax.text((t0 - goal_ns) / 1e9 + 0.03, 1.02 + 0.05 * (k % 2), phase, fontsize=7, va="bottom")
     ax.axhline(1.0, color="k", ls="--", lw=0.8)
     ax.set_xlabel("sim s after the goal")
-    ax.set_ylabel("peak |effort| / limit")
+    ax.set_ylabel("peak |effort| / limit\n(each /diagnostics window)")
     ax.set_ylim(0, 1.15)
-    ax.set_xlim(-0.5, None)
+    ax.set_xlim(-0.5, end_s)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, ncol=4, loc="lower right")
     fig.suptitle(f"seed {f['seed']}: {f['grasp']} grasp, verified {f['t_verified_s']:.2f} s after the goal; "

@@ -31,7 +31,7 @@ the direct route's midpoint, one behind it where the seed's single bypass leads)
 both ways; then the planner's CPU in a realtime run (bridge at 1x, filter and planner
 outside lockstep), from /proc, over the windows without a replan. ``--plot`` writes a
 top-down plot (map, inflated costmap, planned path, driven trajectories of both
-methods) of the first world and the extra world to results/navigation_plot.png.
+methods) of the first world and the extra world to ros_ws/src/planner/doc/navigation.png.
 """
 from __future__ import annotations
 
@@ -71,7 +71,7 @@ from std_msgs.msg import String
 from visualization_msgs.msg import MarkerArray
 
 RESULTS_NAME = "bench_navigation"
-PLOT_PATH = benchlib.RESULTS_DIR / "navigation_plot.png"
+PLOT_PATH = benchlib.ROOT / "ros_ws" / "src" / "planner" / "doc" / "navigation.png"
 DRIVER = "bench_driver"  # this script's lockstep participant name
 METHODS = ("ours", "seed")
 GOAL_AT_NS = 1_000_000_000  # the goal is sent at this instant
