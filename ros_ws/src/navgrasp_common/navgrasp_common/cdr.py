@@ -108,3 +108,23 @@ def header_frame_id(data: bytes) -> str:
     r.take("i", 4)  # stamp.sec
     r.take("I", 4)  # stamp.nanosec
     return r.string().decode("utf-8", "replace")
+
+
+def stamped_position(data: bytes, child_frame: bool = False) -> Tuple[int, str, Tuple[float, float, float]]:
+    """(stamp ns, frame_id, position x y z) of a serialized message that starts with a
+    std_msgs/Header followed by a pose (geometry_msgs/PoseStamped,
+    PoseWithCovarianceStamped); ``child_frame``: a string comes between them
+    (nav_msgs/Odometry's child_frame_id)."""
+    r = CdrReader(data)
+    sec, nanosec = r.take("i", 4)[0], r.take("I", 4)[0]
+    frame = r.string().decode("utf-8", "replace")
+    if child_frame:
+        r.string()
+    return sec * 1_000_000_000 + nanosec, frame, r.take("d", 8, 3)
+
+
+def clock_ns(data: bytes) -> int:
+    """The stamp (integer ns) of a serialized rosgraph_msgs/Clock."""
+    r = CdrReader(data)
+    sec, nanosec = r.take("i", 4)[0], r.take("I", 4)[0]
+    return sec * 1_000_000_000 + nanosec

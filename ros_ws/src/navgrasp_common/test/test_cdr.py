@@ -2,10 +2,14 @@
 import math
 
 import pytest
+from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
+from nav_msgs.msg import Odometry
 from rclpy.serialization import serialize_message
+from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Imu, JointState
 
-from navgrasp_common.cdr import CdrError, header_frame_id, imu_gyro_z, joint_state
+from navgrasp_common.cdr import (CdrError, clock_ns, header_frame_id, imu_gyro_z, joint_state,
+                                 stamped_position)
 from navgrasp_common.stamps import time_of
 
 
@@ -45,3 +49,23 @@ def test_truncated_or_foreign_bytes_raise():
         header_frame_id(data[:14])
     msg = JointState(name=["FL"], velocity=[math.nan])
     assert math.isnan(joint_state(serialize_message(msg))[2][0])
+
+
+@pytest.mark.parametrize("frame", ["", "map", "odom_frame"])
+@pytest.mark.parametrize("msg_type", [PoseStamped, PoseWithCovarianceStamped, Odometry])
+def test_stamped_position(frame, msg_type):
+    msg = msg_type()
+    msg.header.stamp, msg.header.frame_id = time_of(4_250_000_001), frame
+    pose = msg.pose if msg_type is PoseStamped else msg.pose.pose
+    pose.position.x, pose.position.y, pose.position.z = 1.25, -3.5, 0.0625
+    pose.orientation.w = 0.5
+    if msg_type is Odometry:
+        msg.child_frame_id = "base_link_x"
+    got = stamped_position(serialize_message(msg), child_frame=msg_type is Odometry)
+    assert got == (4_250_000_001, frame, (1.25, -3.5, 0.0625))
+
+
+def test_clock_ns():
+    assert clock_ns(serialize_message(Clock(clock=time_of(19_990_000_000)))) == 19_990_000_000
+    with pytest.raises(CdrError):
+        clock_ns(serialize_message(Clock())[:8])

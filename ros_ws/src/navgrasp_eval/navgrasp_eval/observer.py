@@ -5,11 +5,13 @@ may read ground truth. It counts what each topic carries (rate in sim time, fram
 scores the localization and target estimates against ground truth, prints progress every
 few sim seconds and a one-line summary at the end, and writes the figures as JSON.
 
-It costs the graph little: topics it only counts are taken as raw CDR bytes (the frame
-id read from the header at the front), the camera's frames are counted by their
-camera_info (one per frame, same stamp) instead of the 300 kB images, the 50-100 Hz
-streams (/imu, /joint_states, /gripper/touch) are not watched at all (the recorder has
-them), and it acks ahead (nobody reads what it publishes).
+It costs the graph little: every topic is taken as raw CDR bytes (never built into a
+Python message): the counted ones only have the frame id read from the header at the
+front, the scored ones the stamp and position (``navgrasp_common.cdr``), /clock its
+stamp; the camera's frames are counted by their camera_info (one per frame, same stamp)
+instead of the 300 kB images, the 50-100 Hz streams (/imu, /joint_states,
+/gripper/touch) are not watched at all (the recorder has them), and it acks ahead
+(nobody reads what it publishes).
 """
 from __future__ import annotations
 
@@ -24,10 +26,9 @@ import rclpy
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from nav_msgs.msg import Odometry
 from navgrasp_common import qos
-from navgrasp_common.cdr import CdrError, header_frame_id
+from navgrasp_common.cdr import CdrError, clock_ns, header_frame_id, stamped_position
 from navgrasp_common.lockstep import LockstepParticipant
 from navgrasp_common.node_support import run_node
-from navgrasp_common.stamps import ns_of
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
@@ -53,12 +54,12 @@ class Observer(Node):
         self.duration = duration
         self.counts: Dict[str, int] = defaultdict(int)
         self.frames: Dict[str, str] = {}
-        self.odom: Optional[Odometry] = None
-        self.first_odom: Optional[Odometry] = None
+        self.odom: Optional[tuple] = None  # the latest true position (x, y, z)
+        self.first_odom: Optional[tuple] = None
         self.truth: Dict[int, tuple] = {}
         self.loc_error: Optional[float] = None
         self.loc_error_max = 0.0
-        self.target_truth: Optional[PoseStamped] = None
+        self.target_truth: Optional[tuple] = None  # the cylinder's true position
         self.target_error: Optional[float] = None
         self.last_s = 0.0
         self.next_progress = PROGRESS_EVERY_S
@@ -66,8 +67,9 @@ class Observer(Node):
             self.create_subscription(msg_type, topic, lambda data, t=topic: self._count_raw(t, data),
                                      qos.RELIABLE, raw=True)
         for topic, msg_type in SCORED.items():
-            self.create_subscription(msg_type, topic, lambda m, t=topic: self._score(t, m), qos.RELIABLE)
-        self.create_subscription(Clock, "/clock", self._on_clock, qos.CLOCK)
+            self.create_subscription(msg_type, topic, lambda data, t=topic: self._score(t, data),
+                                     qos.RELIABLE, raw=True)
+        self.create_subscription(Clock, "/clock", self._on_clock, qos.CLOCK, raw=True)
         self.lockstep = LockstepParticipant(self, subscribe_clock=False, ack_ahead_ns=int(ACK_LEAD_S * 1e9))
 
     def _count_raw(self, topic: str, data: bytes) -> None:
@@ -78,30 +80,35 @@ class Observer(Node):
             except CdrError:  # not a message with a header: its frame stays unknown
                 pass
 
-    def _score(self, topic: str, msg) -> None:
+    def _score(self, topic: str, data: bytes) -> None:
+        try:
+            stamp, frame, pos = stamped_position(data, child_frame=topic == "/ground_truth/odom")
+        except CdrError:
+            self.get_logger().warning(f"{topic}: a message that is not a {SCORED[topic].__name__} ignored")
+            return
         self.counts[topic] += 1
-        self.frames[topic] = msg.header.frame_id
+        self.frames[topic] = frame
         if topic == "/ground_truth/odom":
-            self.odom = msg
-            self.first_odom = self.first_odom or msg
-            self.truth[ns_of(msg.header.stamp)] = (msg.pose.pose.position.x, msg.pose.pose.position.y)
+            self.odom = pos
+            self.first_odom = self.first_odom or pos
+            self.truth[stamp] = pos[:2]
             if len(self.truth) > GT_KEEP:
                 del self.truth[min(self.truth)]
         elif topic == "/localization/pose":  # evaluation: the estimate against the truth
-            stamp = ns_of(msg.header.stamp)
             if stamp in self.truth:
                 x, y = self.truth[stamp]
-                p = msg.pose.pose.position
-                self.loc_error = math.hypot(p.x - x, p.y - y)
+                self.loc_error = math.hypot(pos[0] - x, pos[1] - y)
                 self.loc_error_max = max(self.loc_error_max, self.loc_error)
         elif topic == "/ground_truth/target_pose":
-            self.target_truth = msg
+            self.target_truth = pos
         elif topic == "/perception/target_pose" and self.target_truth is not None:
-            a, b = msg.pose.position, self.target_truth.pose.position
-            self.target_error = math.dist((a.x, a.y, a.z), (b.x, b.y, b.z))
+            self.target_error = math.dist(pos, self.target_truth)
 
-    def _on_clock(self, msg: Clock) -> None:
-        ns = ns_of(msg.clock)
+    def _on_clock(self, data: bytes) -> None:
+        try:
+            ns = clock_ns(data)
+        except CdrError:
+            return
         self.lockstep.on_clock(ns)
         self.last_s = max(self.last_s, ns / 1e9)
         if self.last_s >= self.next_progress:
@@ -119,8 +126,7 @@ class Observer(Node):
                     "frame_id": self.frames.get(t, "")} for t in WATCHED}
         moved = 0.0
         if self.odom and self.first_odom:
-            a, b = self.first_odom.pose.pose.position, self.odom.pose.pose.position
-            moved = math.hypot(b.x - a.x, b.y - a.y)
+            moved = math.hypot(self.odom[0] - self.first_odom[0], self.odom[1] - self.first_odom[1])
         return {"sim_time_s": self.last_s, "topics": rows, "robot_moved_m": moved,
                 "localization_error_m": self.loc_error, "localization_error_max_m": self.loc_error_max,
                 "target_error_m": self.target_error}
