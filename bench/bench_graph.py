@@ -2,6 +2,7 @@
 
     scripts/bench.sh graph [--seeds 7 11 13] [--duration 20] [--repeats 1]
                            [--nodes particle_filter perception observer recorder ...]
+                           (the mission graph: --nodes ... planner arm_control fsm)
                            [--modes alone barrier pipelined]
 
 For each seed and repeat it runs, one after the other (so the ratios hold on a noisy
@@ -32,6 +33,7 @@ from navgrasp_common.launch import NodeProcess
 import benchlib
 
 TARGET_RTF = 2.5  # the graph's real-time factor in pipelined mode (median over the runs)
+TARGET_RTF_MISSION = 2.0  # the same with the whole mission graph (issue 15)
 TARGET_STARTUP_S = 2.0  # launch to the first instant, where discovery allows
 SAMPLE_S = 0.1  # wall s between CPU samples of the node processes
 MODES = ("alone", "barrier", "pipelined")
@@ -46,6 +48,7 @@ class NodeSpec:
     params: Dict[str, object] = field(default_factory=dict)
     args: tuple = ()
     follower: bool = True  # False: an actor (commands the simulation)
+    with_fsm: Dict[str, object] = field(default_factory=dict)  # parameters when the FSM runs too
 
 
 NODES: Dict[str, NodeSpec] = {
@@ -54,8 +57,15 @@ NODES: Dict[str, NodeSpec] = {
     "observer": NodeSpec("navgrasp_eval", "observer", args=("--duration", "{duration}")),
     "recorder": NodeSpec("navgrasp_bag", "recorder_node",
                          {"output": "{out}", "lockstep": True, "use_sim_time": True}),
-    "planner": NodeSpec("planner", "planner_node", {"use_sim_time": True}, follower=False),
+    "planner": NodeSpec("planner", "planner_node", {"use_sim_time": True}, follower=False,
+                        with_fsm={"goal_sources": ["fsm"]}),
+    "arm_control": NodeSpec("arm_control", "arm_control_node", {"use_sim_time": True}, follower=False,
+                            with_fsm={"goal_sources": ["fsm"]}),
+    "fsm": NodeSpec("fsm", "fsm_node", {"use_sim_time": True, "mission_budget_s": "{duration}"},
+                    follower=False),
 }
+# the whole mission graph of issue 15 (as scripts/run_mission.sh starts it, less the referee)
+MISSION_NODES = (*("particle_filter", "perception", "observer", "recorder"), "planner", "arm_control", "fsm")
 DEFAULT_NODES = ("particle_filter", "perception", "observer", "recorder")
 
 
@@ -107,7 +117,10 @@ def run_once(mode: str, seed: int, duration: float, nodes: List[str], tmp: str) 
     for name in names:
         spec = NODES[name]
         fill = {"duration": f"{duration}", "out": out}
-        params = {k: (v.format(**fill) if isinstance(v, str) else v) for k, v in spec.params.items()}
+        given = {**spec.params, **(spec.with_fsm if "fsm" in names else {})}
+        params = {k: (v.format(**fill) if isinstance(v, str) else v) for k, v in given.items()}
+        if name == "fsm":
+            params["mission_budget_s"] = float(params["mission_budget_s"])
         procs[name] = NodeProcess(spec.package, spec.executable, params,
                                   args=[a.format(**fill) for a in spec.args])
     followers = [n for n in names if NODES[n].follower] if mode == "pipelined" else []
@@ -158,7 +171,8 @@ def main() -> int:
     ap.add_argument("--seeds", type=int, nargs="+", default=[7, 11, 13])
     ap.add_argument("--duration", type=float, default=20.0, help="sim s per run")
     ap.add_argument("--repeats", type=int, default=1, help="runs of each mode per seed")
-    ap.add_argument("--nodes", nargs="+", default=list(DEFAULT_NODES), choices=sorted(NODES))
+    ap.add_argument("--nodes", nargs="+", default=list(DEFAULT_NODES), choices=sorted(NODES),
+                    help=f"default: {' '.join(DEFAULT_NODES)}; the mission graph: {' '.join(MISSION_NODES)}")
     ap.add_argument("--modes", nargs="+", default=list(MODES), choices=MODES)
     args = ap.parse_args()
     benchlib.require_positive(ap, args, "duration", "repeats")
@@ -176,6 +190,7 @@ def main() -> int:
                     r = run_once(mode, seed, args.duration, args.nodes, tmp)
                     print_run(r)
                     runs.append(r)
+    target_rtf = TARGET_RTF_MISSION if set(MISSION_NODES) <= set(args.nodes) else TARGET_RTF
     by_mode = {m: [r for r in runs if r["mode"] == m] for m in args.modes}
     med = {m: statistics.median(r["rtf"] for r in rs) for m, rs in by_mode.items() if rs}
     figs: List[benchlib.Figure] = []
@@ -183,8 +198,8 @@ def main() -> int:
         if not rs:
             continue
         figs.append(benchlib.Figure(f"real-time factor, {m} (median)", med[m], "x",
-                                    target=f">= {TARGET_RTF}" if m == "pipelined" else "-",
-                                    passed=(med[m] >= TARGET_RTF) if m == "pipelined" else None, decimals=2))
+                                    target=f">= {target_rtf}" if m == "pipelined" else "-",
+                                    passed=(med[m] >= target_rtf) if m == "pipelined" else None, decimals=2))
         if m != "alone":
             figs.append(benchlib.Figure(f"start-up to first instant, {m} (median)",
                                         statistics.median(r["startup_s"] for r in rs), "s",
