@@ -66,3 +66,6 @@ particle_filter:
     particles_max: 250
     publish_transform: true
     warn_throttle_s: 2.0
+    resume_path: ""
+    resume_std: [0.05, 0.05, 0.03]
+    resume_max_age_s: 30.0

@@ -124,6 +124,15 @@ PARAMS = ParamTable(NODE_NAME, [
     Param("publish_transform", "Publish map -> base_link on /viz/transforms with each pose.", default=True,
           runtime=True),
     Param("warn_throttle_s", "Wall seconds between repeats of the same warning.", "s", default=2.0),
+    Param("resume_path", "Crash recovery: each published pose (with its stamp and covariance) is kept in "
+          "this file, and a node (re)started with the file present starts from that pose instead of "
+          "initial_pose ('' : off; the mission script sets it).", default=""),
+    Param("resume_std", "On a resume, the particles' spread is at least this (x, y, yaw): the base may "
+          "have moved between the last pose published and the restart.", "m, m, rad",
+          default=[0.05, 0.05, 0.03]),
+    Param("resume_max_age_s", "A resume pose older than this (sim s) at the first /clock, or stamped after "
+          "it, is stale (another run, a world reset): the filter starts from initial_pose.", "s",
+          default=30.0),
 ], LocalizerConfig)
 
 PARAMETER_TABLES = (PARAMS,)

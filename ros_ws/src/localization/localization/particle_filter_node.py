@@ -23,6 +23,7 @@ from navgrasp_common.lockstep import LockstepJoin, LockstepParticipant
 from navgrasp_common.node_support import (NavgraspNode, ThrottledWarnings, quiet_publisher, spin_node,
                                           warn_incompatible_qos)
 from navgrasp_common.pose_msgs import PoseRejected, map_pose_2d
+from navgrasp_common.resume import ResumeFile, TextInputError
 from navgrasp_common.stamps import ns_of, time_of
 from sensor_msgs.msg import Imu, JointState, LaserScan
 from std_msgs.msg import String
@@ -38,7 +39,8 @@ class ParticleFilterNode(NavgraspNode):
     def __init__(self) -> None:
         super().__init__(PARAMS)
         p = self.p
-        for name, size in (("initial_pose", 3), ("initial_std", 3), ("lidar_offset", 2), ("wheel_joints", 4)):
+        for name, size in (("initial_pose", 3), ("initial_std", 3), ("lidar_offset", 2), ("wheel_joints", 4),
+                           ("resume_std", 3)):
             if len(p[name]) != size:
                 raise ValueError(f"parameter {name} needs {size} values, got {list(p[name])}")
         self.loc = Localizer(PARAMS.config(p))
@@ -80,12 +82,55 @@ class ParticleFilterNode(NavgraspNode):
                     self, self._process, name=NODE_NAME, inputs=[*others, *self._inputs],
                     subscribe_clock=False)),
                 inputs=self._inputs, settle_s=p["lockstep_join_settle_s"])
-        self.get_logger().info(f"{p['n_particles']} particles around {list(p['initial_pose'])}; "
+        self._resume = ResumeFile(p["resume_path"])
+        self._resumed_ns: Optional[int] = self._resume_from_file()
+        self.get_logger().info(f"{p['n_particles']} particles around "
+                               f"{'the resume pose' if self._resumed_ns is not None else list(p['initial_pose'])}; "
                                f"yaw rate from {'gyro' if p['use_gyro'] else 'wheels'}")
+
+    # ------------------------------------------------------------------ crash recovery
+    def _resume_from_file(self) -> Optional[int]:
+        """Start from the last pose a previous run of this node published (resume_path),
+        its spread at least resume_std; the pose's stamp, or None (no file: initial_pose)."""
+        try:
+            doc = self._resume.read()
+            if doc is None:
+                return None
+            mean = np.array([float(doc["x"]), float(doc["y"]), float(doc["yaw"])])
+            cov = np.array(doc["cov"], dtype=float).reshape(3, 3)
+            stamp = int(doc["stamp_ns"])
+            v, w = float(doc["v"]), float(doc["omega"])
+        except (TextInputError, KeyError, TypeError, ValueError) as exc:
+            self.get_logger().warning(f"resume file ignored, starting from initial_pose: {str(exc).splitlines()[0]}")
+            return None
+        if not (np.isfinite(mean).all() and np.isfinite(cov).all() and math.isfinite(v) and math.isfinite(w)):
+            self.get_logger().warning("resume file ignored (non-finite pose), starting from initial_pose")
+            return None
+        floor = np.square(np.asarray(self.p["resume_std"], dtype=float))
+        cov = cov + np.diag(np.maximum(floor - np.diag(cov), 0.0))  # each variance at least the floor
+        self.loc.resume(mean, cov, stamp, v, w)
+        self.get_logger().warning(
+            f"resuming from the last pose published before a restart: x={mean[0]:.3f} y={mean[1]:.3f} "
+            f"yaw={mean[2]:.3f} at t={stamp / 1e9:.3f} s, moving at {v:.3f} m/s, {w:.3f} rad/s "
+            f"(std {np.sqrt(np.diag(cov)).round(3).tolist()}; {self.p['resume_path']})")
+        return stamp
+
+    def _keep_for_resume(self, stamp_ns: int, mean, cov) -> None:
+        v, w = self.loc.motion
+        self._resume.write({"stamp_ns": int(stamp_ns), "x": float(mean[0]), "y": float(mean[1]),
+                            "yaw": float(mean[2]), "cov": np.asarray(cov, dtype=float).reshape(9).tolist(),
+                            "v": float(v), "omega": float(w)})
 
     # ------------------------------------------------------------------ inputs
     def _on_first_clock(self) -> None:
         self.loc.resets_on_stamps = False  # from now on only /clock going back resets
+        now, resumed = self._clock.now_ns, self._resumed_ns
+        if resumed is not None and not 0 <= now - resumed <= self.p["resume_max_age_s"] * 1e9:
+            self._resumed_ns = None
+            self.loc.time_went_back()
+            self._warnings.warn("resume", f"resume pose of t={resumed / 1e9:.3f} s is stale at /clock "
+                                          f"{now / 1e9:.3f} s (resume_max_age_s {self.p['resume_max_age_s']:g}): "
+                                          "starting from initial_pose")
 
     def _on_clock_back(self) -> None:
         self.loc.time_went_back()
@@ -208,6 +253,7 @@ class ParticleFilterNode(NavgraspNode):
         _fill_pose(msg.pose.pose, est.mean)
         msg.pose.covariance = pose_covariance_6x6(est.cov)
         self.pub_pose.publish(msg)
+        self._keep_for_resume(out.stamp_ns, est.mean, est.cov)
         if self.p["publish_transform"]:
             tf = TransformStamped(child_frame_id="base_link")
             tf.header.stamp, tf.header.frame_id = stamp, "map"

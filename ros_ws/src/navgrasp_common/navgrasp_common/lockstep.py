@@ -36,13 +36,15 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Header
 
 from . import qos
-from .core.lockstep import AckAhead, AckBarrier, InstantGate
+from .core.lockstep import AckAhead, AckBarrier, InstantGate, Presence
 from .stamps import ns_of, time_of
 
 ACK_TOPIC = "/lockstep/ack"
 CLOCK_RESEND_S = 0.5  # wall s without all acks before the leader sends /clock again
 DISCOVERY_POLL_S = 0.05  # wall s between the leader's looks at the graph before the start
 WAIT_POLL_S = 0.01  # wall s the leader's executor waits per spin while acks are missing
+GRAPH_POLL_S = 0.2  # wall s between the leader's looks at the graph while acks are missing
+PAUSE_LOG_S = 5.0  # wall s between the leader's reminders while paused for a participant
 
 
 class LockstepTimeout(RuntimeError):
@@ -239,13 +241,17 @@ class LockstepLeader:
     """Barrier side of lockstep. ``participants``: every node that must ack; ``leads_ns``:
     how far behind the leader's instant each may be (default 0: the instant itself).
     ``commands``: the leader's command subscriptions, taken before the barrier is looked
-    at, so that everything a participant published before its ack is in."""
+    at, so that everything a participant published before its ack is in.
+    ``respawn_window_s``: how long (wall s) the leader pauses for a participant that left
+    the graph (crashed) before it gives up (:class:`~navgrasp_common.core.lockstep.Presence`)."""
 
     def __init__(self, node: Node, participants: Iterable[str], clock_publisher,
                  timeout_s: float, settle_s: float = 0.0,
-                 leads_ns: Optional[Mapping[str, int]] = None, commands: Sequence = ()) -> None:
+                 leads_ns: Optional[Mapping[str, int]] = None, commands: Sequence = (),
+                 respawn_window_s: float = 0.0) -> None:
         self._node = node
         self.barrier = AckBarrier.of(participants, leads_ns)
+        self.presence = Presence(self.barrier.participants, respawn_window_s)
         self._clock_pub = clock_publisher
         self.timeout_s = timeout_s
         self.settle_s = settle_s
@@ -255,6 +261,8 @@ class LockstepLeader:
         self.waited_s: Dict[str, float] = {n: 0.0 for n in self.barrier.participants}
         self.wait_total_s = 0.0
         self.resends = 0
+        self.pauses = 0  # waits during which a participant had left the graph
+        self._paused_log = 0.0
 
     @property
     def participants(self):
@@ -287,7 +295,48 @@ class LockstepLeader:
                                       f"discovered within {self.timeout_s} s")
             executor.spin_once(timeout_sec=DISCOVERY_POLL_S)
         self._settle(executor, deadline)
+        self.presence.update(time.monotonic(), self._ack_publishers())  # who is who, to see a restart
         self._node.get_logger().info(f"lockstep participants present: {sorted(names)}")
+
+    def _ack_publishers(self) -> Dict[str, list]:
+        """Node name -> the ids of its /lockstep/ack publishers, as the graph lists them."""
+        out: Dict[str, list] = {}
+        for info in self._node.get_publishers_info_by_topic(ACK_TOPIC):
+            out.setdefault(info.node_name, []).append(bytes(info.endpoint_gid).hex())
+        return out
+
+    def _look_at_graph(self, now: float) -> bool:
+        """Update who is in the graph, log each change; True if a participant came back
+        (its ack timeout starts again). Raises :class:`LockstepTimeout` when one has been
+        gone for longer than the respawn window."""
+        log = self._node.get_logger()
+        came_back = False
+        t = self.barrier.stamp_ns / 1e9
+        for ev in self.presence.update(now, self._ack_publishers()):
+            last = self.barrier.acked_until.get(ev.name, -1) / 1e9
+            if ev.kind == "left":
+                log.warning(f"lockstep paused at t={t:.3f} s: participant '{ev.name}' left the graph "
+                            f"(no {ACK_TOPIC} publisher; last ack t={last:.3f} s) at "
+                            f"{time.strftime('%H:%M:%S')} wall; waiting up to "
+                            f"{self.presence.respawn_window_s:g} s (lockstep_respawn_window_s) for it to come back")
+                self._paused_log = now
+            else:
+                came_back = True
+                how = (f"back after {ev.gone_s:.1f} s" if ev.kind == "back"
+                       else "restarted (a new ack publisher; the old one is not yet gone from the graph)")
+                log.warning(f"lockstep at t={t:.3f} s: participant '{ev.name}' {how}; stepping on once it acks")
+        overdue = self.presence.overdue(now)
+        if overdue:
+            raise LockstepTimeout(
+                f"lockstep: participant(s) {sorted(overdue)} left the graph and did not come back within "
+                f"lockstep_respawn_window_s ({self.presence.respawn_window_s:g} s) at t={t:.3f} s")
+        if self.presence.absent and now - self._paused_log >= PAUSE_LOG_S:
+            self._paused_log = now
+            gone = {n: now - s for n, s in self.presence.gone_since.items()}
+            log.warning(f"lockstep still paused at t={t:.3f} s for "
+                        + ", ".join(f"'{n}' (gone {g:.0f} s)" for n, g in sorted(gone.items()))
+                        + f" of {self.presence.respawn_window_s:g} s")
+        return came_back
 
     def _graph(self) -> tuple:
         node = self._node
@@ -318,23 +367,33 @@ class LockstepLeader:
         the followers compute up to the end is published before the leader exits."""
         leads, self.barrier.leads_ns = self.barrier.leads_ns, {}
         timeout, self.timeout_s = self.timeout_s, timeout_s
+        window, self.presence.respawn_window_s = self.presence.respawn_window_s, min(
+            self.presence.respawn_window_s, timeout_s)
         try:
             self.wait(executor)
         except LockstepTimeout as exc:
             self._node.get_logger().warning(f"at the end: {exc}")
         finally:
             self.barrier.leads_ns, self.timeout_s = leads, timeout
+            self.presence.respawn_window_s = window
 
     def wait(self, executor) -> None:
         """Return once the leader may step on from its instant: every participant has
         acked the instant minus its lead. /clock is re-sent now and then so that a sample
         lost to a late match cannot stall the graph. The wall time spent waiting is added
-        to ``waited_s`` of each participant waited for."""
+        to ``waited_s`` of each participant waited for.
+
+        While acks are missing the leader looks at the graph every ``GRAPH_POLL_S``: while
+        a participant has left it (crashed), the ack timeout is not counted and the leader
+        waits up to the respawn window for it to come back; after a return the timeout
+        starts again. A participant present but silent fails after ``timeout_s``."""
         self.take_pending()
         if self.barrier.complete:
             return
         start = last = time.monotonic()
         resend = start + CLOCK_RESEND_S
+        graph_look = start + GRAPH_POLL_S
+        paused = False
         missing = self.barrier.missing()
         while missing:
             now = time.monotonic()
@@ -342,6 +401,12 @@ class LockstepLeader:
                 self.waited_s[n] += now - last
             self.wait_total_s += now - last
             last = now
+            if now >= graph_look:
+                graph_look = now + GRAPH_POLL_S
+                if self._look_at_graph(now):  # one came back: its ack timeout starts again
+                    paused, start = True, now
+                if self.presence.absent:
+                    paused, start = True, now  # the ack timeout counts only while all are present
             if now - start > self.timeout_s:
                 raise LockstepTimeout(
                     f"lockstep: no ack for t={(self.barrier.stamp_ns - self.barrier.lead_of(min(missing))) / 1e9:.3f} s "
@@ -353,3 +418,9 @@ class LockstepLeader:
             executor.spin_once(timeout_sec=WAIT_POLL_S)
             self.take_pending()
             missing = self.barrier.missing()
+        if self.presence.absent:  # it acked before a look at the graph saw it back: look now
+            self._look_at_graph(time.monotonic())
+        if paused:
+            self.pauses += 1
+            self._node.get_logger().info(f"lockstep resumed at t={self.barrier.stamp_ns / 1e9:.3f} s: "
+                                         "every participant acked")

@@ -1,7 +1,7 @@
 """The barrier's bookkeeping, the participants' gate and the ack-ahead policy, without ROS."""
 import pytest
 
-from navgrasp_common.core.lockstep import AckAhead, AckBarrier, InstantGate
+from navgrasp_common.core.lockstep import AckAhead, AckBarrier, InstantGate, Presence, PresenceEvent
 
 
 def test_barrier_counts_known_acks_up_to_their_stamp():
@@ -100,3 +100,23 @@ def test_ack_ahead_answers_a_resent_instant_and_a_reset():
     assert ahead.on_instant(5) == 105  # time went back (a reset): ack from there
     with pytest.raises(ValueError):
         AckAhead(0)
+
+
+def test_presence_sees_a_participant_leave_come_back_and_run_out_of_its_window():
+    p = Presence(["filter", "planner"], respawn_window_s=30.0)
+    assert p.update(0.0, {"filter": ["f1"], "planner": ["p1"], "bystander": ["x"]}) == []
+    assert p.update(1.0, {"planner": ["p1"]}) == [PresenceEvent("left", "filter")]
+    assert p.update(2.0, {"planner": ["p1"]}) == []  # said once
+    assert p.absent == {"filter"} and p.overdue(31.0) == {} and p.overdue(31.5) == {"filter": 30.5}
+    assert p.update(5.0, {"filter": ["f2"], "planner": ["p1"]}) == [PresenceEvent("back", "filter", 4.0)]
+    assert p.absent == set() and p.overdue(100.0) == {}
+
+
+def test_presence_takes_a_new_ack_publisher_beside_the_dead_one_for_a_restart():
+    p = Presence(["filter"], respawn_window_s=30.0)
+    p.update(0.0, {"filter": ["f1"]})
+    assert p.update(1.0, {"filter": ["f1", "f2"]}) == [PresenceEvent("replaced", "filter")]
+    assert p.update(2.0, {"filter": ["f2"]}) == []  # the dead one forgotten by the graph: nothing new
+    assert p.absent == set()
+    with pytest.raises(ValueError):
+        Presence(["a"], -1.0)

@@ -10,6 +10,7 @@ sim_bridge:
     lockstep_follower_lead_s: 0.3
     actuation_latency_steps: 2
     lockstep_timeout_s: 10.0
+    lockstep_respawn_window_s: 60.0
     lockstep_settle_s: 0.3
     duration_s: 0.0
     exit_flush_timeout_s: 2.0

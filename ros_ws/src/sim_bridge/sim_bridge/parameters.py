@@ -23,8 +23,13 @@ PARAMS = ParamTable("sim_bridge", [
     Param("actuation_latency_steps", "A command stamped with instant t is applied from control instant "
           "t + this many control periods on; the bridge runs at most that far ahead of an actor. "
           "0: the old barrier (every participant acks each instant before the next step).", default=2),
-    Param("lockstep_timeout_s", "Wall seconds to wait for a participant's ack before failing loudly.",
+    Param("lockstep_timeout_s", "Wall seconds to wait for the ack of a participant that is in the graph "
+          "before failing loudly (not counted while one has left it: see lockstep_respawn_window_s).",
           "s", default=10.0),
+    Param("lockstep_respawn_window_s", "Wall seconds the bridge pauses for a participant that left the "
+          "graph (no /lockstep/ack publisher any more: crashed, killed) to come back (a restart) before "
+          "failing loudly; 0: fail at once.", "s", default=60.0,
+          check=lambda s: "" if s >= 0 else "must be >= 0"),
     Param("lockstep_settle_s", "Before the first instant, wall seconds the graph's topics and endpoint "
           "counts must stay unchanged (every output matched by its consumers).", "s", default=0.3),
     Param("duration_s", "Sim seconds to run, then exit cleanly; 0 runs until shutdown.", "s", default=0.0),

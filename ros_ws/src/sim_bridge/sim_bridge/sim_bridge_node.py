@@ -142,7 +142,7 @@ class SimBridgeNode(NavgraspNode):
         leads = {n: (follower_lead if n in followers else self.latency_ns) for n in p["lockstep_participants"]}
         self.lockstep = LockstepLeader(self, p["lockstep_participants"], self.pub_clock,
                                        p["lockstep_timeout_s"], p["lockstep_settle_s"], leads_ns=leads,
-                                       commands=commands)
+                                       commands=commands, respawn_window_s=p["lockstep_respawn_window_s"])
         self.create_service(Trigger, "/sim/reset", self._on_reset)
 
     def _reset_world(self, seed: int) -> None:
@@ -586,7 +586,7 @@ def write_stats(node: SimBridgeNode, path: str) -> None:
     stats = {"sim_s": node.now_ns / 1e9, "wall_s": node.stepping_wall_s,
              "first_instant_unix": node.first_instant_unix, "instants": node.instant,
              "wait_total_s": lead.wait_total_s, "waited_s": dict(sorted(lead.waited_s.items())),
-             "clock_resends": lead.resends, "late_commands": node.commands.late,
+             "clock_resends": lead.resends, "lockstep_pauses": lead.pauses, "late_commands": node.commands.late,
              "camera_frames_skipped": node.frames_skipped,
              "actuation_latency_s": node.latency_ns / 1e9}
     with open(path, "w", encoding="utf-8") as fh:

@@ -120,6 +120,19 @@ class Localizer:
         self._tilt_log: list = []  # (stamp ns, |tilt| rad or None) of the scans over tilt_window_s
         self.stall.reset()
 
+    def resume(self, mean: np.ndarray, cov: np.ndarray, stamp_ns: int, v: float, omega: float) -> None:
+        """Start again from an estimate of an earlier run at ``stamp_ns`` (crash recovery),
+        moving at ``v`` (m/s), ``omega`` (rad/s): the motion from then to the first input
+        is integrated at that velocity (up to max_input_gap_s, like any gap)."""
+        self.reset(mean, cov, stamp_ns=stamp_ns)
+        self._v, self._w_wheels = float(v), float(omega)
+
+    @property
+    def motion(self) -> Tuple[float, float]:
+        """The body velocity in use: v (m/s), omega (rad/s, the gyro's while fresh)."""
+        gyro = self._t_ns is not None and self._gyro_in_use(self._t_ns)
+        return self._v, (self._w_gyro if gyro else self._w_wheels)
+
     def _reset_to_initial(self) -> None:
         self.reset(np.array(self.cfg.initial_pose, dtype=float), np.diag(np.square(self.cfg.initial_std)))
 

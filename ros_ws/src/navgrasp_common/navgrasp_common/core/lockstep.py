@@ -172,3 +172,61 @@ class InstantGate:
             return set()
         s = self.pending[0]
         return {n for n, d in self.delays_ns.items() if self.upstream_acked[n] < s - d}
+
+
+@dataclass(frozen=True)
+class PresenceEvent:
+    """What :meth:`Presence.update` saw change: ``kind`` is 'left' (no ack publisher of the
+    participant in the graph any more), 'back' (it has one again) or 'replaced' (a new ack
+    publisher while the old one is still listed: a restart quicker than the graph forgets
+    the dead process); ``gone_s``: how long it was away (wall s; 0 for 'left')."""
+    kind: str
+    name: str
+    gone_s: float = 0.0
+
+
+class Presence:
+    """The leader's view of which participants are in the graph (crash recovery).
+
+    The rule (sim_bridge README): a participant that has no ``/lockstep/ack`` publisher in
+    the graph any more has *left* (crashed, killed, stopped); while any participant has
+    left, the leader pauses without counting its ack timeout and waits up to
+    ``respawn_window_s`` wall seconds for it to come back (a restarted node publishes acks
+    again, under a new endpoint id). A participant that is still in the graph but does not
+    ack is merely slow: the ack timeout applies to it as before. ``update`` is fed the ack
+    publisher ids per node name, as the graph lists them.
+    """
+
+    def __init__(self, participants: Iterable[str], respawn_window_s: float) -> None:
+        if respawn_window_s < 0:
+            raise ValueError(f"respawn window must be >= 0 s, got {respawn_window_s}")
+        self.participants = frozenset(participants)
+        self.respawn_window_s = respawn_window_s
+        self.gone_since: Dict[str, float] = {}  # name -> wall s it was first seen gone
+        self._ids: Dict[str, FrozenSet[str]] = {}  # name -> ack publisher ids last seen
+
+    def update(self, now_s: float, ids_by_name: Mapping[str, Iterable[str]]) -> List[PresenceEvent]:
+        """The graph at wall time ``now_s``; the changes since the last update."""
+        events: List[PresenceEvent] = []
+        for name in sorted(self.participants):
+            ids = frozenset(ids_by_name.get(name, ()))
+            before = self._ids.get(name)
+            if not ids:
+                if name not in self.gone_since:
+                    self.gone_since[name] = now_s
+                    events.append(PresenceEvent("left", name))
+            elif name in self.gone_since:
+                events.append(PresenceEvent("back", name, now_s - self.gone_since.pop(name)))
+            elif before is not None and before and not ids <= before:
+                events.append(PresenceEvent("replaced", name))
+            if ids:
+                self._ids[name] = ids
+        return events
+
+    @property
+    def absent(self) -> Set[str]:
+        return set(self.gone_since)
+
+    def overdue(self, now_s: float) -> Dict[str, float]:
+        """The participants gone for longer than the respawn window: name -> wall s gone."""
+        return {n: now_s - t for n, t in self.gone_since.items() if now_s - t > self.respawn_window_s}
