@@ -16,3 +16,19 @@ ros2_start() {
   fi
   printf -v "$__var" '%s' "$!"
 }
+# ros2_supervise VAR NAME LOG [SUPERVISE_OPTIONS...] -- PKG EXE [ARGS...]: like ros2_start, but
+# under navgrasp_common.supervise, which appends the node's output to LOG and restarts it
+# after a crash (bounded, each restart logged); VAR gets the supervisor's PID (SIGINT and
+# SIGTERM reach the node through it).
+ros2_supervise() {
+  local __var="$1" name="$2" logf="$3"; shift 3
+  local opts=()
+  while [ "$1" != "--" ]; do opts+=("$1"); shift; done
+  shift
+  local pkg="$1" exe="$2"; shift 2
+  local launcher=("$NAVGRASP_ROOT/ros_ws/install/$pkg/lib/$pkg/$exe")
+  command -v ros2 >/dev/null 2>&1 && launcher=(ros2 run "$pkg" "$exe")
+  : > "$logf"
+  python -m navgrasp_common.supervise --name "$name" --log "$logf" "${opts[@]}" -- "${launcher[@]}" "$@" &
+  printf -v "$__var" '%s' "$!"
+}

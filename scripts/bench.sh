@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Benchmarks: scripts/bench.sh [sim_bridge|graph|recorder|localization|localization_core|perception|perception_core|navigation|planner_core|grasp|mission] [args]
+# Benchmarks: scripts/bench.sh [sim_bridge|graph|recorder|localization|localization_core|perception|perception_core|navigation|planner_core|grasp|mission|crash] [args]
 # runs bench/bench_<name>.py (see bench/README.md); each writes its figures under results/.
 #   sim_bridge (default): real-time factor, cost split, bridge vs bare PyBullet loop
 #                         [--duration S] [--seed N] [--repeats N]
@@ -21,11 +21,14 @@
 #                         time to a stable grasp, failures [--seeds N..] [--worlds N] [--budget S]
 #   grasp:                arm_control grasps from the perceived pose over 30 worlds in lockstep,
 #                         judged from ground truth [--worlds N] [--seeds N..]  (about 30 s a world)
+#   crash:                the mission with one node killed (kill -9) mid-run and restarted by the
+#                         supervisor, judged by the referee; the filter's error after the kill
+#                         [--seeds N..] [--kills NODE@SIM_S ..] [--keep-bags]  (2-4 min a run)
 set -euo pipefail
 # shellcheck disable=SC1091
 source "$(dirname "$0")/_common.sh"
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$((60 + $$ % 40))}"
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 which="sim_bridge"
-case "${1:-}" in sim_bridge|graph|recorder|localization|localization_core|perception|perception_core|navigation|planner_core|grasp|mission) which="$1"; shift ;; esac
+case "${1:-}" in sim_bridge|graph|recorder|localization|localization_core|perception|perception_core|navigation|planner_core|grasp|mission|crash) which="$1"; shift ;; esac
 exec python "$NAVGRASP_ROOT/bench/bench_$which.py" "$@"

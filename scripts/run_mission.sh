@@ -5,10 +5,14 @@
 # the FSM's state changes as they happen and one outcome line judged by the referee from
 # ground truth. Exits 0 only on a referee-confirmed success.
 #   scripts/run_mission.sh [--seed N] [--budget S] [--realtime] [--gui] [--spawn-yaw RAD] [--world-edits JSON]
+#                          [--max-restarts N] [--kill NODE@SIM_S]
 #   --budget: sim seconds for the whole mission (the FSM's mission_budget_s; default 150)
 #   --realtime: the bridge paced to the wall clock, nodes on timers (not deterministic)
 #   --gui: open PyBullet's window to watch (needs an X display); `--gui --realtime` to watch at 1x
 #   --spawn-yaw, --world-edits: test-only world changes (sim_bridge parameters spawn_yaw, world_edits)
+#   --max-restarts: restarts of each crashed autonomy node (default 3; bridge, recorder, referee: none)
+#   --kill: fault injection, kill -9 of NODE (particle_filter, perception, planner, arm_control,
+#           fsm) once the sim clock reaches SIM_S; repeatable
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/_common.sh"
 SEED=3
@@ -17,6 +21,9 @@ MODE=lockstep
 GUI=false
 SPAWN_YAW=0.0
 EDITS=""
+MAX_RESTARTS=3
+declare -A KILL_AT=()
+SUPERVISED="particle_filter perception planner arm_control fsm"
 while [ $# -gt 0 ]; do
   case "$1" in
     --seed) SEED="$2"; shift 2 ;;
@@ -25,10 +32,16 @@ while [ $# -gt 0 ]; do
     --gui) GUI=true; shift ;;
     --spawn-yaw) SPAWN_YAW="$2"; shift 2 ;;
     --world-edits) EDITS="$2"; shift 2 ;;
-    -h|--help) sed -n '2,11p' "$0"; exit 0 ;;
-    *) echo "run_mission: unknown argument '$1' (use --seed N --budget S --realtime --gui)" >&2; exit 2 ;;
+    --max-restarts) MAX_RESTARTS="$2"; shift 2 ;;
+    --kill)
+      [[ "$2" =~ ^([a-z_]+)@([0-9]+([.][0-9]+)?)$ && " $SUPERVISED " == *" ${BASH_REMATCH[1]} "* ]] \
+        || { echo "run_mission: --kill takes NODE@SIM_S, NODE one of: $SUPERVISED" >&2; exit 2; }
+      KILL_AT[${BASH_REMATCH[1]}]="${BASH_REMATCH[2]}"; shift 2 ;;
+    -h|--help) sed -n '2,15p' "$0"; exit 0 ;;
+    *) echo "run_mission: unknown argument '$1' (use --seed N --budget S --realtime --gui --max-restarts N --kill NODE@SIM_S)" >&2; exit 2 ;;
   esac
 done
+[[ "$MAX_RESTARTS" =~ ^[0-9]+$ ]] || { echo "run_mission: --max-restarts must be a non-negative integer" >&2; exit 2; }
 [[ "$SEED" =~ ^[0-9]+$ ]] || { echo "run_mission: --seed must be a non-negative integer" >&2; exit 2; }
 [[ "$BUDGET" =~ ^[0-9]+([.][0-9]+)?$ ]] || { echo "run_mission: --budget must be a number of seconds" >&2; exit 2; }
 [[ "$SPAWN_YAW" =~ ^-?[0-9]+([.][0-9]+)?$ ]] || { echo "run_mission: --spawn-yaw must be a number (rad)" >&2; exit 2; }
@@ -50,15 +63,27 @@ LOCK=true; [ "$MODE" = realtime ] && LOCK=false
 COMMON=(-p use_sim_time:=true -p lockstep:=$LOCK)
 ros2_start RECORDER navgrasp_bag recorder_node --ros-args -p output:="$RUN_DIR" "${COMMON[@]}" \
   > "$RUN_DIR/recorder.log" 2>&1
-ros2_start LOCALIZATION localization particle_filter_node --ros-args "${COMMON[@]}" \
-  > "$RUN_DIR/particle_filter.log" 2>&1
-ros2_start PERCEPTION perception perception_node --ros-args "${COMMON[@]}" > "$RUN_DIR/perception.log" 2>&1
-ros2_start PLANNER planner planner_node --ros-args "${COMMON[@]}" -p "goal_sources:=[fsm]" \
-  > "$RUN_DIR/planner.log" 2>&1
-ros2_start ARM arm_control arm_control_node --ros-args "${COMMON[@]}" -p "goal_sources:=[fsm]" \
-  > "$RUN_DIR/arm_control.log" 2>&1
-ros2_start FSM fsm fsm_node --ros-args "${COMMON[@]}" -p mission_budget_s:="$BUDGET" -p run_dir:="$RUN_DIR" \
-  > "$RUN_DIR/fsm.log" 2>&1
+# the autonomy nodes under a supervisor (restarted after a crash, resuming: see the READMEs)
+supervise_opts() {  # NODE: the supervisor's options for it
+  printf '%s\n' --max-restarts "$MAX_RESTARTS"
+  [ -z "${KILL_AT[$1]:-}" ] || printf '%s\n' --kill-at "${KILL_AT[$1]}"
+}
+mapfile -t OPTS < <(supervise_opts particle_filter)
+ros2_supervise LOCALIZATION particle_filter "$RUN_DIR/particle_filter.log" "${OPTS[@]}" -- \
+  localization particle_filter_node --ros-args "${COMMON[@]}" -p resume_path:="$RUN_DIR/particle_filter_resume.json"
+mapfile -t OPTS < <(supervise_opts perception)
+ros2_supervise PERCEPTION perception "$RUN_DIR/perception.log" "${OPTS[@]}" -- \
+  perception perception_node --ros-args "${COMMON[@]}"
+mapfile -t OPTS < <(supervise_opts planner)
+ros2_supervise PLANNER planner "$RUN_DIR/planner.log" "${OPTS[@]}" -- \
+  planner planner_node --ros-args "${COMMON[@]}" -p "goal_sources:=[fsm]"
+mapfile -t OPTS < <(supervise_opts arm_control)
+ros2_supervise ARM arm_control "$RUN_DIR/arm_control.log" "${OPTS[@]}" -- \
+  arm_control arm_control_node --ros-args "${COMMON[@]}" -p "goal_sources:=[fsm]"
+mapfile -t OPTS < <(supervise_opts fsm)
+ros2_supervise FSM fsm "$RUN_DIR/fsm.log" "${OPTS[@]}" -- \
+  fsm fsm_node --ros-args "${COMMON[@]}" -p mission_budget_s:="$BUDGET" -p run_dir:="$RUN_DIR" \
+  -p resume_path:="$RUN_DIR/fsm_resume.json"
 ros2_start REFEREE navgrasp_eval referee --ros-args "${COMMON[@]}" -p duration_s:="$DURATION" \
   -p summary_path:="$RUN_DIR/summary.json" > "$RUN_DIR/referee.log" 2>&1
 ros2_start BRIDGE sim_bridge sim_bridge_node --ros-args -p seed:="$SEED" -p duration_s:="$DURATION" \
@@ -81,7 +106,17 @@ tail -n +1 -F "$RUN_DIR/fsm.log" 2>/dev/null \
 PROGRESS=$!
 trap 'echo "[mission] interrupted: stopping nodes, finishing the bag"; stop_all; exit 130' INT TERM
 set +e
-wait "$REFEREE"; REF_RC=$?   # it ends after the FSM's final state, or at the bridge's end
+# the referee ends after the FSM's final state, or at the bridge's end; a crash of the
+# bridge or the recorder (never restarted) ends the run at once
+while true; do
+  wait -n -p DONE "$REFEREE" "$BRIDGE" "$RECORDER"; RC=$?
+  if [ "$DONE" = "$REFEREE" ]; then REF_RC=$RC; break; fi
+  if [ "$DONE" = "$BRIDGE" ] && [ "$RC" = 0 ]; then wait "$REFEREE"; REF_RC=$?; break; fi
+  WHO=recorder; [ "$DONE" = "$BRIDGE" ] && WHO=sim_bridge
+  echo "[mission] $WHO exited with code $RC before the referee's verdict: the run ends (not restarted)" >&2
+  REF_RC=1
+  break
+done
 stop_all
 set -e
 trap - INT TERM
