@@ -22,6 +22,8 @@ fsm:
     approach_look_s: 3.0
     recovery_pause_s: 1.5
     max_failures_without_progress: 5
+    goal_lost_s: 1.5
+    resume_path: ""
     gripper_closed_m: 0.03
     gripper_open_m: 0.11
     reach_tolerance_m: 0.05

@@ -25,6 +25,7 @@ from navgrasp_common.lockstep import LockstepJoin, LockstepParticipant
 from navgrasp_common.node_support import (NavgraspNode, ThrottledWarnings, quiet_publisher, spin_node,
                                           warn_incompatible_qos)
 from navgrasp_common.pose_msgs import MAP_FRAMES, PoseRejected, map_pose_2d
+from navgrasp_common.resume import ResumeFile
 from navgrasp_common.stamps import ns_of, time_of
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Header, String
@@ -35,6 +36,7 @@ import rclpy
 from .core.kb import KnowledgeBase, KnowledgeBaseUnavailable
 from .core.machine import (ArmCommand, ArmGoal, GoalStatus, Memory, NavCancel, NavGoal, Observation,
                            step)
+from .core.resume import memory_doc, memory_of
 from .parameters import NODE_NAME, PARAMS
 
 HISTORY_KEEP_NS = 5_000_000_000  # queued inputs kept this long behind the newest
@@ -88,7 +90,8 @@ def _status_of(doc) -> Tuple[int, GoalStatus]:
     if not isinstance(doc, dict) or not isinstance(doc.get("state"), str):
         raise ValueError("not an object with a 'state'")
     reason = doc.get("code") or doc.get("reason") or ""
-    return int(doc.get("stamp", 0)), GoalStatus(doc["state"], str(reason), int(doc.get("goal_stamp") or 0))
+    stamp = int(doc.get("stamp", 0))
+    return stamp, GoalStatus(doc["state"], str(reason), int(doc.get("goal_stamp") or 0), stamp)
 
 
 class FsmNode(NavgraspNode):
@@ -132,7 +135,10 @@ class FsmNode(NavgraspNode):
                   sub(String, "/navigate/status", lambda m: self._on_status("nav", m), LATCHED_STATUS),
                   sub(String, "/arm/status", lambda m: self._on_status("arm", m), LATCHED_STATUS),
                   sub(PoseStamped, "/arm/base_goal", self._on_base_goal, qos.LATCHED)]
-        self._publish_state(0)
+        self._resume = ResumeFile(p["resume_path"])
+        self._resume_key = None
+        self._resume_from_file()
+        self._publish_state(self._last_ns)
         if p["lockstep"]:
             upstream = {}
             for source, delay in ((p["pose_source"], p["pose_delay_s"]), (p["target_source"], p["target_delay_s"]),
@@ -147,6 +153,42 @@ class FsmNode(NavgraspNode):
         else:
             self.create_timer(p["step_period_s"], self._on_timer)
         self.get_logger().info(f"fsm: lockstep={p['lockstep']}, knowledge base {self.kb.rules}")
+
+    # ------------------------------------------------------------------ crash recovery
+    def _resume_from_file(self) -> None:
+        """A restarted FSM: the memory and the last target estimate of the run before."""
+        try:
+            doc = self._resume.read()
+            if doc is None:
+                return
+            mem = memory_of(doc["memory"])
+            stamp = int(doc["stamp"])
+            target, width = doc.get("target"), doc.get("width")
+            if target is not None:
+                self.inputs["target"].add(int(target[0]), tuple(float(v) for v in target[1:4]))
+            if width is not None:
+                self.inputs["width"].add(int(width[0]), (float(width[1]), str(width[2])))
+        except (ValueError, KeyError, TypeError, IndexError) as exc:
+            self.get_logger().warning(f"resume file ignored, starting the mission over: {str(exc).splitlines()[0]}")
+            return
+        self.mem, self._last_ns = mem, stamp
+        self.get_logger().warning(
+            f"resuming from the memory kept at t={stamp / 1e9:.2f} s before a restart: state {mem.state.value} "
+            f"(since t={mem.entered_ns / 1e9:.2f} s), {mem.failures} failures ({self.p['resume_path']})")
+
+    def _keep_for_resume(self, stamp_ns: int) -> None:
+        """Rewrite the resume file when the memory or the target estimate changed."""
+        if not self._resume.enabled:
+            return
+        target = self.inputs["target"].items[-1] if self.inputs["target"].items else None
+        width = self.inputs["width"].items[-1] if self.inputs["width"].items else None
+        key = (target and target[0], width and width[0])
+        if self._resume_key is not None and self._resume_key[0] is self.mem and self._resume_key[1] == key:
+            return  # (the memory is immutable: the same object, the same memory)
+        self._resume_key = (self.mem, key)
+        self._resume.write({"stamp": stamp_ns, "memory": memory_doc(self.mem),
+                            "target": None if target is None else [target[0], *target[1]],
+                            "width": None if width is None else [width[0], *width[1]]})
 
     # ------------------------------------------------------------------ inputs
     def _on_map(self, msg: String) -> None:
@@ -240,6 +282,10 @@ class FsmNode(NavgraspNode):
         self.mem, actions = step(self.mem, self.observe(stamp_ns), self.cfg)
         for action in actions:
             self._act(action)
+        if self.mem.resent > before.resent:
+            self.get_logger().warning(f"t={stamp_ns / 1e9:.2f} s: the {'planner' if self.mem.nav_goal is not before.nav_goal else 'arm'} "
+                                      f"reports idle, not about our goal (restarted?): goal sent again "
+                                      f"({self.mem.resent} so far)")
         if self.mem.state is not before.state:
             why = self.mem.history[-1][2]
             self.get_logger().info(f"t={stamp_ns / 1e9:.2f} s: {before.state.value} -> {self.mem.state.value}"
@@ -249,6 +295,7 @@ class FsmNode(NavgraspNode):
                 self.write_run_files()
         elif self._due(self._last_state_ns, stamp_ns, self.p["state_period_s"]):
             self._publish_state(stamp_ns)
+        self._keep_for_resume(stamp_ns)
         if self._due(self._last_knowledge_ns, stamp_ns, self.p["knowledge_period_s"]):
             self._last_knowledge_ns = stamp_ns
             self.pub_knowledge.publish(String(data=json.dumps({"stamp": stamp_ns, "facts": self.kb.facts()})))

@@ -43,6 +43,13 @@ PARAMS = ParamTable(NODE_NAME, [
           "then a structured reset (counters and search cleared, arm stowed, SEARCH).",
           field="max_failures_without_progress"),
     # ---- knowledge base
+    Param("goal_lost_s", "Crash recovery: a planner or arm status 'idle' that is not about the FSM's "
+          "pending goal, stamped this many sim seconds after it, means the node lost the goal (it was "
+          "restarted): the goal is sent again (the grasp goal, the place command; during LIFT the hold "
+          "is lost: FAILURE grasp_missed).", "s", field="goal_lost_s"),
+    Param("resume_path", "Crash recovery: the FSM's memory (state, counters, goals, history) and its last "
+          "target estimate are kept in this file; an FSM (re)started with the file present resumes from "
+          "it ('' : off; the mission script sets it).", default=""),
     Param("gripper_closed_m", "Pad opening when closed: an object must be wider (fits_gripper).", "m",
           default=0.03),
     Param("gripper_open_m", "Pad opening when open: an object must be narrower (fits_gripper).", "m",

@@ -28,3 +28,5 @@ class FsmConfig:
     approach_look_s: float = 3.0  # s at the base goal waiting for can_grasp, then unreachable
     recovery_pause_s: float = 1.5  # s in FAILURE before the recovery transition
     max_failures_without_progress: int = 5  # then a structured reset (back to SEARCH, counters cleared)
+    goal_lost_s: float = 1.5  # s: an 'idle' status about no goal of ours, stamped this long after
+    # our goal, means the node lost it (it was restarted): the goal is sent again

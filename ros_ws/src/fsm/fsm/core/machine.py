@@ -102,6 +102,7 @@ class GoalStatus:
     state: str
     reason: str = ""
     goal_stamp: int = 0
+    stamp_ns: int = 0  # the status's own instant
 
 
 @dataclass(frozen=True)
@@ -167,6 +168,7 @@ class Memory:
     adjustments: int = 0
     arm_stamp: Optional[int] = None  # the arm goal/command this state waits for
     picked: Optional[Tuple[float, float, float]] = None  # where the grasp was made
+    resent: int = 0  # goals sent again because their node lost them (crash recovery)
 
     @property
     def terminal(self) -> bool:
@@ -370,6 +372,33 @@ def timeout_of(state: State, cfg: FsmConfig) -> Optional[float]:
             State.PLACE: cfg.place_timeout_s}.get(state)
 
 
+def _lost(status: Optional[GoalStatus], goal_stamp: int, cfg: FsmConfig) -> bool:
+    """The node's status says 'idle' about no goal of ours, ``goal_lost_s`` after our goal
+    was sent: it lost the goal (a restarted node starts idle)."""
+    return (status is not None and status.state == "idle" and status.goal_stamp != goal_stamp
+            and status.stamp_ns - goal_stamp > cfg.goal_lost_s * NS)
+
+
+def _resend_lost(mem: Memory, obs: Observation, cfg: FsmConfig) -> Optional[Result]:
+    """Crash recovery: the planner's or the arm's goal again, from the current state,
+    when the node lost it; None when nothing was lost."""
+    t = obs.t_ns
+    if mem.nav_goal is not None and _lost(obs.nav, mem.nav_goal.stamp_ns, cfg):
+        again = dataclasses.replace(mem, resent=mem.resent + 1)
+        return _send_nav(again, mem.nav_goal.pose, t)  # a fresh plan from where the base stands
+    if mem.arm_stamp is None or not _lost(obs.arm, mem.arm_stamp, cfg):
+        return None
+    mem = dataclasses.replace(mem, resent=mem.resent + 1)
+    if mem.state is State.GRASP and obs.target is not None:
+        return dataclasses.replace(mem, arm_stamp=t, picked=obs.target), [ArmGoal(obs.target, t)]
+    if mem.state is State.PLACE:
+        cmd = _place_command(mem, obs, cfg)
+        return dataclasses.replace(mem, arm_stamp=cmd.stamp_ns), [cmd]
+    if mem.state is State.LIFT:  # a new arm knows of no hold: grasp again through the recovery
+        return _fail(mem, t, Failure.GRASP_MISSED, "the arm lost its goal (restarted)")
+    return None
+
+
 def step(mem: Memory, obs: Observation, cfg: FsmConfig) -> Result:
     """One control instant: the next memory and the actions to carry out now."""
     if mem.terminal:
@@ -383,4 +412,7 @@ def step(mem: Memory, obs: Observation, cfg: FsmConfig) -> Result:
     limit = timeout_of(mem.state, cfg)
     if limit is not None and mem.time_in_state_s(t) > limit:
         return _fail(mem, t, Failure.TIMEOUT, f"{mem.state.value} took more than {limit:g} s")
+    resent = _resend_lost(mem, obs, cfg)
+    if resent is not None:
+        return resent
     return HANDLERS[mem.state](mem, obs, cfg)
