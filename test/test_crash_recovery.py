@@ -8,6 +8,9 @@ is gone (and says so), steps on when it is back, and the new filter resumes from
 pose the old one published (its resume file): within 5 cm of the truth at every pose.
 Two restarts: at once (the graph still lists the dead filter: the bridge sees a new ack
 publisher) and only once the bridge has seen the filter leave the graph (the 4 s lease).
+And the two ways it still ends loudly (exit 3): a participant gone for longer than the
+respawn window, and one present in the graph that stops acking (slow, not gone: the ack
+timeout applies as before).
 """
 import math
 import os
@@ -21,7 +24,8 @@ from nav_msgs.msg import Odometry
 from navgrasp_common.core.pose import yaw_of_quaternion
 from navgrasp_common.stamps import ns_of
 from navgrasp_eval.drive_scripts import MIXED, cmd_vel_driver
-from navgrasp_eval.harness import DRIVER, RELIABLE, bridge, ros_node, run_lockstep
+from navgrasp_common.lockstep import LockstepParticipant
+from navgrasp_eval.harness import DRIVER, RELIABLE, bridge, ros_node, run_lockstep, spin_until
 from regression import start_filter
 
 SEED = 3
@@ -99,3 +103,41 @@ def test_a_killed_filter_is_waited_for_and_resumes_near_its_last_pose(restart):
           f"restarted filter's first pose t={first_t / 1e9:.2f} s, error {100 * first:.1f} cm; "
           f"worst {100 * worst:.1f} cm at t={worst_t / 1e9:.2f} s; {len(after)} poses after the restart")
     assert worst < ERROR_MAX, f"error {100 * worst:.1f} cm at t={worst_t / 1e9:.2f} s"
+
+
+def run_until_the_bridge_exits(node, executor, proc, on_instant=None):
+    """Take part as the driver until the bridge exits by itself; its exit code and log."""
+    drive = cmd_vel_driver(node, MIXED)
+
+    def instant(ns):
+        drive(ns)
+        return on_instant(ns) if on_instant else None
+
+    LockstepParticipant(node, instant)
+    spin_until(executor, lambda: not proc.alive(), 240.0, proc, "the bridge to exit")
+    return proc.proc.returncode, proc.log()
+
+
+def test_a_participant_gone_past_the_respawn_window_stops_the_bridge():
+    pf = start_filter()
+    with ros_node() as (node, executor), bridge(
+            seed=SEED, duration_s=DURATION, camera_rate_hz=1.0, lockstep_respawn_window_s=2.0,
+            lockstep_participants=[DRIVER, "particle_filter"], lockstep_followers=["particle_filter"]) as proc:
+        def kill_once(ns):
+            if ns >= KILL_AT_S * 1e9 and pf.alive():
+                os.kill(pf.pid, signal.SIGKILL)
+        code, log = run_until_the_bridge_exits(node, executor, proc, kill_once)
+    pf.stop(5.0)
+    assert code == 3, log[-3000:]
+    assert "participant 'particle_filter' left the graph" in log, log[-3000:]
+    assert "['particle_filter'] left the graph and did not come back within lockstep_respawn_window_s (2 s)" in log
+
+
+def test_a_participant_present_but_silent_still_times_out():
+    with ros_node() as (node, executor), bridge(
+            seed=SEED, duration_s=DURATION, camera_rate_hz=1.0, lockstep_timeout_s=2.0,
+            lockstep_participants=[DRIVER]) as proc:
+        stuck = int(KILL_AT_S * 1e9)
+        code, log = run_until_the_bridge_exits(node, executor, proc, lambda ns: min(ns, stuck))
+    assert code == 3, log[-3000:]
+    assert f"from ['{DRIVER}'] within 2.0 s" in log and "left the graph" not in log, log[-3000:]

@@ -10,6 +10,10 @@ ros2 run in lockstep, records a bag, and the referee judges from ground truth.
   succeeds.
 - A map that lies: a cube stands (physics only) where seed 3's route passes; the LiDAR's
   live layer sees it, the robot drives around it without touching it and still succeeds.
+- A crash (issue 16): the planner is killed (SIGKILL) in the middle of NAVIGATE; the
+  supervisor restarts it, the bridge pauses for it, the FSM sends its goal again to the new
+  planner and the mission still ends in a referee-confirmed success. (Every autonomy node
+  on two seeds: scripts/bench.sh crash.)
 """
 import glob
 import json
@@ -31,6 +35,7 @@ SHORT_BUDGET_S = 30.0
 NUDGE = '{"target_nudges": [[0.07, 0.0, 0.15]]}'  # 15 cm along the table as the pads close in
 CUBE_XY = (-1.25, -0.55)  # on seed 3's route to the table; the map keeps the pink cube at (4.6, 2.1)
 CUBE_IN_ROUTE = '{"unmapped_cubes": {"obstacle1": [%.2f, %.2f, 0.0]}}' % CUBE_XY
+PLANNER_KILL_S = 10.0  # sim s: seed 3 drives to the table (NAVIGATE from 2.8 s)
 
 
 def mission(*args, timeout=1500):
@@ -130,5 +135,23 @@ def test_a_cube_moved_into_the_route_after_the_map_was_written_is_driven_around(
         assert verdict["cubes_pushed_m"]["pink"] < 0.01, verdict["cubes_pushed_m"]
         # base_link kept the cube's half side plus the base's half width away
         assert closest_approach(run_dir, CUBE_XY) > 0.45
+    finally:
+        shutil.rmtree(run_dir, ignore_errors=True)
+
+
+def test_a_planner_killed_mid_navigation_is_restarted_and_the_mission_succeeds():
+    code, out, run_dir, verdict, history = mission("--kill", f"planner@{PLANNER_KILL_S:g}")
+    try:
+        ctx = out[-3000:]
+        assert "[supervise] planner: kill -9" in out and "planner: exited with signal 9 (SIGKILL); restart 1 of 3" in out, ctx
+        bridge_log = open(os.path.join(run_dir, "sim_bridge.log")).read()
+        assert "participant 'planner'" in bridge_log and "lockstep resumed at" in bridge_log, bridge_log[-3000:]
+        assert "FATAL" not in bridge_log
+        fsm_log = open(os.path.join(run_dir, "fsm.log")).read()
+        assert "the planner reports idle, not about our goal (restarted?): goal sent again" in fsm_log, fsm_log[-3000:]
+        killed_in = [s for s, t, _ in history["history"] if t <= PLANNER_KILL_S][-1]
+        assert killed_in == "navigate", history["history"]
+        assert code == 0 and verdict["success"] and history["state"] == "success", ctx
+        assert not verdict["table_contact"] and not verdict["wall_contact"], verdict
     finally:
         shutil.rmtree(run_dir, ignore_errors=True)
