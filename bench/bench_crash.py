@@ -113,6 +113,7 @@ def main() -> None:
     print(f"referee-confirmed successes: {ok} of {len(runs)}; {bl.machine_line()}")
     path = bl.write_results("bench_crash", {"machine": bl.machine(), "runs": runs, "successes": ok})
     print(f"results: {bl.shown_path(path)}")
+    raise SystemExit(0 if ok == len(runs) else 1)  # every run must end in a referee-confirmed success
 
 
 if __name__ == "__main__":
