@@ -17,6 +17,7 @@ import os
 import shutil
 import subprocess
 import time
+from pathlib import Path
 from typing import Dict, List, Optional
 
 import benchlib as bl
@@ -76,7 +77,8 @@ def run_one(seed: int, kill: str, domain: int, keep: bool) -> Dict[str, object]:
     try:
         fsm = json.load(open(os.path.join(full, "fsm_history.json")))
         out.update(fsm_state=fsm["state"], fsm_failures=fsm["failures"],
-                   fsm_states=[s for s, _, _ in fsm["history"]])
+                   fsm_history=[[s, t] for s, t, _ in fsm["history"]],
+                   state_at_kill=[s for s, t, _ in fsm["history"] if t <= float(at)][-1])
     except (OSError, ValueError, KeyError):
         pass
     bridge_log = open(os.path.join(full, "sim_bridge.log")).read()
@@ -95,6 +97,7 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, nargs="+", default=[3, 101])
     ap.add_argument("--kills", nargs="+", default=DEFAULT_KILLS, help="NODE@SIM_S, one run each per seed")
     ap.add_argument("--keep-bags", action="store_true")
+    ap.add_argument("--results", default=None, help="JSON file to write (default results/bench_crash.json)")
     args = ap.parse_args()
     domain = int(os.environ.get("ROS_DOMAIN_ID", "143"))
     runs = []
@@ -103,7 +106,8 @@ def main() -> None:
         bl.progress(i + 1, len(todo), f"seed {seed}, kill -9 {kill}")
         r = run_one(seed, kill, domain, args.keep_bags)
         runs.append(r)
-        print(f"  {'SUCCESS' if r.get('success') else 'FAILURE'} {r.get('reasons', '')}; FSM {r.get('fsm_state')} "
+        print(f"  killed in {r.get('state_at_kill')}: {'SUCCESS' if r.get('success') else 'FAILURE'} "
+              f"{r.get('reasons', '')}; FSM {r.get('fsm_state')} "
               f"({r.get('fsm_failures')} failures); filter error after the kill "
               f"{r.get('error_after_kill_m')} m, later {r.get('error_later_m')} m; {r['wall_s']} s wall",
               flush=True)
@@ -111,7 +115,8 @@ def main() -> None:
             print(f"    {line}", flush=True)
     ok = sum(1 for r in runs if r.get("success"))
     print(f"referee-confirmed successes: {ok} of {len(runs)}; {bl.machine_line()}")
-    path = bl.write_results("bench_crash", {"machine": bl.machine(), "runs": runs, "successes": ok})
+    path = bl.write_results("bench_crash", {"machine": bl.machine(), "runs": runs, "successes": ok},
+                            args.results and Path(args.results))
     print(f"results: {bl.shown_path(path)}")
     raise SystemExit(0 if ok == len(runs) else 1)  # every run must end in a referee-confirmed success
 
