@@ -25,6 +25,10 @@ RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, history
 COMMAND = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
 #: /clock and /lockstep/ack: every instant counts
 CLOCK = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
-ACK = CLOCK
+#: /lockstep/ack: as /clock, and transient_local: a node that (re)joins mid-run hears the
+#: last acks of every participant (crash recovery: a restarted planner needs the FSM's
+#: progress, and the FSM waits for the planner's: without them, a deadlock)
+ACK = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
+                 durability=DurabilityPolicy.TRANSIENT_LOCAL)
 #: REP 2003 consumers of sensor streams that may drop (best effort)
 SENSOR_DATA = qos_profile_sensor_data
