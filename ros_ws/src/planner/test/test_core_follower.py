@@ -192,3 +192,33 @@ def test_aligned_beside_the_goal_it_retries_only_with_room_behind(can_retreat, m
     assert state.mode is mode
     assert cmd.within_tolerance is False
     assert cmd.done is (mode is Mode.DONE)
+
+
+
+def test_a_retreat_backs_up_retreat_distance_along_the_goal_heading_not_along_a_sideways_leg():
+    """Seed 128 in the mission: the base stopped 2.8 cm beside its goal (the same heading),
+    so the plan was a 3 cm direct leg pointing mostly sideways. The retreat for a retry
+    measured how far it had backed along that leg's direction, not along the heading it
+    backs up on: it reversed 0.54 m instead of 0.30 m, into the wall behind."""
+    cm = Costmap(room_map())
+    goal = Pose2D(0.0, 0.0, -math.pi / 2)
+    start = Pose2D(-0.02, 0.019, goal.yaw)  # 2 cm beside, 1.9 cm short of the goal
+    res = plan_path(cm, start, goal)
+    assert res.ok and res.path.length < 0.05
+    cfg = FollowerConfig()
+    follower = PathFollower(cfg)
+    follower.set_path(res.path)
+    leg_dir = follower.track.legs[-1].direction
+    assert abs(float(np.dot(leg_dir, [math.cos(goal.yaw), math.sin(goal.yaw)]))) < 0.8  # the leg points sideways
+    p = start.apply(cfg.icr_offset, 0.0)
+    follower.state = dataclasses.replace(follower.state, mode=Mode.RETREAT, prev_t=0.0, retries=1,
+                                         retreat_from=(float(p[0]), float(p[1])))
+    pose, v, t = start, 0.0, 0.0
+    while follower.state.mode is Mode.RETREAT and t < 10.0:
+        t += 0.01
+        cmd = follower.step(pose, t, velocity=(v, 0.0))
+        v = cmd.v
+        pose = step_pose(pose, cmd.v, cmd.omega, cfg.icr_offset, 0.01)
+    backed = math.hypot(pose.x - start.x, pose.y - start.y)
+    assert follower.state.mode is Mode.TRACK
+    assert cfg.retreat_distance - 0.01 <= backed <= cfg.retreat_distance + 0.02

@@ -265,7 +265,10 @@ def follow(cfg: FollowerConfig, track: Track, state: FollowerState, pose: Pose2D
 
     if state.mode is Mode.RETREAT:
         start = np.asarray(state.retreat_from)
-        backed = float(np.dot(start - p, leg.direction))
+        # along the heading it backs up on (the goal's): the leg's last segment may point
+        # sideways (a start a few cm beside the goal gives a direct leg of that length)
+        backward = np.array([math.cos(leg.final_yaw), math.sin(leg.final_yaw)])
+        backed = float(np.dot(start - p, backward))
         if backed >= cfg.retreat_distance:
             seg, _ = _project(leg, p, 0)
             return out(_limit(0.0, state.v, cfg.max_accel, dt), 0.0, Mode.TRACK, index=seg,
