@@ -10,6 +10,9 @@ planner:
     footprint_front: 0.25
     footprint_rear: 0.25
     footprint_half_width: 0.25
+    footprint_wheel_x: 0.15
+    footprint_wheel_y: 0.225
+    footprint_wheel_radius: 0.1
     table_front_extent: 0.25
     live_mark_hits: 2
     live_max_hits: 5
@@ -79,6 +82,11 @@ planner:
     backoff_speed: 0.15
     blocked_mark_depth: 0.15
     max_recoveries: 3
+    turn_clear_margin: 0.03
+    turn_clear_max_shift: 0.5
+    turn_clear_step: 0.025
+    turn_clear_speed: 0.15
+    turn_clear_max: 3
     replan_period_s: 1.0
     costmap_publish_period_s: 2.0
     status_period_s: 1.0

@@ -39,6 +39,11 @@ PARAMS = ParamTable(NODE_NAME, [
     Param("footprint_rear", "base_link to the footprint's rear face.", "m", field="costmap.footprint.rear"),
     Param("footprint_half_width", "base_link to the footprint's side faces (wheel outer faces).", "m",
           field="costmap.footprint.half_width"),
+    Param("footprint_wheel_x", "|x| of the wheel axles in base_link (the wheels' collision spheres, checked "
+          "as discs in the floor plane wherever the base turns on the spot).", "m", field="costmap.footprint.wheel_x"),
+    Param("footprint_wheel_y", "|y| of the wheel centres in base_link.", "m", field="costmap.footprint.wheel_y"),
+    Param("footprint_wheel_radius", "Radius of the wheels' collision spheres (0: the rectangle only).", "m",
+          field="costmap.footprint.wheel_radius"),
     Param("table_front_extent", "Forward extent checked against the table (the arm at the table top's "
           "height); the base's front by default.", "m", field="costmap.footprint.table_front"),
     Param("live_mark_hits", "Scans whose beam ends in an unmapped cell before it counts as occupied.",
@@ -161,6 +166,16 @@ PARAMS = ParamTable(NODE_NAME, [
     Param("blocked_mark_depth", "Depth of the strip marked blocked beyond the stuck footprint.", "m",
           field="progress.mark_depth"),
     Param("max_recoveries", "Recoveries before the goal fails as stuck.", field="progress.max_recoveries"),
+    Param("turn_clear_margin", "Before a turn on the spot, the swept footprint (rectangle and wheel discs) "
+          "must stay this clear of everything; else the base first drives straight to where it does.", "m",
+          field="progress.turn_clear_margin"),
+    Param("turn_clear_max_shift", "Farthest such a straight drive goes, forward or back.", "m",
+          field="progress.turn_clear_max_shift"),
+    Param("turn_clear_step", "Distance between the places such a drive may end at.", "m",
+          field="progress.turn_clear_step"),
+    Param("turn_clear_speed", "Speed of such a drive.", "m/s", field="progress.turn_clear_speed"),
+    Param("turn_clear_max", "Such drives per goal; after them the base turns where it is.",
+          field="progress.turn_clear_max"),
     # ---- node
     Param("replan_period_s", "Sim seconds between replans while a goal is active (also on a costmap "
           "change that blocks the path).", "s", default=1.0),

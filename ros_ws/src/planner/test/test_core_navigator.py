@@ -6,13 +6,15 @@ import math
 from dataclasses import replace
 
 import pytest
-from maps import box, room_map
+from maps import HALF, box, room_map
 from navgrasp_common.core.pose import Pose2D
 
 from planner.core.config import PlannerConfig
 from planner.core.follower import Mode, predict_pose
+from planner.core.footprint import turn_poses
 from planner.core.navigator import (NO_POSE, OUTSIDE_ROOM, STUCK, CommandHistory, Event, NavigatorConfig,
                                     Navigator, NavState, next_state)
+from planner.core.progress import plan_turn_clearance, turn_blocked
 
 NS = 1_000_000_000
 STEP_NS = 10_000_000  # 100 Hz
@@ -27,9 +29,10 @@ def navigator():
     return nav
 
 
-def drive(nav, start: Pose2D, seconds: float, moves: bool = True):
+def drive(nav, start: Pose2D, seconds: float, moves: bool = True, trail=None):
     """Run the navigator against an ideal unicycle about the turning point (the node's
-    timing: latency, 20 Hz poses read late); the base's true poses."""
+    timing: latency, 20 Hz poses read late); the base's final true pose (every one
+    appended to ``trail`` if given)."""
     icr = nav.cfg.follower.icr_offset
     pose, queue, poses = start, [(0.0, 0.0)] * LATENCY, {}
     for k in range(int(seconds * 100)):
@@ -42,6 +45,8 @@ def drive(nav, start: Pose2D, seconds: float, moves: bool = True):
         applied = queue.pop(0)
         if moves:
             pose = predict_pose(pose, applied[0], applied[1], STEP_NS / NS, icr)
+        if trail is not None:
+            trail.append(pose)
         if nav.status.state is not NavState.ACTIVE:
             break
     return pose
@@ -121,3 +126,49 @@ def test_room_to_back_up_is_the_footprint_clear_behind(y, room):
     nav.set_goal(goal, 1, 0, Pose2D(0.03, y, math.pi / 2))
     nav.follower.state = replace(nav.follower.state, mode=Mode.ALIGN)
     assert nav._room_to_retreat(Pose2D(0.03, y, math.pi / 2)) is room
+
+
+def wall_gap(pose: Pose2D, fp) -> float:
+    """Least gap (m) between the walls and the base's outline at ``pose``: the
+    rectangle's corners and the wheel discs (the wheels' collision spheres)."""
+    parts = [(sx * fp.front if sx > 0 else -fp.rear, sy * fp.half_width, 0.0) for sx in (1, -1) for sy in (1, -1)]
+    parts += [(x, y, fp.wheel_radius) for x, y in fp.wheel_centres()]
+    gaps = []
+    for x, y, r in parts:
+        wx, wy = pose.apply(x, y)
+        gaps.append(HALF - max(abs(wx), abs(wy)) - r)
+    return min(gaps)
+
+
+@pytest.mark.parametrize("start, goal", [
+    (Pose2D(0.0, 4.55, math.pi / 2), Pose2D(0.0, 3.0, -math.pi / 2)),  # facing the wall, the goal behind
+    (Pose2D(0.0, 4.55, math.radians(60)), Pose2D(0.5, 3.0, -math.pi / 2)),
+])
+def test_a_turn_on_the_spot_beside_a_wall_first_drives_to_where_its_sweep_is_clear(start, goal):
+    """Facing a wall 20 cm away, a goal behind: turning on the spot where it stands, the
+    base's rear wheels would sweep 7-9 cm into the wall (the old follower did); it backs
+    off first, turns, and never comes within the margin of the wall."""
+    nav = Navigator(PlannerConfig(), NavigatorConfig())
+    nav.set_map(room_map())
+    fp, margin = nav.cfg.costmap.footprint, nav.cfg.progress.turn_clear_margin
+    assert wall_gap(start, fp) > margin
+    sweep = [Pose2D(*q) for q in turn_poses(start, start.yaw + math.pi, nav.cfg.follower.icr_offset, 0.05)]
+    assert min(wall_gap(q, fp) for q in sweep) < 0.0  # the case: turning where it stands touches
+    nav.set_goal(goal, 1, 0, start)
+    trail = []
+    end = drive(nav, start, 60.0, trail=trail)
+    assert nav.status.state is NavState.SUCCEEDED, nav.status
+    assert end.distance_to(goal) < 0.015
+    assert min(wall_gap(q, fp) for q in trail) >= margin - 0.005
+
+
+def test_no_drive_to_clear_a_turn_in_open_space():
+    nav = Navigator(PlannerConfig(), NavigatorConfig())
+    nav.set_map(room_map())
+    pcfg, icr = nav.cfg.progress, nav.cfg.follower.icr_offset
+    assert not turn_blocked(pcfg, nav.costmap, Pose2D(0.0, 0.0, 0.0), math.pi, icr)
+    blocked = Pose2D(0.0, 4.55, math.pi / 2)
+    assert turn_blocked(pcfg, nav.costmap, blocked, -math.pi / 2 + 0.01, icr)
+    shift = plan_turn_clearance(pcfg, nav.costmap, blocked, -math.pi / 2 + 0.01, icr)
+    assert shift is not None and -0.2 < shift < 0.0  # backwards, away from the wall
+    assert not turn_blocked(pcfg, nav.costmap, Pose2D(0.0, 4.55 + shift, math.pi / 2), -math.pi / 2 + 0.01, icr)

@@ -57,6 +57,23 @@ class FootprintConfig:
     # m, forward extent checked against the table top (above the base): the base's front by
     # default; the stowed arm's wrist reaches ~0.38 m at the top's height (see the README)
     table_front: float = 0.25
+    # the wheels' collision shapes are spheres of the wheel radius at the axles (the
+    # simulator's URDF): in the floor plane discs reaching 0.325 m sideways, beyond the
+    # rectangle; what an in-place turn sweeps is checked with them too
+    wheel_x: float = 0.15  # m, |x| of the axles in base_link
+    wheel_y: float = 0.225  # m, |y| of the wheel centres
+    wheel_radius: float = 0.10  # m
+
+    def wheel_centres(self) -> np.ndarray:
+        """(4, 2) the wheel discs' centres in base_link (m)."""
+        return np.array([[sx * self.wheel_x, sy * self.wheel_y] for sx in (1.0, -1.0) for sy in (1.0, -1.0)])
+
+    def reach_from(self, x: float) -> float:
+        """Farthest (m) any part of the base (rectangle corners, wheel discs) is from the
+        point ``x`` m ahead of base_link: the radius it sweeps turning about that point."""
+        corners = math.hypot(max(self.front - x, self.rear + x), self.half_width)
+        wheels = max(math.hypot(sx * self.wheel_x - x, self.wheel_y) for sx in (1.0, -1.0)) + self.wheel_radius
+        return max(corners, wheels if self.wheel_radius > 0.0 else 0.0)
 
     @property
     def inscribed_radius(self) -> float:

@@ -168,6 +168,7 @@ class Command:
     distance: float  # m, base_link to the goal
     heading_error: float  # rad, goal yaw - yaw
     within_tolerance: bool = False  # distance and heading error within the goal tolerances
+    turn_to: Optional[float] = None  # rad, turning on the spot (TURN, ALIGN): the heading it turns to
 
     @property
     def done(self) -> bool:
@@ -223,9 +224,10 @@ def follow(cfg: FollowerConfig, track: Track, state: FollowerState, pose: Pose2D
     yaw_err_goal = wrap_angle(goal.yaw - pose.yaw)
     within = dist_goal <= cfg.xy_tolerance and abs(yaw_err_goal) <= cfg.yaw_tolerance
 
-    def out(v: float, w: float, mode: Mode, **changes) -> Tuple[Command, FollowerState]:
+    def out(v: float, w: float, mode: Mode, turn_to: Optional[float] = None,
+            **changes) -> Tuple[Command, FollowerState]:
         nxt = replace(state, mode=mode, v=v, omega=w, prev_t=t, **changes)
-        return Command(v, w, mode, dist_goal, yaw_err_goal, within), nxt
+        return Command(v, w, mode, dist_goal, yaw_err_goal, within, turn_to), nxt
 
     if state.mode is Mode.DONE or not pose.is_finite():
         return out(0.0, 0.0, state.mode)
@@ -261,7 +263,7 @@ def follow(cfg: FollowerConfig, track: Track, state: FollowerState, pose: Pose2D
         w_des = math.copysign(min(cfg.angle_kp * abs(err), w_cap, cfg.max_omega), err)
         w = _limit(w_des, state.omega, cfg.max_alpha, dt)
         v = _limit(0.0, state.v, cfg.max_accel, dt)
-        return out(v, w, Mode.ALIGN)
+        return out(v, w, Mode.ALIGN, leg.final_yaw)
 
     if state.mode is Mode.RETREAT:
         start = np.asarray(state.retreat_from)
@@ -305,7 +307,7 @@ def follow(cfg: FollowerConfig, track: Track, state: FollowerState, pose: Pose2D
     if arrived:
         v = _limit(0.0, state.v, cfg.max_accel, dt)
         w = _limit(0.0, state.omega, cfg.max_alpha, dt)
-        return out(v, w, Mode.ALIGN, index=seg, integral=0.0, prev_error=None, derivative=0.0)
+        return out(v, w, Mode.ALIGN, leg.final_yaw, index=seg, integral=0.0, prev_error=None, derivative=0.0)
 
     mode = state.mode
     turn_above = cfg.homing_turn_angle if homing else cfg.turn_in_place_angle
@@ -346,7 +348,8 @@ def follow(cfg: FollowerConfig, track: Track, state: FollowerState, pose: Pose2D
     if not saturated:  # anti-windup: integrate only while the output has room
         integral = _clip(integral + alpha * dt, cfg.integral_limit)
     w = _limit(_clip(w_des, cfg.max_omega), state.omega, cfg.max_alpha, dt)
-    return out(v, w, mode, index=seg, integral=integral, prev_error=alpha, derivative=deriv)
+    return out(v, w, mode, wrap_angle(pose.yaw + alpha) if mode is Mode.TURN else None,
+               index=seg, integral=integral, prev_error=alpha, derivative=deriv)
 
 
 class PathFollower:

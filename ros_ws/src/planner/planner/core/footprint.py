@@ -18,7 +18,7 @@ from typing import Iterable, Optional
 import numpy as np
 from navgrasp_common.core.pose import Pose2D
 
-from .costmap import Costmap, FootprintConfig
+from .costmap import Costmap, FootprintConfig, rect_distance, truncated_distance, wall_distance
 
 TOUCH_EPS = 1e-9  # m, shapes must overlap by more than this to collide
 
@@ -153,3 +153,69 @@ def poses_clear(costmap: Costmap, poses: Iterable[Pose2D], margin: float = 0.0) 
     """:func:`footprint_clear` for every pose."""
     arr = np.array([[q.x, q.y, q.yaw] for q in poses], dtype=float).reshape(-1, 3)
     return bool(poses_clear_mask(costmap, arr, margin).all())
+
+
+def obstacle_distance_at(costmap: Costmap, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """(N,) a lower bound (m) of the distance from map points to the nearest obstacle:
+    exact to the walls, the table's rectangles and the intact cubes; to the other
+    occupied cells the distance of the point's cell less half a cell diagonal (0 outside
+    the grid). Clipped at the inflation radius."""
+    x, y = np.atleast_1d(np.asarray(x, dtype=float)), np.atleast_1d(np.asarray(y, dtype=float))
+    cap = costmap.cfg.inflation_radius
+    d = np.minimum(wall_distance(x, y, costmap.walls), cap)
+    for rect in costmap.static_rects + costmap.intact_cube_rects():
+        d = np.minimum(d, rect_distance(x, y, rect))
+    cells = costmap.cell_obstacles()
+    if cells.any():
+        grid = costmap.memo(("cell_distance",), lambda: truncated_distance(cells, costmap.resolution, cap))
+        g = costmap.geometry
+        ix, iy = g.world_to_cell(x, y)
+        inside = g.contains(ix, iy)
+        dc = np.zeros(len(x))
+        dc[inside] = np.maximum(grid[ix[inside], iy[inside]] - g.resolution / math.sqrt(2.0), 0.0)
+        d = np.minimum(d, dc)
+    return d
+
+
+def wheels_clear_mask(costmap: Costmap, poses: np.ndarray, margin: float = 0.0) -> np.ndarray:
+    """(N,) True where the base's four wheel discs (``FootprintConfig.wheel_*``) at each
+    pose [x, y, yaw] are at least ``margin`` (m) from every obstacle
+    (:func:`obstacle_distance_at`)."""
+    p = _as_poses(poses)
+    fp = costmap.cfg.footprint
+    if len(p) == 0 or fp.wheel_radius <= 0.0:
+        return np.ones(len(p), dtype=bool)
+    w = fp.wheel_centres()
+    c, s = np.cos(p[:, 2])[:, None], np.sin(p[:, 2])[:, None]
+    wx = p[:, 0:1] + c * w[:, 0] - s * w[:, 1]
+    wy = p[:, 1:2] + s * w[:, 0] + c * w[:, 1]
+    d = obstacle_distance_at(costmap, wx.ravel(), wy.ravel()).reshape(wx.shape)
+    return (d >= fp.wheel_radius + margin).all(axis=1)
+
+
+def turn_poses(pose: Pose2D, turn_to: float, centre_x: float, step: float) -> np.ndarray:
+    """(K, 3) base_link poses turning on the spot from ``pose`` to heading ``turn_to``
+    (the short way) about the point ``centre_x`` m ahead of base_link, every ``step``
+    rad or finer, both ends included."""
+    delta = math.atan2(math.sin(turn_to - pose.yaw), math.cos(turn_to - pose.yaw))
+    n = max(int(math.ceil(abs(delta) / step)), 1)
+    yaw = pose.yaw + np.linspace(0.0, delta, n + 1)
+    cx, cy = pose.apply(centre_x, 0.0)
+    return np.column_stack([cx - centre_x * np.cos(yaw), cy - centre_x * np.sin(yaw), yaw])
+
+
+def turn_sweep_clear(costmap: Costmap, pose: Pose2D, turn_to: float, centre_x: float, margin: float,
+                     step: float = math.radians(3.0)) -> bool:
+    """True when turning on the spot from ``pose`` to heading ``turn_to`` about the point
+    ``centre_x`` m ahead keeps the footprint rectangle and the wheel discs ``margin`` (m)
+    clear of everything, checked every ``step`` rad (a point 0.45 m out moves off the
+    chord between two checks by 0.45 (1 - cos(step / 2)), 0.15 mm at 3 degrees)."""
+    if not pose.is_finite():
+        return False
+    fp = costmap.cfg.footprint
+    cx, cy = pose.apply(centre_x, 0.0)
+    reach = fp.reach_from(centre_x) + margin
+    if float(obstacle_distance_at(costmap, np.array([cx]), np.array([cy]))[0]) >= reach:
+        return True  # the whole swept circle is free
+    poses = turn_poses(pose, turn_to, centre_x, step)
+    return bool((poses_clear_mask(costmap, poses, margin) & wheels_clear_mask(costmap, poses, margin)).all())

@@ -20,7 +20,7 @@ from dataclasses import dataclass, replace
 from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
-from navgrasp_common.core.pose import Pose2D
+from navgrasp_common.core.pose import Pose2D, wrap_angle
 from navgrasp_common.core.semantic_map import SemanticMap
 
 from .config import PlannerConfig
@@ -28,9 +28,10 @@ from .costmap import Costmap
 from .follower import Command, Mode, PathFollower, predict_pose
 from .footprint import poses_clear_mask
 from .global_planner import Path, PlanResult, plan_path
-from .progress import ProgressMonitor, Recovery, backoff_command, plan_recovery
+from .progress import ProgressMonitor, Recovery, backoff_command, plan_recovery, plan_turn_clearance, turn_blocked
 
 NS = 1_000_000_000
+TURN_CHECK_MIN = 0.02  # rad, a turn on the spot with less left to turn is not checked for its sweep
 
 # reasons of a FAILED status besides the PlanFailure codes
 GOAL_NAN = "goal_nan"  # a goal coordinate or its orientation is NaN or infinite
@@ -54,6 +55,7 @@ class NavState(enum.Enum):
 class Phase(enum.Enum):
     FOLLOW = "follow"
     BACKOFF = "backoff"
+    CLEAR = "clear"  # driving straight to where a turn on the spot is clear, then following on
 
 
 class Event(enum.Enum):
@@ -158,6 +160,7 @@ class Navigator:
         self.phase = Phase.FOLLOW
         self.recovery: Optional[Recovery] = None
         self._recovery_until_ns = 0
+        self._turn_clearances = 0  # straight drives this goal made to clear a turn on the spot
         self._goal: Optional[Pose2D] = None
         self._goal_start_ns = 0
         self._last_plan_ns = 0
@@ -240,6 +243,15 @@ class Navigator:
                 self._fail(result.failure.value, result.message)
                 return 0.0, 0.0
 
+        if self.phase is Phase.CLEAR:
+            v, w, done = backoff_command(self.recovery, pose)
+            if not (done or now_ns > self._recovery_until_ns):
+                return v, w
+            self.phase = Phase.FOLLOW  # the path stays: the follower turns here and goes on
+            self.recovery = None
+            self.progress.reset()
+            self.follower.state = replace(self.follower.state, v=0.0, omega=0.0)
+
         if self._should_replan(now_ns):
             result = self._plan(pose, now_ns)
             if not result.ok:
@@ -262,6 +274,11 @@ class Navigator:
                            f"{math.degrees(cmd.heading_error):.2f} deg from the goal")
             self._stop_goal(keep_status=True)
             return 0.0, 0.0
+
+        if cmd.turn_to is not None and self._turn_clearances < self.cfg.progress.turn_clear_max:
+            cleared = self._clear_turn(pose, cmd.turn_to, now_ns)
+            if cleared is not None:
+                return cleared
 
         if cmd.mode in (Mode.TRACK, Mode.TURN):
             # progress is judged on the estimate itself (a prediction moves with the commands)
@@ -292,6 +309,7 @@ class Navigator:
         self.path = None
         self.phase = Phase.FOLLOW
         self.recovery = None
+        self._turn_clearances = 0
         if not keep_status:
             self._goal = None
 
@@ -349,6 +367,40 @@ class Navigator:
             return False  # the final approach is driven as planned; a turn on the spot is finished first
         period = self.nav.replan_period_s
         return period > 0 and now_ns - self._last_plan_ns >= period * NS
+
+    def _clear_turn(self, pose: Pose2D, turn_to: float, now_ns: int) -> Optional[Tuple[float, float]]:
+        """Before (and during) a turn on the spot: where the base will have stopped (at the
+        follower's braking from the last command), would the swept footprint touch? Then
+        drive straight to the nearest place where it does not (phase CLEAR) and return that
+        command; None: turn as the follower says."""
+        if abs(wrap_angle(turn_to - pose.yaw)) <= TURN_CHECK_MIN:
+            return None
+        icr = self.cfg.follower.icr_offset
+        v_now = self._last_cmd[0]
+        s_stop = v_now * abs(v_now) / (2.0 * self.cfg.follower.max_accel)
+        c, s = math.cos(pose.yaw), math.sin(pose.yaw)
+        stop = Pose2D(pose.x + s_stop * c, pose.y + s_stop * s, pose.yaw)
+        pcfg = self.cfg.progress
+        if not turn_blocked(pcfg, self.costmap, stop, turn_to, icr):
+            return None
+        shift = plan_turn_clearance(pcfg, self.costmap, stop, turn_to, icr)
+        if shift is None:
+            self.warnings.append(("turn", f"turn on the spot at ({pose.x:.2f}, {pose.y:.2f}) sweeps closer than "
+                                          f"{pcfg.turn_clear_margin:.2f} m to an obstacle, and no straight drive "
+                                          f"within {pcfg.turn_clear_max_shift:.2f} m clears it: turning there"))
+            return None
+        total = s_stop + shift
+        sign = math.copysign(1.0, total if abs(total) > 1e-6 else shift)
+        self.recovery = Recovery(pose, abs(total), sign * pcfg.turn_clear_speed, np.zeros((0, 2)))
+        self._recovery_until_ns = now_ns + int((abs(total) / pcfg.turn_clear_speed + pcfg.window_s) * NS)
+        self._turn_clearances += 1
+        self.phase = Phase.CLEAR
+        self.progress.reset()
+        self.warnings.append(("turn", f"turn on the spot at ({stop.x:.2f}, {stop.y:.2f}) to "
+                                      f"{math.degrees(turn_to):.0f} deg would sweep into an obstacle: driving "
+                                      f"{shift:+.2f} m along the heading first"))
+        v, w, _ = backoff_command(self.recovery, pose)
+        return v, w
 
     def _recover(self, pose: Pose2D, cmd: Command, now_ns: int, why: str) -> Tuple[float, float]:
         recoveries = self.status.recoveries + 1

@@ -25,7 +25,7 @@ import numpy as np
 from navgrasp_common.core.pose import Pose2D, wrap_angle
 
 from .costmap import Costmap
-from .footprint import region_clear
+from .footprint import poses_clear_mask, region_clear, turn_sweep_clear, wheels_clear_mask
 
 STUCK_REASON = "stuck"  # /navigate/status reason after the last recovery failed
 BACKOFF_CHECK_STEP = 0.025  # m between footprint checks along a back-off
@@ -48,6 +48,13 @@ class ProgressConfig:
     backoff_speed: float = 0.15  # m/s
     mark_depth: float = 0.15  # m, depth of the strip marked blocked beyond the footprint
     max_recoveries: int = 3  # recoveries before the goal fails as stuck
+    # before a turn on the spot: the swept footprint (rectangle and wheel discs) must stay
+    # this clear, else the base first drives straight to where it is
+    turn_clear_margin: float = 0.03  # m
+    turn_clear_max_shift: float = 0.5  # m, farthest such a drive (forward or back)
+    turn_clear_step: float = 0.025  # m between the places tried
+    turn_clear_speed: float = 0.15  # m/s
+    turn_clear_max: int = 3  # such drives per goal; then the base turns where it is
 
 
 @dataclass(frozen=True)
@@ -151,3 +158,40 @@ def backoff_command(recovery: Recovery, pose: Pose2D) -> Tuple[float, float, boo
     if travelled >= recovery.distance or recovery.speed == 0.0:
         return 0.0, 0.0, True
     return recovery.speed, 0.0, False
+
+
+def turn_blocked(cfg: ProgressConfig, costmap: Costmap, pose: Pose2D, turn_to: float, icr_offset: float) -> bool:
+    """True when the base, clear at ``pose`` by ``turn_clear_margin``, would come closer
+    than that to something turning on the spot to ``turn_to`` about its turning point
+    (``icr_offset`` ahead). A base that is not clear where it stands is not judged (it
+    is beside the table at a goal, say: its small final turns are the approach's)."""
+    m = cfg.turn_clear_margin
+    here = np.array([[pose.x, pose.y, pose.yaw]])
+    if not (poses_clear_mask(costmap, here, m)[0] and wheels_clear_mask(costmap, here, m)[0]):
+        return False
+    return not turn_sweep_clear(costmap, pose, turn_to, icr_offset, m)
+
+
+def plan_turn_clearance(cfg: ProgressConfig, costmap: Costmap, pose: Pose2D, turn_to: float,
+                        icr_offset: float) -> Optional[float]:
+    """The shortest straight drive along the heading (m, signed: negative is backwards,
+    at most ``turn_clear_max_shift``) after which the turn from ``pose`` to ``turn_to``
+    is clear (:func:`turn_blocked` false), the footprint and wheels ``turn_clear_margin``
+    clear on the way; None if there is none."""
+    m = cfg.turn_clear_margin
+    n = int(math.floor(cfg.turn_clear_max_shift / cfg.turn_clear_step + 1e-9))
+    c, s = math.cos(pose.yaw), math.sin(pose.yaw)
+    offsets = cfg.turn_clear_step * np.arange(1, n + 1)
+    best: Optional[float] = None
+    for sign in (-1.0, 1.0):
+        line = np.column_stack([pose.x + sign * offsets * c, pose.y + sign * offsets * s,
+                                np.full(n, pose.yaw)])
+        ok = poses_clear_mask(costmap, line, m) & wheels_clear_mask(costmap, line, m)
+        for k in range(n):
+            if not ok[k] or (best is not None and offsets[k] >= abs(best)):
+                break
+            q = Pose2D(float(line[k, 0]), float(line[k, 1]), pose.yaw)
+            if turn_sweep_clear(costmap, q, turn_to, icr_offset, m):
+                best = sign * float(offsets[k])
+                break
+    return best

@@ -1,0 +1,63 @@
+"""The base's outline against obstacles where it turns on the spot: the footprint
+rectangle and the wheels' collision spheres (discs in the floor plane, reaching 0.325 m
+sideways), swept about the turning point."""
+import math
+
+import numpy as np
+import pytest
+from maps import box, room_map
+from navgrasp_common.core.pose import Pose2D
+
+from planner.core.costmap import Costmap, FootprintConfig
+from planner.core.footprint import (obstacle_distance_at, poses_clear_mask, turn_poses, turn_sweep_clear,
+                                    wheels_clear_mask)
+
+ICR = 0.117  # m
+
+
+def test_what_a_turn_sweeps_includes_the_wheels():
+    fp = FootprintConfig()
+    # about base_link: the wheel discs (0.270 + 0.1) reach beyond the rectangle's corners (0.354)
+    assert fp.reach_from(0.0) == pytest.approx(math.hypot(0.15, 0.225) + 0.1)
+    # about the turning point: the rear wheels 0.449 m, the rear corners 0.444 m
+    assert fp.reach_from(ICR) == pytest.approx(math.hypot(0.15 + ICR, 0.225) + 0.1)
+    assert fp.reach_from(ICR) > math.hypot(0.25 + ICR, 0.25)
+
+
+def test_a_wheel_past_the_rectangle_touches_a_wall_the_rectangle_misses():
+    cm = Costmap(room_map())
+    beside = np.array([[0.0, 4.70, 0.0]])  # the left face 5 cm from the top wall, the wheels 2.5 cm into it
+    assert poses_clear_mask(cm, beside, 0.03)[0]
+    assert not wheels_clear_mask(cm, beside, 0.0)[0]
+    assert wheels_clear_mask(cm, np.array([[0.0, 4.60, 0.0]]), 0.03)[0]
+
+
+def test_the_sweep_depends_on_the_way_the_base_turns():
+    """Heading along a wall, the turning point 0.45 m from it: a quarter turn away from
+    the wall swings the rear wheel away, a quarter turn towards it swings the rear wheel
+    up to the wall."""
+    cm = Costmap(room_map())
+    pose = Pose2D(0.0, 4.55, 0.0)
+    assert turn_sweep_clear(cm, pose, math.pi / 2, ICR, 0.03)  # left: the front swings towards the wall
+    assert not turn_sweep_clear(cm, pose, -math.pi / 2, ICR, 0.03)  # right: the rear-left wheel to 5.0 m
+    assert turn_sweep_clear(cm, Pose2D(0.0, 4.45, 0.0), -math.pi / 2, ICR, 0.03)
+
+
+def test_turn_poses_keep_the_turning_point():
+    pose = Pose2D(1.0, 2.0, 0.3)
+    poses = turn_poses(pose, -2.0, ICR, math.radians(3.0))
+    px, py = pose.apply(ICR, 0.0)
+    assert np.allclose(poses[:, 0] + ICR * np.cos(poses[:, 2]), px)
+    assert np.allclose(poses[:, 1] + ICR * np.sin(poses[:, 2]), py)
+    assert poses[0, 2] == pytest.approx(0.3) and poses[-1, 2] == pytest.approx(-2.0)
+    assert np.all(np.abs(np.diff(poses[:, 2])) <= math.radians(3.0) + 1e-12)
+
+
+def test_obstacle_distance_is_exact_to_mapped_rectangles_and_a_lower_bound_to_cells():
+    cm = Costmap(room_map(obstacles=[box("c", 1.0, 0.0)]))
+    d = obstacle_distance_at(cm, np.array([0.5, 0.0, 4.9]), np.array([0.0, 0.0, 0.0]))
+    assert d[0] == pytest.approx(0.3) and d[1] == pytest.approx(0.8)  # 0.8: the inflation radius cap
+    assert d[2] == pytest.approx(0.1)
+    cm.mark_blocked(np.array([[-1.0, 0.0]]))
+    got = float(obstacle_distance_at(cm, np.array([-0.6]), np.array([0.0]))[0])
+    assert got <= 0.6 - 0.025 + 1e-6  # the marked cell's square is 0.375-0.4 m away at most
