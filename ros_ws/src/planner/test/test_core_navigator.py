@@ -172,3 +172,20 @@ def test_no_drive_to_clear_a_turn_in_open_space():
     shift = plan_turn_clearance(pcfg, nav.costmap, blocked, -math.pi / 2 + 0.01, icr)
     assert shift is not None and -0.2 < shift < 0.0  # backwards, away from the wall
     assert not turn_blocked(pcfg, nav.costmap, Pose2D(0.0, 4.55 + shift, math.pi / 2), -math.pi / 2 + 0.01, icr)
+
+
+def test_a_new_goal_while_driving_takes_over_at_the_speed_the_base_has():
+    """The FSM sends the base goal again as perception refines it: the new goal's path
+    starts from the command last sent (within the acceleration limit), not from rest
+    (the base slowed from 0.5 to 0.24 m/s at every re-sent goal)."""
+    nav = navigator()
+    start = Pose2D(-3.0, -3.0, 0.0)
+    nav.set_goal(Pose2D(3.0, -3.0, 0.0), 1, 0, start)
+    end = drive(nav, start, 4.0)
+    t_ns = 400 * STEP_NS
+    v_before = nav._last_cmd[0]
+    assert v_before == pytest.approx(nav.cfg.follower.max_speed)
+    nav.set_goal(Pose2D(3.0, -2.9, 0.0), 2, t_ns, end)
+    v, _ = nav.step(t_ns, end, t_ns)
+    dt = STEP_NS / NS
+    assert v >= v_before - nav.cfg.follower.max_accel * dt - 1e-9

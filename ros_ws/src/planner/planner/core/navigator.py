@@ -25,7 +25,7 @@ from navgrasp_common.core.semantic_map import SemanticMap
 
 from .config import PlannerConfig
 from .costmap import Costmap
-from .follower import Command, Mode, PathFollower, predict_pose
+from .follower import Command, FollowerState, Mode, PathFollower, predict_pose
 from .footprint import poses_clear_mask
 from .global_planner import Path, PlanResult, plan_path
 from .progress import ProgressMonitor, Recovery, backoff_command, plan_recovery, plan_turn_clearance, turn_blocked
@@ -193,10 +193,16 @@ class Navigator:
                                stamp_ns, goal)
         if pose is None:
             return self.reject(NO_POSE, "no pose estimate yet", stamp_ns, goal)
+        # a goal replacing an active one takes over the base as it moves: the follower's
+        # limits go on from the last command sent (as after a replan), not from rest
+        moving = self.status.state is NavState.ACTIVE and self.follower.track is not None
+        prev_t = self.follower.state.prev_t
         self._stop_goal()
         self.costmap.clear_blocked()
         self._goal, self._goal_start_ns = goal, now_ns
         self.status = Status(next_state(self.status.state, Event.GOAL), "", "", stamp_ns, goal)
+        if moving:
+            self.follower.state = FollowerState(v=self._last_cmd[0], omega=self._last_cmd[1], prev_t=prev_t)
         result = self._plan(pose, now_ns)
         if not result.ok:
             self._fail(result.failure.value, result.message)
