@@ -82,7 +82,7 @@ planner:
     backoff_speed: 0.15
     blocked_mark_depth: 0.15
     max_recoveries: 3
-    turn_clear_margin: 0.03
+    turn_clear_margin: 0.02
     turn_clear_max_shift: 0.5
     turn_clear_step: 0.025
     turn_clear_speed: 0.15

@@ -61,3 +61,31 @@ def test_obstacle_distance_is_exact_to_mapped_rectangles_and_a_lower_bound_to_ce
     cm.mark_blocked(np.array([[-1.0, 0.0]]))
     got = float(obstacle_distance_at(cm, np.array([-0.6]), np.array([0.0]))[0])
     assert got <= 0.6 - 0.025 + 1e-6  # the marked cell's square is 0.375-0.4 m away at most
+
+
+@pytest.mark.parametrize("goal", [
+    Pose2D(3.95, -4.09, math.radians(106.3)),  # seed 100's base pose: the corner behind it
+    Pose2D(-2.32, 4.21, math.radians(-93.7)),  # seed 128's: the wall 0.8 m behind
+    Pose2D(3.01, 4.21, math.radians(-51.4)),  # seed 113's standoff
+    Pose2D(4.3, 0.0, 0.0), Pose2D(-4.25, 4.2, math.radians(135.0)),
+])
+def test_a_staging_point_passes_the_check_of_the_turn_made_there(goal):
+    """Where the planner chooses to stop and turn onto the final leg, the navigator's
+    check of the sweep lets the base turn, from any heading it arrives at: the two use
+    one model of the base (the old staging test used cell-centre distances and the
+    rectangle's circles, and the check then sent the base away from its staging point
+    in seed 100's corner)."""
+    from planner.core.approach import ApproachConfig, choose_ending
+    from planner.core.progress import ProgressConfig, turn_blocked
+    cm = Costmap(room_map(table_pose=Pose2D(-3.0, -3.0, 0.0)))
+    ending = choose_ending(cm, Pose2D(0.0, 0.0, 0.0), goal, ApproachConfig(), 0.03)
+    assert ending is not None and ending.staging is not None
+    st = ending.staging
+    for arrive in np.linspace(-math.pi, math.pi, 24, endpoint=False):
+        pose = Pose2D(st.x, st.y, float(arrive))
+        # base_link where it stands after arriving so that the turning point is the staging one
+        px, py = st.apply(ICR, 0.0)
+        pose = Pose2D(px - ICR * math.cos(arrive), py - ICR * math.sin(arrive), float(arrive))
+        # even with the check as strict as the staging point's margin
+        strict = ProgressConfig(turn_clear_margin=ApproachConfig().turn_margin)
+        assert not turn_blocked(strict, cm, pose, goal.yaw, ICR), (arrive, st)

@@ -22,7 +22,7 @@ import numpy as np
 from navgrasp_common.core.pose import Pose2D, wrap_angle
 
 from .costmap import Costmap, FootprintConfig
-from .footprint import poses_clear_mask
+from .footprint import obstacle_distance_at, poses_clear_mask
 
 
 @dataclass(frozen=True)
@@ -49,19 +49,28 @@ class Ending:
 
 
 def turn_radius(fp: FootprintConfig, icr_offset: float) -> float:
-    """Radius (m) of the circle the footprint sweeps turning in place about the point
-    ``icr_offset`` ahead of base_link."""
-    return math.hypot(max(fp.rear + icr_offset, fp.front - icr_offset), fp.half_width)
+    """Radius (m) of the circle the base (rectangle and wheel discs) sweeps turning in
+    place about the point ``icr_offset`` ahead of base_link."""
+    return fp.reach_from(icr_offset)
 
 
 def turn_clear(costmap: Costmap, pose: Pose2D, icr_offset: float, margin: float) -> bool:
     """True when the base may turn in place at ``pose`` whether it turns about base_link
     or about the point ``icr_offset`` ahead: both swept circles, grown by ``margin``, are
     free."""
+    return bool(_turnable(costmap, np.array([pose.x]), np.array([pose.y]), math.cos(pose.yaw),
+                          math.sin(pose.yaw), icr_offset, margin)[0])
+
+
+def _turnable(costmap: Costmap, x: np.ndarray, y: np.ndarray, c: float, s: float, icr_offset: float,
+              margin: float) -> np.ndarray:
+    """(N,) :func:`turn_clear` of the poses at (x, y) heading (c, s) = (cos, sin) yaw: the
+    distances exact to the walls, the table and the intact cubes (a lower bound to other
+    cells), so the navigator's check of the sweep passes where the base stops there."""
     fp = costmap.cfg.footprint
-    px, py = pose.apply(icr_offset, 0.0)
-    return (costmap.distance_at(pose.x, pose.y) >= fp.circumscribed_radius + margin
-            and costmap.distance_at(px, py) >= turn_radius(fp, icr_offset) + margin)
+    return ((obstacle_distance_at(costmap, x, y) >= turn_radius(fp, 0.0) + margin)
+            & (obstacle_distance_at(costmap, x + icr_offset * c, y + icr_offset * s)
+               >= turn_radius(fp, icr_offset) + margin))
 
 
 def leg_poses(goal: Pose2D, start_back: float, end_back: float, step: float) -> np.ndarray:
@@ -130,10 +139,7 @@ def choose_ending(costmap: Costmap, start: Pose2D, goal: Pose2D, cfg: ApproachCo
     cand = cfg.backoff_step * np.arange(1, n + 1)
     cand = cand[cand < reach - 1e-9]
     sx, sy = goal.x - cand * c, goal.y - cand * s
-    fp = costmap.cfg.footprint
-    turnable = ((_distances_at(costmap, sx, sy) >= fp.circumscribed_radius + cfg.turn_margin)
-                & (_distances_at(costmap, sx + cfg.icr_offset * c, sy + cfg.icr_offset * s)
-                   >= turn_radius(fp, cfg.icr_offset) + cfg.turn_margin))
+    turnable = _turnable(costmap, sx, sy, c, s, cfg.icr_offset, cfg.turn_margin)
     outside_lethal = _distances_at(costmap, sx, sy) >= lethal_r
 
     def ending(k: int) -> Ending:
