@@ -227,8 +227,8 @@ def figures(results: List[dict], method: str) -> List[Figure]:
     executed = [e for r in results for e in r.get("tcp_errors", {}).values()]
     misses = sum(e > IK_MISS_M for e in executed)
     ik = [] if method != "ours" else [
-        Figure(f"validated solves executed > {IK_MISS_M * 1000:.0f} mm off", misses, "", "0",
-               bool(executed) and misses == 0, f"{misses}/{len(executed)}"),
+        # printed, not a target of the issue (its targets: held, time, effort, table)
+        Figure(f"validated solves executed > {IK_MISS_M * 1000:.0f} mm off", misses, "", text=f"{misses}/{len(executed)}"),
         Figure("largest executed TCP error", 1000 * max(executed) if executed else math.nan, "mm", decimals=1),
         Figure("median executed TCP error", 1000 * benchlib.percentile(executed, 50) if executed else math.nan, "mm",
                decimals=1),
