@@ -403,10 +403,10 @@ class LockstepLeader:
             last = now
             if now >= graph_look:
                 graph_look = now + GRAPH_POLL_S
-                if self._look_at_graph(now):  # one came back: its ack timeout starts again
+                # one came back (its ack timeout starts again), or one is still away (the
+                # ack timeout counts only while every participant is present)
+                if self._look_at_graph(now) or self.presence.absent:
                     paused, start = True, now
-                if self.presence.absent:
-                    paused, start = True, now  # the ack timeout counts only while all are present
             if now - start > self.timeout_s:
                 raise LockstepTimeout(
                     f"lockstep: no ack for t={(self.barrier.stamp_ns - self.barrier.lead_of(min(missing))) / 1e9:.3f} s "
