@@ -23,10 +23,11 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
 from navgrasp_common.core.pose import Pose2D
+from navgrasp_common.core.robot_names import FINGER_JOINTS, TCP_LINK, WHEEL_JOINTS
 from navgrasp_common.launch import NodeProcess
 from navgrasp_common.stamps import ns_of, time_of
 from sensor_msgs.msg import JointState
-from sim_bridge.core import robot_model as rm
+from sim_bridge.core.robot_model import DEFAULT_GEOMETRY
 from sim_bridge.core.sim import Simulation
 from std_msgs.msg import Float64, String
 from trajectory_msgs.msg import JointTrajectory
@@ -169,7 +170,7 @@ class RobotModel:
     def cylinder_in_tcp(self, js, odom, cylinder) -> np.ndarray:
         """The cylinder centre (a true pose message) in the TCP frame."""
         self.pose(js, odom)
-        pos, quat = self.sim.link_pose(rm.TCP_LINK)
+        pos, quat = self.sim.link_pose(TCP_LINK)
         rot = np.array(self.sim.client.getMatrixFromQuaternion(quat)).reshape(3, 3)
         return rot.T @ (xyz(cylinder) - np.asarray(pos))
 
@@ -179,13 +180,13 @@ class RobotModel:
 
 
 def pad_opening(js) -> float:
-    return rm.DEFAULT_GEOMETRY.finger_open_gap - sum(js.position[js.name.index(n)] for n in rm.FINGER_JOINTS)
+    return DEFAULT_GEOMETRY.finger_open_gap - sum(js.position[js.name.index(n)] for n in FINGER_JOINTS)
 
 
 def effort_ratios(run: dict) -> List[float]:
     """Every /diagnostics peak effort ratio of the lift, arm and finger joints (not wheels)."""
     return [float(kv.value) for d in run["/diagnostics"] for kv in d.status[0].values
-            if kv.key.endswith(".peak_ratio") and kv.key.split(".")[0] not in rm.WHEEL_JOINTS]
+            if kv.key.endswith(".peak_ratio") and kv.key.split(".")[0] not in WHEEL_JOINTS]
 
 
 def judge_hold(model: RobotModel, run: dict, start_ns: int, end_ns: int) -> Dict[str, object]:
@@ -246,7 +247,7 @@ def executed_tcp_errors(model: RobotModel, run: dict, statuses: Sequence[dict]) 
         if s is None:
             continue
         model.pose(at(run["/joint_states"], s["stamp"]), at(run["/ground_truth/odom"], s["stamp"]))
-        tcp, _ = model.sim.link_pose(rm.TCP_LINK)
+        tcp, _ = model.sim.link_pose(TCP_LINK)
         base, quat = model.sim.link_pose("base_link")
         rot = np.array(model.sim.client.getMatrixFromQuaternion(quat)).reshape(3, 3)
         tcp_base = rot.T @ (np.asarray(tcp) - np.asarray(base))

@@ -26,7 +26,7 @@ from typing import Dict, Sequence
 import numpy as np
 import pybullet
 from builtin_interfaces.msg import Duration
-from sim_bridge.core import robot_model as rm
+from navgrasp_common.core.robot_names import TRAJECTORY_JOINTS
 from sim_bridge.core.sim import Simulation
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
@@ -72,16 +72,16 @@ class SeedIk:
                                            maxNumIterations=IK_ITERATIONS, residualThreshold=IK_RESIDUAL)
         out = {}
         for name, q in zip(self.names, sol):
-            if name in rm.TRAJECTORY_JOINTS:
+            if name in TRAJECTORY_JOINTS:
                 lim = sim.limits[name]
                 out[name] = float(np.clip(q, lim.lower, lim.upper))
         return out
 
 
 def trajectory(joints: Dict[str, float], stamp) -> JointTrajectory:
-    msg = JointTrajectory(joint_names=list(rm.TRAJECTORY_JOINTS))
+    msg = JointTrajectory(joint_names=list(TRAJECTORY_JOINTS))
     msg.header.stamp = stamp
-    msg.points = [JointTrajectoryPoint(positions=[joints[n] for n in rm.TRAJECTORY_JOINTS],
+    msg.points = [JointTrajectoryPoint(positions=[joints[n] for n in TRAJECTORY_JOINTS],
                                        time_from_start=Duration(sec=int(MOVE_S),
                                                                 nanosec=int((MOVE_S % 1) * 1e9)))]
     return msg

@@ -25,10 +25,10 @@ from typing import Dict, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 from navgrasp_common.core.pose import rpy_matrix
+from navgrasp_common.core.robot_names import TCP_LINK
 from navgrasp_common.core.text_input import guarded_parse
 
 BASE_LINK = "base_link"
-TCP_LINK = "gripper_grasp_link"
 MOVABLE_TYPES = ("revolute", "continuous", "prismatic")
 JOINT_TYPES = MOVABLE_TYPES + ("fixed",)
 AXIS_MIN_NORM = 1e-9  # an axis shorter than this has no direction

@@ -14,21 +14,22 @@ import math
 from dataclasses import dataclass, field
 from typing import Dict, List, Tuple
 
-# --- joint and link names (DESIGN.md section 3) -------------------------------------
-WHEEL_JOINTS: Tuple[str, ...] = ("FL", "FR", "BL", "BR")  # pybullet indices 0-3
-LEFT_WHEELS: Tuple[str, ...] = ("FL", "BL")
-RIGHT_WHEELS: Tuple[str, ...] = ("FR", "BR")
-LIFT_JOINT = "lift_joint"
-ARM_JOINTS: Tuple[str, ...] = (
-    "arm_base_joint", "shoulder_joint", "elbow_joint", "wrist_pitch_joint", "wrist_roll_joint")
-TRAJECTORY_JOINTS: Tuple[str, ...] = (LIFT_JOINT,) + ARM_JOINTS  # what a JointTrajectory drives
-FINGER_JOINTS: Tuple[str, ...] = ("left_finger_joint", "right_finger_joint")
-GRIPPER_LINKS: Tuple[str, ...] = ("gripper_base_link", "left_finger_link", "right_finger_link")
-TCP_LINK = "gripper_grasp_link"  # tool centre point, midway between the finger pads
-CAMERA_LINK = "rgbd_camera_link"
-CAMERA_OPTICAL_FRAME = "rgbd_camera_optical_frame"
-LIDAR_LINK = "lidar_link"
-IMU_LINK = "imu_link"
+from navgrasp_common.core import robot_names as _names
+
+# --- joint and link names (DESIGN.md section 3), defined in navgrasp_common -----------
+WHEEL_JOINTS = _names.WHEEL_JOINTS
+LEFT_WHEELS = _names.LEFT_WHEELS
+RIGHT_WHEELS = _names.RIGHT_WHEELS
+LIFT_JOINT = _names.LIFT_JOINT
+ARM_JOINTS = _names.ARM_JOINTS
+TRAJECTORY_JOINTS = _names.TRAJECTORY_JOINTS
+FINGER_JOINTS = _names.FINGER_JOINTS
+GRIPPER_LINKS = _names.GRIPPER_LINKS
+TCP_LINK = _names.TCP_LINK
+CAMERA_LINK = _names.CAMERA_LINK
+CAMERA_OPTICAL_FRAME = _names.CAMERA_OPTICAL_FRAME
+LIDAR_LINK = _names.LIDAR_LINK
+IMU_LINK = _names.IMU_LINK
 
 
 @dataclass(frozen=True)
