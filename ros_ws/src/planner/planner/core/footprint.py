@@ -193,6 +193,12 @@ def wheels_clear_mask(costmap: Costmap, poses: np.ndarray, margin: float = 0.0) 
     return (d >= fp.wheel_radius + margin).all(axis=1)
 
 
+def base_clear_mask(costmap: Costmap, poses: np.ndarray, margin: float = 0.0) -> np.ndarray:
+    """(N,) True where both the footprint rectangle (:func:`poses_clear_mask`) and the wheel
+    discs (:func:`wheels_clear_mask`) at each pose are ``margin`` clear."""
+    return poses_clear_mask(costmap, poses, margin) & wheels_clear_mask(costmap, poses, margin)
+
+
 def turn_poses(pose: Pose2D, turn_to: float, centre_x: float, step: float) -> np.ndarray:
     """(K, 3) base_link poses turning on the spot from ``pose`` to heading ``turn_to``
     (the short way) about the point ``centre_x`` m ahead of base_link, every ``step``
@@ -218,4 +224,4 @@ def turn_sweep_clear(costmap: Costmap, pose: Pose2D, turn_to: float, centre_x: f
     if float(obstacle_distance_at(costmap, np.array([cx]), np.array([cy]))[0]) >= reach:
         return True  # the whole swept circle is free
     poses = turn_poses(pose, turn_to, centre_x, step)
-    return bool((poses_clear_mask(costmap, poses, margin) & wheels_clear_mask(costmap, poses, margin)).all())
+    return bool(base_clear_mask(costmap, poses, margin).all())

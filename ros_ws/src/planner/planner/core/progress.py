@@ -25,7 +25,7 @@ import numpy as np
 from navgrasp_common.core.pose import Pose2D, wrap_angle
 
 from .costmap import Costmap
-from .footprint import poses_clear_mask, region_clear, turn_sweep_clear, wheels_clear_mask
+from .footprint import base_clear_mask, region_clear, turn_sweep_clear
 
 STUCK_REASON = "stuck"  # /navigate/status reason after the last recovery failed
 BACKOFF_CHECK_STEP = 0.025  # m between footprint checks along a back-off
@@ -167,7 +167,7 @@ def turn_blocked(cfg: ProgressConfig, costmap: Costmap, pose: Pose2D, turn_to: f
     is beside the table at a goal, say: its small final turns are the approach's)."""
     m = cfg.turn_clear_margin
     here = np.array([[pose.x, pose.y, pose.yaw]])
-    if not (poses_clear_mask(costmap, here, m)[0] and wheels_clear_mask(costmap, here, m)[0]):
+    if not base_clear_mask(costmap, here, m)[0]:
         return False
     return not turn_sweep_clear(costmap, pose, turn_to, icr_offset, m)
 
@@ -186,7 +186,7 @@ def plan_turn_clearance(cfg: ProgressConfig, costmap: Costmap, pose: Pose2D, tur
     for sign in (-1.0, 1.0):
         line = np.column_stack([pose.x + sign * offsets * c, pose.y + sign * offsets * s,
                                 np.full(n, pose.yaw)])
-        ok = poses_clear_mask(costmap, line, m) & wheels_clear_mask(costmap, line, m)
+        ok = base_clear_mask(costmap, line, m)
         for k in range(n):
             if not ok[k] or (best is not None and offsets[k] >= abs(best)):
                 break
