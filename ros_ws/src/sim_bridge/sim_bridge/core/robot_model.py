@@ -2,8 +2,9 @@
 
 Pure Python (no ROS, no pybullet). The URDF is generated from the named constants
 below so that inertias always match the geometry they belong to (box and cylinder
-formulas), and every number that other code relies on (wheel radius, track, joint
-names, camera mount) is read from here instead of being repeated.
+formulas), and every number that other code relies on (wheel radius, track, camera
+mount) is read from here instead of being repeated; the joint and link names are
+navgrasp_common's (``navgrasp_common.core.robot_names``), re-exported here.
 
 Frames follow REP 103 and DESIGN.md section 3: ``base_link`` is the chassis centre
 projected on the floor, x forward, z up.
