@@ -109,6 +109,8 @@ PARAMS = ParamTable(NODE_NAME, [
     Param("approach_room", "An edge whose base pose has less than this to the wall behind it is tried "
           "after the others (the base drives in straight, and turns before that).", "m",
           field="placement.approach_room"),
+    Param("turn_room", "A base pose without approach_room behind it keeps this to every wall: the base "
+          "arrives along the edge and turns in place there.", "m", field="placement.turn_room"),
     Param("replan_distance", "A target estimate this far from the one the base goal was computed for "
           "calls for a new base goal.", "m", field="placement.replan_distance"),
     # --- trajectories

@@ -43,6 +43,7 @@ arm_control:
     long_edges_only: true
     obstacle_clearance: 0.05
     approach_room: 0.9
+    turn_room: 0.42
     replan_distance: 0.025
     velocity_scale: 0.8
     ramp_time: 0.4

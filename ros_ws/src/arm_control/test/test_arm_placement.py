@@ -1,10 +1,11 @@
 """Base placement: facing the nearest long edge, 8 cm clear, valid over the tolerance box."""
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
-from arm_control.core.placement import (LONG_MINUS, LONG_PLUS, PlacementConfig, footprint_gap,
+from arm_control.core.placement import (LONG_MINUS, LONG_PLUS, BasePlacer, PlacementConfig, footprint_gap,
                                         needs_new_base_goal, pose_facing_edge, tolerance_offsets)
 from navgrasp_common.core.pose import Pose2D, wrap_angle
 from navgrasp_common.core.semantic_map import Obstacle, Room, SemanticMap, Walls
@@ -123,3 +124,24 @@ def test_an_edge_with_a_wall_close_behind_is_tried_after_the_roomy_one(arm):
     assert free.ok and free.edge == LONG_MINUS
     far = arm.placer.place(target_on(near_wall, 0.0, -0.12), near_wall, _map(near_wall))
     assert far.ok and far.edge == LONG_MINUS
+
+
+def test_a_cramped_edge_keeps_room_to_turn_by_the_wall(arm):
+    """World 111: the table 0.85 m from the wall at y = -5 at its narrowest, the target
+    about 0.2 m from the -y edge, which the +y edge cannot reach; the estimate is one
+    perception gave in a mission. The base stands in the corridor between table and
+    wall, where it cannot drive in straight: it keeps ``turn_room`` to the wall (it
+    arrives along the corridor and turns in place there). Without that rule the best
+    margin was a side grasp from 0.30 m, the base's back 13 cm from the wall."""
+    tight = make_table(Pose2D(-3.5631, -3.7267, 0.2384))
+    estimate = (-3.396, -3.894, 0.681)
+    walls = Walls(-5.0, 5.0, -5.0, 5.0)
+    cfg = PlacementConfig()
+    pl = arm.placer.place(estimate, tight, _map(tight))
+    assert pl.ok, pl.reason
+    assert pl.edge == LONG_MINUS
+    assert walls.room_behind(pl.pose.x, pl.pose.y, pl.pose.yaw) < cfg.approach_room
+    assert walls.contains(pl.pose.x, pl.pose.y, cfg.turn_room)
+    loose = BasePlacer(arm.placer.planner, dataclasses.replace(cfg, turn_room=0.0))
+    old = loose.place(estimate, tight, _map(tight))
+    assert old.ok and not walls.contains(old.pose.x, old.pose.y, cfg.turn_room)

@@ -193,3 +193,20 @@ def test_a_start_beside_the_table_after_a_grasp_plans_its_way_out(yaw):
     start = table_pose.compose(Pose2D(0.0, -(0.4 + 0.08 + 0.25), math.pi / 2))
     res = plan_path(cm, start, Pose2D(-3.0, -3.0, 0.0))
     assert res.ok, res.message
+
+
+def test_a_start_wedged_between_the_table_and_a_wall_plans_its_way_out():
+    """The base in the 0.85 m corridor between a table and the wall, its footprint over
+    the table's margin, turned across the corridor (where a failed approach left it in
+    world 111): the route along the corridor to a base pose beside the table is planned;
+    the poses until the footprint first fits are its way out."""
+    table_pose = Pose2D(-3.56, -3.73, 0.24)
+    cm = Costmap(room_map(table_pose=table_pose))
+    start = Pose2D(-3.59, -4.40, 0.0)
+    assert not footprint_clear(cm, start, 0.03)
+    goal = Pose2D(-3.22, -4.62, math.radians(103.7))
+    res = plan_path(cm, start, goal)
+    assert res.ok, res.message
+    fits = poses_clear_mask(cm, res.path.poses, 0.03)
+    first = int(np.argmax(fits))
+    assert first > 0 and fits[first:].all()  # exempt only before the footprint first fits

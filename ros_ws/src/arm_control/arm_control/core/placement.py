@@ -3,7 +3,8 @@
 Pure numpy. The base faces a table edge (the long edge nearest the target first, as the
 world generator's approach pose; the other edges only when that fails; an edge whose
 base pose has less than ``approach_room`` to the wall behind it only after the others,
-since the base cannot drive in straight there), standing square
+since the base cannot drive in straight there, and there it must keep ``turn_room`` to every
+wall: it arrives along the edge and turns in place where it stops), standing square
 to it and level with the target along it. How far from the edge comes from the arm: every
 front gap from ``min_front_gap`` (the base's front at least 8 cm from the edge) to
 ``max_front_gap`` is planned (:class:`~arm_control.core.grasp.GraspPlanner`) and the gaps
@@ -55,6 +56,7 @@ class PlacementConfig:
     long_edges_only: bool = True  # only the long edges (the world generator's approach side)
     obstacle_clearance: float = 0.05  # m, nominal footprint from mapped cubes and walls
     approach_room: float = 0.90  # m, wall distance behind a base pose that the final drive in needs
+    turn_room: float = 0.42  # m, wall distance a base pose without approach_room keeps: the base turns there
     replan_distance: float = 0.025  # m, target estimate change that calls for a new base goal
 
 
@@ -143,8 +145,12 @@ def _blocked(pose: Pose2D, smap: Optional[SemanticMap], config: PlacementConfig)
         return ""
     corners = [pose.apply(x, y) for x in (config.footprint_front, -config.footprint_back)
                for y in (config.footprint_half_width, -config.footprint_half_width)]
-    if not all(smap.room.walls.contains(x, y, config.obstacle_clearance) for x, y in corners):
+    walls = smap.room.walls
+    if not all(walls.contains(x, y, config.obstacle_clearance) for x, y in corners):
         return "footprint too close to a wall"
+    if walls.room_behind(pose.x, pose.y, pose.yaw) < config.approach_room \
+            and not walls.contains(pose.x, pose.y, config.turn_room):
+        return "no room to turn by the wall (and none behind to drive in straight)"
     for obs in smap.obstacles:
         if footprint_gap(pose, config, obs.pose, (obs.size[0] / 2.0, obs.size[1] / 2.0)) < config.obstacle_clearance:
             return f"footprint too close to {obs.name}"
