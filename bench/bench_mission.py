@@ -1,12 +1,14 @@
 """The whole mission over seeded random worlds: scripts/run_mission.sh per world (every
 node in lockstep, recorded), judged by the referee from ground truth.
 
-    scripts/bench.sh mission [--seeds 100 101 ...] [--worlds N] [--first S] [--budget S] [--keep-bags]
+    scripts/bench.sh mission [--seeds 100 101 ...] [--worlds N] [--first S] [--budget S] [--jobs N] [--keep-bags]
 
 Per world: the referee's verdict and reasons, sim time to the verified grasp, the FSM's
 final state, its failures (by category) and resets, wall time. In total: success rate
 (target: at least 49 of 50), median and p90 sim time to a stable grasp (target: median
-<= 30 s), failures by category, recoveries used. The bags are deleted after each world
+<= 30 s), failures by category, recoveries used. ``--jobs N`` runs N worlds at once, each
+on its own ROS domain (ROS_DOMAIN_ID, then +1, ...); every run is in lockstep, so the sim
+figures do not depend on it, only the wall time does. The bags are deleted after each world
 (a mission records ~350 MB) unless --keep-bags; the summaries stay in results/.
 """
 from __future__ import annotations
@@ -16,8 +18,10 @@ import json
 import os
 import shutil
 import subprocess
+import threading
 import time
 from collections import Counter
+from concurrent.futures import ThreadPoolExecutor
 from typing import Dict, List
 
 import benchlib as bl
@@ -68,24 +72,41 @@ def main() -> None:
     ap.add_argument("--worlds", type=int, default=50)
     ap.add_argument("--first", type=int, default=100, help="first seed when --seeds is not given")
     ap.add_argument("--budget", type=float, default=150.0, help="mission budget per world, sim s")
+    ap.add_argument("--jobs", type=int, default=1, help="worlds run at once (each on its own ROS domain)")
     ap.add_argument("--keep-bags", action="store_true")
     args = ap.parse_args()
-    bl.require_positive(ap, args, "worlds", "budget")
+    bl.require_positive(ap, args, "worlds", "budget", "jobs")
     seeds: List[int] = args.seeds or list(range(args.first, args.first + args.worlds))
     print(f"mission over {len(seeds)} worlds, seeds {seeds}; {bl.machine_line()}", flush=True)
-    domain = int(os.environ.get("ROS_DOMAIN_ID", "42"))
-    rows = []
-    for k, seed in enumerate(seeds, 1):
-        row = run_world(seed, args.budget, domain)
-        rows.append(row)
+    base = int(os.environ.get("ROS_DOMAIN_ID", "42"))
+    free = list(range(base, base + args.jobs))  # one ROS domain per concurrent world
+    lock = threading.Lock()
+    done: List[Dict[str, object]] = []
+
+    def one(seed: int) -> Dict[str, object]:
+        with lock:
+            domain = free.pop()
+        try:
+            row = run_world(seed, args.budget, domain)
+        finally:
+            with lock:
+                free.append(domain)
         ref, fsm = row.get("referee") or {}, row.get("fsm") or {}
-        bl.progress(k, len(seeds), f"seed {seed}: {'SUCCESS' if ref.get('success') else 'FAILURE'} "
-                                   f"{'; '.join(ref.get('reasons', [])) or ''} grasp at "
-                                   f"{ref.get('grasp_verified_s')} s, FSM {fsm.get('state')} "
-                                   f"({fsm.get('failures')} failures), {row['wall_s']} s wall"
-                                   + (f" ERROR {row['error'][:200]}" if "error" in row else ""))
+        with lock:
+            done.append(row)
+            bl.progress(len(done), len(seeds), f"seed {seed}: {'SUCCESS' if ref.get('success') else 'FAILURE'} "
+                                               f"{'; '.join(ref.get('reasons', [])) or ''} grasp at "
+                                               f"{ref.get('grasp_verified_s')} s, FSM {fsm.get('state')} "
+                                               f"({fsm.get('failures')} failures), {row['wall_s']} s wall"
+                                               + (f" ERROR {row['error'][:200]}" if "error" in row else ""))
         if not args.keep_bags and row.get("run_dir"):
             shutil.rmtree(ROOT / str(row["run_dir"]), ignore_errors=True)
+        return row
+
+    started = time.monotonic()
+    with ThreadPoolExecutor(max_workers=args.jobs) as pool:
+        rows = list(pool.map(one, seeds))  # in seed order
+    wall = time.monotonic() - started
 
     ok = [r for r in rows if (r.get("referee") or {}).get("success")]
     times = [r["referee"]["grasp_verified_s"] for r in ok]
@@ -104,9 +125,10 @@ def main() -> None:
         bl.Figure("FSM failures (all worlds)", float(sum(cats.values())), "",
                   text=", ".join(f"{c} {n}" for c, n in cats.most_common()) or "none"),
         bl.Figure("structured resets", float(resets), "", decimals=0),
+        bl.Figure(f"wall time, {args.jobs} at once", wall / 60.0, "min", decimals=1),
     ]
     bl.print_figures(figs)
-    path = bl.write_results("bench_mission", {"seeds": seeds, "budget_s": args.budget, "machine": bl.machine(),
+    path = bl.write_results("bench_mission", {"seeds": seeds, "budget_s": args.budget, "jobs": args.jobs, "machine": bl.machine(),
                                               "figures": [f.as_dict() for f in figs], "worlds": rows})
     print(f"\nresults: {bl.shown_path(path)}")
     raise SystemExit(1 if bl.missed(figs) else 0)

@@ -18,7 +18,7 @@
 #                         planner's CPU in realtime [--seeds N..] [--plot]  (25-35 min)
 #   planner_core:         a full-room replan's time over 30 worlds [--seeds N..] [--lengths]
 #   mission:              the whole mission per world, judged by the referee: success rate,
-#                         time to a stable grasp, failures [--seeds N..] [--worlds N] [--budget S]
+#                         time to a stable grasp, failures [--seeds N..] [--worlds N] [--budget S] [--jobs N]
 #   grasp:                arm_control grasps from the perceived pose over 30 worlds in lockstep,
 #                         judged from ground truth [--worlds N] [--seeds N..]  (about 30 s a world)
 #   crash:                the mission with one node killed (kill -9) mid-run and restarted by the

@@ -3,7 +3,7 @@ ros2 run in lockstep, records a bag, and the referee judges from ground truth.
 
 - Seed 3 (the README's): a referee-confirmed success, found although the table is behind
   the robot at the start (SEARCH turns to it), grasped, lifted, held, put back.
-- The same seed with a 30 s budget: the same states at the same sim times up to the
+- The same seed with a 15 s budget: the same states at the same sim times up to the
   budget (search, navigate, approach, grasp), then FAILURE mission_timeout.
 - A missed grasp: the cylinder is nudged away (bridge world_edits) as the pads close in;
   the fingers close on nothing, the FSM recovers through APPROACH and the second grasp
@@ -31,11 +31,11 @@ from sim_bridge.core.world_gen import generate_world
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SEED = 3
-SHORT_BUDGET_S = 30.0
+SHORT_BUDGET_S = 15.0  # s: seed 3 grasps from 13.4 s
 NUDGE = '{"target_nudges": [[0.07, 0.0, 0.15]]}'  # 15 cm along the table as the pads close in
 CUBE_XY = (-1.25, -0.55)  # on seed 3's route to the table; the map keeps the pink cube at (4.6, 2.1)
 CUBE_IN_ROUTE = '{"unmapped_cubes": {"obstacle1": [%.2f, %.2f, 0.0]}}' % CUBE_XY
-PLANNER_KILL_S = 10.0  # sim s: seed 3 drives to the table (NAVIGATE from 2.8 s)
+PLANNER_KILL_S = 8.0  # sim s: seed 3 drives to the table (NAVIGATE 2.8-13.3 s)
 
 
 def mission(*args, timeout=1500):

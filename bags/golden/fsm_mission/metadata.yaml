@@ -5,7 +5,7 @@ rosbag2_bagfile_information:
     nanoseconds: 24987500000
   starting_time: &id001
     nanoseconds_since_epoch: 12500000
-  message_count: 4757
+  message_count: 4749
   topics_with_message_count:
   - topic_metadata:
       name: /navigate/status
@@ -28,7 +28,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
-    message_count: 30
+    message_count: 29
   - topic_metadata:
       name: /fsm/state
       type: std_msgs/msg/String
@@ -50,7 +50,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
-    message_count: 27
+    message_count: 30
   - topic_metadata:
       name: /arm/status
       type: std_msgs/msg/String
@@ -72,7 +72,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
-    message_count: 28
+    message_count: 40
   - topic_metadata:
       name: /semantic_map
       type: std_msgs/msg/String
@@ -116,29 +116,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
-    message_count: 2505
-  - topic_metadata:
-      name: /fsm/knowledge
-      type: std_msgs/msg/String
-      serialization_format: cdr
-      offered_qos_profiles:
-      - history: unknown
-        depth: 0
-        reliability: reliable
-        durability: volatile
-        deadline:
-          sec: 9223372036
-          nsec: 854775807
-        lifespan:
-          sec: 9223372036
-          nsec: 854775807
-        liveliness: automatic
-        liveliness_lease_duration:
-          sec: 9223372036
-          nsec: 854775807
-        avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
-    message_count: 25
+    message_count: 2500
   - topic_metadata:
       name: /ground_truth/odom
       type: nav_msgs/msg/Odometry
@@ -161,6 +139,28 @@ rosbag2_bagfile_information:
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
     message_count: 1250
+  - topic_metadata:
+      name: /fsm/knowledge
+      type: std_msgs/msg/String
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: unknown
+        depth: 0
+        reliability: reliable
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
+    message_count: 25
   - topic_metadata:
       name: /localization/pose
       type: geometry_msgs/msg/PoseWithCovarianceStamped
@@ -204,7 +204,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
-    message_count: 1
+    message_count: 2
   - topic_metadata:
       name: /perception/detections
       type: visualization_msgs/msg/MarkerArray
@@ -270,7 +270,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_10f3786d7d40fd2b54367835614bff85d4ad3b5dab62bf8bca0cc232d73b4cd8
-    message_count: 135
+    message_count: 116
   - topic_metadata:
       name: /navigate/cancel
       type: std_msgs/msg/Header
@@ -315,6 +315,28 @@ rosbag2_bagfile_information:
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_10f3786d7d40fd2b54367835614bff85d4ad3b5dab62bf8bca0cc232d73b4cd8
     message_count: 1
+  - topic_metadata:
+      name: /arm/goal
+      type: geometry_msgs/msg/PoseStamped
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: unknown
+        depth: 0
+        reliability: reliable
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_10f3786d7d40fd2b54367835614bff85d4ad3b5dab62bf8bca0cc232d73b4cd8
+    message_count: 1
   compression_format: ''
   compression_mode: ''
   relative_file_paths:
@@ -323,6 +345,6 @@ rosbag2_bagfile_information:
   - path: fsm_mission_0.mcap
     starting_time: *id001
     duration: *id002
-    message_count: 4757
+    message_count: 4749
   custom_data: {}
   ros_distro: jazzy

@@ -159,7 +159,8 @@ class ArmControlNode(NavgraspNode):
 
         self._worker: Optional[PlacementWorker] = None
         self._placement: Optional[PlacementResult] = None  # the last one finished
-        self._placement_pending: Optional[Tuple[int, int, np.ndarray]] = None  # (request, due ns, target)
+        # (request, due ns, target, the base goal it may keep)
+        self._placement_pending: Optional[Tuple[int, int, np.ndarray, Optional[Tuple[float, float, float]]]] = None
         self._placement_requests = 0
         self._waiting: Deque[int] = deque()  # lockstep instants waiting for their joint states and touch
         self._first_instant: Optional[int] = None
@@ -570,10 +571,10 @@ class ArmControlNode(NavgraspNode):
         if not self.p["publish_base_goal"] or self._smap is None:
             return
         if self._placement_pending is not None:
-            request, due_ns, target = self._placement_pending
+            request, due_ns, target, keep = self._placement_pending
             if stamp_ns < due_ns:
                 return
-            done, result = self._placement_result(request, target)
+            done, result = self._placement_result(request, target, keep)
             if not done:
                 return  # without lockstep: published once it is there
             self._placement_pending = None
@@ -595,13 +596,15 @@ class ArmControlNode(NavgraspNode):
                 return
         self._placement_requests += 1
         request = self._placement_requests
-        self._placement_pending = (request, stamp_ns + self._placement_delay_ns, target)
+        keep = last.pose if last is not None and last.ok else None
+        self._placement_pending = (request, stamp_ns + self._placement_delay_ns, target, keep)
         if self._worker is not None:
-            self._worker.submit(request, target, self._smap_json)
+            self._worker.submit(request, target, self._smap_json, keep)
         else:
-            self._inline = compute(self.arm, request, target, self._smap_json)
+            self._inline = compute(self.arm, request, target, self._smap_json, keep)
 
-    def _placement_result(self, request: int, target: np.ndarray) -> Tuple[bool, Optional[PlacementResult]]:
+    def _placement_result(self, request: int, target: np.ndarray,
+                          keep: Optional[Tuple[float, float, float]]) -> Tuple[bool, Optional[PlacementResult]]:
         """(done, the answer to ``request``): from the worker (in lockstep waiting for it
         up to placement_timeout_s; without lockstep not done while it is not there), or the
         one computed in the instant of the request."""
@@ -609,7 +612,7 @@ class ArmControlNode(NavgraspNode):
             inline, self._inline = self._inline, None
             if inline is not None and inline.request == request:
                 return True, inline
-            return True, compute(self.arm, request, target, self._smap_json)
+            return True, compute(self.arm, request, target, self._smap_json, keep)
         timeout = self.p["placement_timeout_s"] if self._lockstep else 0.0
         try:
             while True:
@@ -624,7 +627,7 @@ class ArmControlNode(NavgraspNode):
         except RuntimeError as exc:
             self.get_logger().error(f"{exc}: base goals computed in the instant from now on")
             self._worker = None
-            return True, compute(self.arm, request, target, self._smap_json)
+            return True, compute(self.arm, request, target, self._smap_json, keep)
 
     def _publish_base_goal(self, result: PlacementResult, stamp_ns: int) -> None:
         t = result.target

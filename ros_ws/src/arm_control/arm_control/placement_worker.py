@@ -4,7 +4,8 @@ No ROS here. A base goal takes 0.6-2.4 s of CPU (``core/placement.py``), far lon
 a control period, and a thread would share the interpreter lock with the node's control
 loop. The worker is a separate process (``spawn``: a fresh interpreter, nothing of the
 node's DDS state is copied) that builds the arm once from the URDF and answers
-``(request id, target, semantic map JSON)`` with a :class:`PlacementResult`.
+``(request id, target, semantic map JSON, current base goal or None)`` with a
+:class:`PlacementResult`.
 
 The result is a pure function of the request (same code, same inputs, same numbers, in
 whichever process it runs), so *when* it is computed cannot change *what* is published:
@@ -22,6 +23,7 @@ from dataclasses import dataclass
 from typing import Optional, Sequence, Tuple
 
 import numpy as np
+from navgrasp_common.core.pose import Pose2D
 from navgrasp_common.core.semantic_map import parse_semantic_map
 
 from .core.arm import Arm, make_arm
@@ -43,11 +45,14 @@ class PlacementResult:
     cpu_s: float = 0.0  # CPU seconds the placement took (informative only: never published)
 
 
-def compute(arm: Arm, request: int, target: Sequence[float], smap_json: str) -> PlacementResult:
-    """One base placement for the cylinder at ``target`` (map) in the semantic map."""
+def compute(arm: Arm, request: int, target: Sequence[float], smap_json: str,
+            keep: Optional[Tuple[float, float, float]] = None) -> PlacementResult:
+    """One base placement for the cylinder at ``target`` (map) in the semantic map; ``keep``
+    (x, y, yaw): the current base goal, kept if it still passes."""
     smap = parse_semantic_map(smap_json)
     t0 = time.process_time()
-    placement = arm.placer.place(np.asarray(target, dtype=float), smap.table, smap)
+    placement = arm.placer.place(np.asarray(target, dtype=float), smap.table, smap,
+                                 keep=None if keep is None else Pose2D(*keep))
     cpu = time.process_time() - t0
     tgt = tuple(float(v) for v in target)
     if not placement.ok:
@@ -69,9 +74,9 @@ def _serve(conn, urdf_text: str, config: ArmConfig) -> None:
             return
         if job is None:
             return
-        request, target, smap_json = job
+        request, target, smap_json, keep = job
         try:
-            result = compute(arm, request, target, smap_json)
+            result = compute(arm, request, target, smap_json, keep)
         except Exception as exc:  # an answer in every case: the node must not wait forever
             result = PlacementResult(request, False, f"placement raised {type(exc).__name__}: {exc}", None,
                                      tuple(float(v) for v in target))
@@ -89,8 +94,9 @@ class PlacementWorker:
         self._proc.start()
         child.close()
 
-    def submit(self, request: int, target: Sequence[float], smap_json: str) -> None:
-        self._conn.send((request, tuple(float(v) for v in target), smap_json))
+    def submit(self, request: int, target: Sequence[float], smap_json: str,
+               keep: Optional[Tuple[float, float, float]] = None) -> None:
+        self._conn.send((request, tuple(float(v) for v in target), smap_json, keep))
 
     def poll(self, timeout_s: float = 0.0) -> Optional[PlacementResult]:
         """The next result if one is there within ``timeout_s`` wall seconds, else None.

@@ -145,3 +145,20 @@ def test_a_cramped_edge_keeps_room_to_turn_by_the_wall(arm):
     loose = BasePlacer(arm.placer.planner, dataclasses.replace(cfg, turn_room=0.0))
     old = loose.place(estimate, tight, _map(tight))
     assert old.ok and not walls.contains(old.pose.x, old.pose.y, cfg.turn_room)
+
+
+def test_a_current_base_goal_is_kept_while_it_still_passes(arm, table):
+    """A refined estimate 2 cm on along the edge: the current goal still passes every
+    check for it, so it stays (a fresh placement would move the base a few cm); an
+    estimate 0.9 m on is out of its reach: a fresh placement."""
+    smap = _map(table)
+    first = arm.placer.place(target_on(table, 0.3, -0.2), table, smap)
+    assert first.ok
+    moved = target_on(table, 0.32, -0.2)
+    kept = arm.placer.place(moved, table, smap, keep=first.pose)
+    fresh = arm.placer.place(moved, table, smap)
+    assert kept.ok and kept.pose == first.pose and kept.edge == first.edge
+    assert kept.front_gap == pytest.approx(first.front_gap, abs=1e-6)
+    assert fresh.pose != first.pose  # without the goal to keep: levelled with the new estimate
+    far = arm.placer.place(target_on(table, -0.6, -0.2), table, smap, keep=first.pose)
+    assert far.ok and far.pose != first.pose

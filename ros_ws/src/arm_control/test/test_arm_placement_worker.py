@@ -20,16 +20,21 @@ def _map_json(table):
 
 def test_worker_answers_what_the_node_would_compute(arm, table, urdf_text):
     smap_json = _map_json(table)
-    targets = [target_on(table, 0.3, -0.2), (20.0, 20.0, 0.685)]  # a good one, one off the table
+    first = compute(arm, 0, target_on(table, 0.3, -0.2), smap_json)
+    # a good one, one off the table, one 1 cm on with the first goal to keep
+    targets = [target_on(table, 0.3, -0.2), (20.0, 20.0, 0.685), target_on(table, 0.31, -0.2)]
+    keeps = [None, None, first.pose]
     worker = PlacementWorker(urdf_text, ArmConfig())
     try:
-        for i, target in enumerate(targets, start=1):
-            worker.submit(i, target, smap_json)
-        local_answers = [compute(arm, i, target, smap_json) for i, target in enumerate(targets, start=1)]
+        for i, (target, keep) in enumerate(zip(targets, keeps), start=1):
+            worker.submit(i, target, smap_json, keep)
+        local_answers = [compute(arm, i, target, smap_json, keep)
+                         for i, (target, keep) in enumerate(zip(targets, keeps), start=1)]
         answers = [worker.poll(120.0) for _ in targets]
     finally:
         worker.close()
-    assert [a.request for a in answers] == [1, 2]
+    assert [a.request for a in answers] == [1, 2, 3]
+    assert answers[2].pose == first.pose  # still good for the moved estimate: kept
     for answer, local in zip(answers, local_answers):
         assert answer.ok == local.ok and answer.reason == local.reason
         assert answer.pose == local.pose and answer.target == local.target  # exact floats

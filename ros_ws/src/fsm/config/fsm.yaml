@@ -14,8 +14,7 @@ fsm:
     search_distance_m: 1.6
     search_dwell_s: 2.0
     room_margin_m: 0.6
-    approach_standoff_m: 0.6
-    approach_room_m: 0.95
+    head_start_m: 1.0
     goal_resend_m: 0.05
     goal_resend_rad: 0.05235987755982989
     approach_max_adjust: 2

@@ -25,11 +25,9 @@ PARAMS = ParamTable(NODE_NAME, [
           field="search_dwell_s"),
     Param("room_margin_m", "A viewpoint stays this far inside the walls (others are left out).", "m",
           field="room_margin_m"),
-    Param("approach_standoff_m", "NAVIGATE stops this far behind the base goal; APPROACH drives the rest.",
-          "m", field="approach_standoff_m"),
-    Param("approach_room_m", "Wall distance the planner's final straight leg and the turn before it need "
-          "behind the standoff; by a wall the standoff shrinks to leave it (below 0.1 m: none).", "m",
-          field="approach_room_m"),
+    Param("head_start_m", "Until arm_control places the base (about 2 s after an estimate), NAVIGATE "
+          "heads this far out from the table edge nearest the target (0: it waits).", "m",
+          field="head_start_m"),
     Param("goal_resend_m", "A base goal that moved farther than this is sent to the planner again.", "m",
           field="goal_resend_m"),
     Param("goal_resend_rad", "... or turned more than this.", "rad", field="goal_resend_rad"),

@@ -1,4 +1,4 @@
-"""Search viewpoints and the standoff before the approach."""
+"""Search viewpoints and the head start toward the table."""
 import math
 
 import pytest
@@ -6,7 +6,7 @@ import pytest
 from navgrasp_common.core.pose import Pose2D, wrap_angle
 from navgrasp_common.core.semantic_map import Table, Walls
 
-from fsm.core.geometry import moved, search_viewpoints, standoff, standoff_distance
+from fsm.core.geometry import head_start, moved, search_viewpoints
 
 WALLS = Walls(-5.0, 5.0, -5.0, 5.0)
 
@@ -26,9 +26,16 @@ def test_viewpoints_face_the_table_from_inside_the_room_nearest_first():
     assert all(math.isclose(math.hypot(v.x - table.pose.x, v.y - table.pose.y), 1.6) for v in sides)
 
 
-def test_standoff_is_behind_the_goal_along_its_heading():
-    s = standoff(Pose2D(1.0, 2.0, math.pi / 2), 0.4)
-    assert math.isclose(s.x, 1.0, abs_tol=1e-12) and math.isclose(s.y, 1.6) and s.yaw == math.pi / 2
+@pytest.mark.parametrize("local, side", [((0.3, -0.2), -1.0), ((-0.5, 0.1), 1.0), ((1.2, 0.3), 1.0)])
+def test_the_head_start_faces_the_long_edge_nearest_the_target(local, side):
+    table = Table(Pose2D(-2.0, 1.0, math.radians(30)), (1.5, 0.8), 0.625, 0.05, 0.06, ())
+    target = table.to_world(*local)
+    p = head_start(table, target, 1.0)
+    lx, ly = table.to_local(p.x, p.y)
+    assert ly == pytest.approx(side * (0.4 + 1.0))
+    assert lx == pytest.approx(max(-0.75, min(0.75, local[0])))  # level with it, within the edge
+    ahead = p.apply(1.0, 0.0)  # 1 m ahead: the edge
+    assert table.to_local(*ahead)[1] == pytest.approx(side * 0.4)
 
 
 def test_moved_thresholds():
@@ -36,13 +43,3 @@ def test_moved_thresholds():
     assert not moved(a, Pose2D(0.04, 0.0, 0.04), 0.05, 0.05)
     assert moved(a, Pose2D(0.06, 0.0, 0.0), 0.05, 0.05)
     assert moved(a, Pose2D(0.0, 0.0, -0.06), 0.05, 0.05)
-
-
-def test_the_standoff_shrinks_by_a_wall_and_vanishes_where_there_is_no_room():
-    walls = Walls(-5.0, 5.0, -5.0, 5.0)
-    open_goal = Pose2D(0.0, 0.0, math.pi / 2)
-    assert standoff_distance(open_goal, walls, 0.6, 0.95) == pytest.approx(0.6)
-    by_wall = Pose2D(0.0, -3.77, math.pi / 2)  # 1.23 m to the wall behind
-    assert standoff_distance(by_wall, walls, 0.6, 0.95) == pytest.approx(0.28)
-    cramped = Pose2D(0.0, -4.0, math.pi / 2)  # 1.0 m behind: 5 cm of standoff is none
-    assert standoff_distance(cramped, walls, 0.6, 0.95) == 0.0

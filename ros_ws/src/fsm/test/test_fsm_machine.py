@@ -1,5 +1,6 @@
 """The transition function, state by state, without ROS: observations in, states and
 actions out."""
+import dataclasses
 import math
 
 import pytest
@@ -113,14 +114,29 @@ def test_search_leaves_only_when_the_target_is_found():
 
 
 # ---------------------------------------------------------------------- NAVIGATE
-def test_navigate_waits_for_the_base_goal_and_drives_to_a_standoff_behind_it():
+def test_navigate_heads_for_the_table_until_the_base_goal_comes_then_drives_to_it():
     mem = run_to_navigate()
-    mem, actions = step(mem, obs(0.35, target=TARGET), CFG)
-    assert not actions and mem.state is State.NAVIGATE
-    mem, actions = step(mem, obs(0.4, target=TARGET, base_goal=BASE_GOAL), CFG)
-    goal = only(actions, NavGoal).pose
-    assert math.isclose(goal.x, BASE_GOAL.x, abs_tol=1e-9)
-    assert math.isclose(goal.y, BASE_GOAL.y - CFG.approach_standoff_m, abs_tol=1e-9)
+    mem, actions = step(mem, obs(0.35), CFG)
+    assert not actions and mem.state is State.NAVIGATE  # no estimate: nowhere to head for
+    mem, actions = step(mem, obs(0.4, target=TARGET), CFG)
+    head = only(actions, NavGoal)
+    assert mem.head_start and TABLE.to_local(head.pose.x, head.pose.y)[1] == pytest.approx(-0.4 - CFG.head_start_m)
+    mem, actions = step(mem, obs(0.5, target=TARGET, nav=nav(head, "failed", "goal_in_obstacle")), CFG)
+    assert not actions and mem.state is State.NAVIGATE  # whatever becomes of it: wait for the base goal
+    mem, actions = step(mem, obs(0.6, target=TARGET, base_goal=BASE_GOAL), CFG)
+    goal = only(actions, NavGoal)
+    assert goal.pose == BASE_GOAL and not mem.head_start
+    mem, _ = step(mem, obs(4.0, target=TARGET, base_goal=BASE_GOAL, nav=nav(goal, "succeeded")), CFG)
+    assert mem.state is State.APPROACH
+
+
+def test_without_a_head_start_navigate_waits_for_the_base_goal():
+    waits = dataclasses.replace(CFG, head_start_m=0.0)
+    mem = run_to_navigate()
+    mem, actions = step(mem, obs(0.4, target=TARGET), waits)
+    assert not actions and mem.nav_goal is None
+    mem, actions = step(mem, obs(0.5, target=TARGET, base_goal=BASE_GOAL), waits)
+    assert only(actions, NavGoal).pose == BASE_GOAL
 
 
 def test_a_moved_base_goal_is_sent_again_and_stale_statuses_are_ignored():
@@ -163,6 +179,16 @@ def test_approach_hands_over_to_grasp_only_when_can_grasp_holds():
     assert mem.state is State.GRASP and only(actions, ArmGoal).target == TARGET
 
 
+def test_approach_grasps_at_once_where_can_grasp_holds_on_entry():
+    """The base stopped within the reach tolerance of a base goal that a refined estimate
+    moved by 3 cm: no drive (a correction that small would cost a back-off and a new leg)."""
+    mem = run_to_approach()
+    nudged = Pose2D(BASE_GOAL.x + 0.03, BASE_GOAL.y, BASE_GOAL.yaw)
+    mem, actions = step(mem, obs(5.1, target=TARGET, base_goal=nudged, can_grasp=True), CFG)
+    assert mem.state is State.GRASP and only(actions, ArmGoal).target == TARGET
+    assert not [a for a in actions if isinstance(a, NavGoal)]
+
+
 def test_a_base_stopped_just_outside_the_planner_tolerance_grasps_when_can_grasp_holds():
     mem = run_to_approach()
     mem, actions = step(mem, obs(5.1, target=TARGET, base_goal=BASE_GOAL), CFG)
@@ -179,7 +205,7 @@ def test_a_base_stopped_just_outside_the_planner_tolerance_grasps_when_can_grasp
     assert mem.state is State.FAILURE and mem.failure is Failure.NAVIGATION
 
 
-def test_a_standoff_missed_by_centimetres_goes_on_to_approach():
+def test_a_base_goal_missed_by_centimetres_goes_on_to_approach():
     mem = run_to_navigate()
     mem, actions = step(mem, obs(0.4, base_goal=BASE_GOAL), CFG)
     goal = only(actions, NavGoal)
@@ -323,30 +349,3 @@ def test_a_failed_place_is_retried_and_a_lost_hold_retries_from_approach():
     assert lost.state is State.FAILURE and lost.failure is Failure.GRASP_MISSED
     lost, _ = step(lost, obs(10.5 + CFG.recovery_pause_s), CFG)
     assert lost.state is State.APPROACH
-
-
-@pytest.mark.parametrize("reason", ["goal_in_obstacle", "outside_room"])
-def test_a_refused_standoff_drives_to_the_base_goal_itself(reason):
-    mem = run_to_navigate()
-    mem, actions = step(mem, obs(0.4, base_goal=BASE_GOAL), CFG)
-    standoff_goal = only(actions, NavGoal)
-    assert standoff_goal.pose != BASE_GOAL
-    mem, actions = step(mem, obs(0.5, base_goal=BASE_GOAL, nav=nav(standoff_goal, "failed", reason)), CFG)
-    assert mem.state is State.NAVIGATE and only(actions, NavGoal).pose == BASE_GOAL
-    direct = only(actions, NavGoal)
-    mem, actions = step(mem, obs(0.6, base_goal=BASE_GOAL, nav=nav(standoff_goal, "failed", reason)), CFG)
-    assert mem.state is State.NAVIGATE and not actions  # the old goal's status is not taken again
-    mem, _ = step(mem, obs(5.0, base_goal=BASE_GOAL, nav=nav(direct, "failed", reason)), CFG)
-    assert mem.state is State.FAILURE and mem.failure is Failure.NAVIGATION  # the base goal too: fail
-
-
-def test_navigate_shortens_the_standoff_by_a_wall_and_drops_it_without_room():
-    mem = run_to_navigate()
-    by_wall = Pose2D(3.2, -3.77, math.pi / 2)  # 1.23 m from the wall behind
-    mem, actions = step(mem, obs(0.4, base_goal=by_wall), CFG)
-    goal = only(actions, NavGoal).pose
-    assert goal.y == pytest.approx(by_wall.y - (1.23 - CFG.approach_room_m))
-    mem = run_to_navigate()
-    cramped = Pose2D(3.2, -4.2, math.pi / 2)
-    mem, actions = step(mem, obs(0.4, base_goal=cramped), CFG)
-    assert only(actions, NavGoal).pose == cramped

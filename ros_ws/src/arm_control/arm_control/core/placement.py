@@ -15,7 +15,8 @@ face centres and centre). At each sampled pose the grasp is re-planned, as the n
 do from where the base really stopped (the nominal grasp kind first, then the others). A
 gap whose box has a sample without a valid grasp, or with the base touching the table, is
 refused and the next best is checked; when none passes, the result says why
-(``reason``).
+(``reason``). A current base goal passed as ``keep`` stays when it passes the same checks
+for the new estimate (the base is not moved on by centimetres for a better margin).
 
 :func:`needs_new_base_goal` is the node's rule for a changed target estimate: a new base
 goal when the estimate moved more than ``replan_distance`` from the one the goal was
@@ -123,6 +124,13 @@ def pose_facing_edge(table: Table, local: Tuple[float, float], edge: str, distan
     return table.pose.compose(rel)
 
 
+def edge_faced(table: Table, pose: Pose2D) -> str:
+    """The table edge a base at ``pose`` faces (by its heading in the table frame)."""
+    rel = math.atan2(math.sin(pose.yaw - table.pose.yaw), math.cos(pose.yaw - table.pose.yaw))
+    headings = {LONG_PLUS: -math.pi / 2.0, LONG_MINUS: math.pi / 2.0, SHORT_PLUS: math.pi, SHORT_MINUS: 0.0}
+    return min(headings, key=lambda e: abs(math.atan2(math.sin(rel - headings[e]), math.cos(rel - headings[e]))))
+
+
 def _rect(pose: Pose2D, front: float, back: float, half_width: float):
     """Centre, rotation and half extents of a footprint rectangle as a thin 3D box."""
     cx, cy = pose.apply((front - back) / 2.0, 0.0)
@@ -176,11 +184,18 @@ class BasePlacer:
         self.planner = planner
         self.config = config
 
-    def place(self, target_map: Sequence[float], table: Table, smap: Optional[SemanticMap] = None) -> BasePlacement:
+    def place(self, target_map: Sequence[float], table: Table, smap: Optional[SemanticMap] = None,
+              keep: Optional[Pose2D] = None) -> BasePlacement:
         """The base goal (map) from which the cylinder at ``target_map`` is graspable with
-        the most worst-case margin over the tolerance box."""
+        the most worst-case margin over the tolerance box; ``keep`` (the current base goal)
+        itself when it still passes for this estimate (the base is not sent a few
+        centimetres on for a better margin)."""
         cfg = self.config
         target = np.asarray(target_map, dtype=float)
+        if keep is not None:
+            kept = self._kept(target, table, smap, keep)
+            if kept is not None:
+                return kept
         local = table.to_local(float(target[0]), float(target[1]))
         gaps = np.arange(cfg.min_front_gap, cfg.max_front_gap + 1e-9, cfg.gap_step)
         reasons = []
@@ -217,6 +232,23 @@ class BasePlacer:
         if reasons:
             reason += f" ({reasons[-1]})"
         return BasePlacement(False, reason, None, target, samples=samples)
+
+    def _kept(self, target: np.ndarray, table: Table, smap: Optional[SemanticMap], pose: Pose2D) -> Optional[BasePlacement]:
+        """``pose`` as the placement for ``target`` if it passes every check a new one must
+        (footprint, nominal grasp, the tolerance box), else None."""
+        if _blocked(pose, smap, self.config):
+            return None
+        plan = self.planner.plan(target, pose, table)
+        if not plan.ok:
+            return None
+        table_rect = (table.size[0] / 2.0, table.size[1] / 2.0)
+        worst, where, n, why = self._worst_case(target, pose, table, table_rect, plan)
+        if why:
+            return None
+        return BasePlacement(True, "", pose, target, edge_faced(table, pose),
+                             footprint_gap(pose, self.config, table.pose, table_rect),
+                             pose.distance_to(Pose2D(float(target[0]), float(target[1]), 0.0)),
+                             plan, worst, where, n + 1)
 
     def _worst_case(self, target: np.ndarray, pose: Pose2D, table: Table, table_rect, nominal: GraspPlan):
         """(worst score, its offset, plans evaluated, reason) over the tolerance box; the

@@ -18,10 +18,8 @@ class FsmConfig:
     search_distance_m: float = 1.6  # m, viewpoints around the table: this far from its centre
     search_dwell_s: float = 2.0  # s, at a reached viewpoint, looking before the next one
     room_margin_m: float = 0.6  # m, a viewpoint stays this far inside the walls
-    approach_standoff_m: float = 0.6  # m, NAVIGATE stops this far behind the base goal (beyond the
-    # planner's align_distance, so the last leg is a proper straight approach)
-    approach_room_m: float = 0.95  # m, wall distance the planner's final straight leg and the turn
-    # before it need behind the standoff: the standoff shrinks to leave it (no standoff below 0.1 m)
+    head_start_m: float = 1.0  # m: until arm_control places the base, NAVIGATE heads this far out
+    # from the table edge nearest the target (0: it waits)
     goal_resend_m: float = 0.05  # m, a moved base goal is sent again beyond this
     goal_resend_rad: float = math.radians(3.0)  # rad, or beyond this heading change
     approach_max_adjust: int = 2  # base goals sent again in APPROACH after the first

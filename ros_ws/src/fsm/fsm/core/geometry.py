@@ -1,5 +1,5 @@
-"""Where the robot looks and where it stops short: poses from the table
-in the semantic map (pure functions, map frame, m and rad)."""
+"""Where the robot looks and where it heads first: poses from the table in the semantic
+map (pure functions, map frame, m and rad)."""
 from __future__ import annotations
 
 import math
@@ -30,17 +30,14 @@ def search_viewpoints(table: Table, walls: Walls, robot: Pose2D, distance: float
     return [facing(robot.x, robot.y, cx, cy)] + sides
 
 
-def standoff(goal: Pose2D, distance: float) -> Pose2D:
-    """``goal`` moved back ``distance`` along its heading (the pose before the last, straight
-    approach)."""
-    return Pose2D(goal.x - distance * math.cos(goal.yaw), goal.y - distance * math.sin(goal.yaw), goal.yaw)
-
-
-def standoff_distance(goal: Pose2D, walls: Walls, nominal: float, room: float, least: float = 0.1) -> float:
-    """How far behind ``goal`` NAVIGATE stops: ``nominal``, less where the wall behind
-    leaves under ``room`` m beyond it; 0 (no standoff) when that is below ``least``."""
-    d = min(nominal, walls.room_behind(goal.x, goal.y, goal.yaw) - room)
-    return d if d >= least else 0.0
+def head_start(table: Table, target_xy, distance: float) -> Pose2D:
+    """The pose ``distance`` m out from the table's long edge nearest the target, level with
+    the target along it (within the edge), facing the table: where NAVIGATE heads while
+    arm_control is still placing the base."""
+    lx, ly = table.to_local(float(target_xy[0]), float(target_xy[1]))
+    half_l, half_d = table.size[0] / 2.0, table.size[1] / 2.0
+    side = 1.0 if ly >= 0.0 else -1.0
+    return table.pose.compose(Pose2D(max(-half_l, min(half_l, lx)), side * (half_d + distance), -side * math.pi / 2))
 
 
 def moved(a: Pose2D, b: Pose2D, metres: float, radians: float) -> bool:

@@ -13,12 +13,12 @@ States (:class:`State`) and what makes them end:
 - SEARCH: visits viewpoints (turn to the table where it stands, then the table's sides,
   nearest first, dwelling at each) until the knowledge base finds the goal object on the
   table (``target_found``); none left: FAILURE target_lost.
-- NAVIGATE: drives to a standoff behind the base pose arm_control chose for the
-  current estimate (sent again when that pose moves), until the planner succeeds; the
-  standoff shrinks where the wall behind leaves less than ``approach_room_m`` beyond it;
-  where there is no room for one, or the planner refuses it (in an obstacle, outside the
-  room, no approach), to the base pose itself.
-- APPROACH: the last short drive to the base pose itself, then waits for ``can_grasp``
+- NAVIGATE: drives to the base pose arm_control chose for the current estimate (sent
+  again when that pose moves), until the planner succeeds; until arm_control has placed
+  the base, toward the table edge nearest the target (``head_start_m`` out from it).
+- APPROACH: straight on to GRASP where ``can_grasp`` holds (the base within the tolerance
+  its pose was validated for); else the base pose again (a refined estimate moved it),
+  then waits for ``can_grasp``
   (the arm's reach from where the base stands); the base pose may be sent again
   ``approach_max_adjust`` times as the closer look refines it.
 - GRASP: one arm goal (the target's centre) until the arm is lifting or holding.
@@ -45,7 +45,7 @@ from navgrasp_common.core.pose import Pose2D
 from navgrasp_common.core.semantic_map import Table, Walls
 
 from .config import FsmConfig
-from .geometry import moved, search_viewpoints, standoff, standoff_distance
+from .geometry import head_start, moved, search_viewpoints
 
 NS = 1_000_000_000
 
@@ -87,8 +87,6 @@ RECOVERY: Dict[Failure, State] = {
 STAGE = {State.IDLE: 0, State.SEARCH: 1, State.NAVIGATE: 2, State.APPROACH: 3, State.GRASP: 4,
          State.LIFT: 5, State.PLACE: 6, State.SUCCESS: 7}
 ARM_GRASPING = ("lifting", "holding")  # arm phases after the fingers closed on the object
-# planner reasons for which NAVIGATE drives to the base goal itself instead of its standoff
-STANDOFF_REFUSED = ("goal_in_obstacle", "outside_room", "outside_map", "no_approach")
 # planner reasons that leave the base stopped near its goal, only outside the planner's own
 # (centimetre) tolerance: the arm's reach (can_grasp) decides, as after a success
 NEAR_ENOUGH = ("missed_tolerance",)
@@ -164,6 +162,7 @@ class Memory:
     viewpoints: Tuple[Pose2D, ...] = ()
     viewpoint: int = 0
     nav_goal: Optional[NavGoal] = None  # the goal the planner works on for this state
+    head_start: bool = False  # nav_goal is NAVIGATE's head start, not the base goal
     reached_ns: Optional[int] = None  # when that goal succeeded
     adjustments: int = 0
     arm_stamp: Optional[int] = None  # the arm goal/command this state waits for
@@ -188,7 +187,7 @@ def _enter(mem: Memory, state: State, t: int, why: str = "", **changes) -> Memor
     if STAGE.get(state, -1) > best:
         best, since = STAGE[state], 0
     fields = dict(state=state, entered_ns=t, best_stage=best, failures_since_progress=since,
-                  history=mem.history + ((state.value, t, why),), nav_goal=None, reached_ns=None,
+                  history=mem.history + ((state.value, t, why),), nav_goal=None, head_start=False, reached_ns=None,
                   adjustments=0, arm_stamp=None)
     fields.update(changes)
     return dataclasses.replace(mem, **fields)
@@ -212,9 +211,9 @@ def _status_of(status: Optional[GoalStatus], stamp: Optional[int]) -> Optional[G
     return status if status is not None and stamp is not None and status.goal_stamp == stamp else None
 
 
-def _send_nav(mem: Memory, pose: Pose2D, t: int) -> Result:
+def _send_nav(mem: Memory, pose: Pose2D, t: int, head: bool = False) -> Result:
     goal = NavGoal(pose, t)
-    return dataclasses.replace(mem, nav_goal=goal, reached_ns=None), [goal]
+    return dataclasses.replace(mem, nav_goal=goal, head_start=head, reached_ns=None), [goal]
 
 
 def _nav_failure(status: GoalStatus) -> Failure:
@@ -259,22 +258,30 @@ def _search(mem: Memory, obs: Observation, cfg: FsmConfig) -> Result:
 
 def _navigate(mem: Memory, obs: Observation, cfg: FsmConfig) -> Result:
     t = obs.t_ns
-    if obs.base_goal is None:
-        return mem, []  # arm_control has not placed the base yet (the timeout bounds this)
-    back = standoff_distance(obs.base_goal, obs.walls, cfg.approach_standoff_m, cfg.approach_room_m)
-    direct = mem.adjustments > 0 or back == 0.0  # refused, or no room for one: the base goal itself
-    goal = obs.base_goal if direct else standoff(obs.base_goal, back)
-    if mem.nav_goal is None or moved(goal, mem.nav_goal.pose, cfg.goal_resend_m, cfg.goal_resend_rad):
+    if obs.base_goal is None:  # arm_control has not placed the base yet (the timeout bounds this)
+        return _head_start(mem, obs, cfg)
+    goal = obs.base_goal
+    if mem.nav_goal is None or mem.head_start or moved(goal, mem.nav_goal.pose, cfg.goal_resend_m,
+                                                       cfg.goal_resend_rad):
         return _send_nav(mem, goal, t)
     status = _status_of(obs.nav, mem.nav_goal.stamp_ns)
     if status is None or status.state == "active":
         return mem, []
     if status.state == "succeeded" or status.reason in NEAR_ENOUGH:
         return _enter(mem, State.APPROACH, t), []
-    if not direct and status.reason in STANDOFF_REFUSED:  # no room behind it (a wall, a cube)
-        new, actions = _send_nav(mem, obs.base_goal, t)
-        return dataclasses.replace(new, adjustments=1), actions
     return _fail(mem, t, _nav_failure(status), status.reason)
+
+
+def _head_start(mem: Memory, obs: Observation, cfg: FsmConfig) -> Result:
+    """Before the base goal: one goal toward the table edge nearest the target, so the base
+    is on its way while arm_control places it; whatever the planner says of it, NAVIGATE
+    waits for the base goal."""
+    if mem.nav_goal is not None or obs.target is None or cfg.head_start_m <= 0.0:
+        return mem, []
+    pose = head_start(obs.table, obs.target, cfg.head_start_m)
+    if not obs.walls.contains(pose.x, pose.y, cfg.room_margin_m):
+        return mem, []
+    return _send_nav(mem, pose, obs.t_ns, head=True)
 
 
 def _approach(mem: Memory, obs: Observation, cfg: FsmConfig) -> Result:
@@ -282,6 +289,8 @@ def _approach(mem: Memory, obs: Observation, cfg: FsmConfig) -> Result:
     if obs.target is None or obs.base_goal is None:
         return _fail(mem, t, Failure.TARGET_LOST, "no target estimate")
     if mem.nav_goal is None:
+        if obs.can_grasp:  # already within the tolerance the base pose was validated for
+            return _enter(mem, State.GRASP, t, arm_stamp=t, picked=obs.target), [ArmGoal(obs.target, t)]
         return _send_nav(mem, obs.base_goal, t)
     status = _status_of(obs.nav, mem.nav_goal.stamp_ns)
     if status is not None and status.state not in ("active", "succeeded") and status.reason not in NEAR_ENOUGH:

@@ -22,6 +22,7 @@ def memory_doc(mem: Memory) -> Dict[str, Any]:
         "history": [list(h) for h in mem.history], "viewpoints": [_pose(v) for v in mem.viewpoints],
         "viewpoint": mem.viewpoint,
         "nav_goal": None if mem.nav_goal is None else [_pose(mem.nav_goal.pose), mem.nav_goal.stamp_ns],
+        "head_start": mem.head_start,
         "reached_ns": mem.reached_ns, "adjustments": mem.adjustments, "arm_stamp": mem.arm_stamp,
         "picked": None if mem.picked is None else list(mem.picked), "resent": mem.resent,
     }
@@ -43,6 +44,7 @@ def memory_of(doc: Dict[str, Any]) -> Memory:
         history=tuple((str(s), int(t), str(w)) for s, t, w in doc["history"]),
         viewpoints=tuple(Pose2D(*map(float, v)) for v in doc["viewpoints"]), viewpoint=int(doc["viewpoint"]),
         nav_goal=None if goal is None else NavGoal(Pose2D(*map(float, goal[0])), int(goal[1])),
+        head_start=bool(doc["head_start"]),
         reached_ns=_opt_int(doc["reached_ns"]), adjustments=int(doc["adjustments"]),
         arm_stamp=_opt_int(doc["arm_stamp"]),
         picked=None if doc["picked"] is None else tuple(float(v) for v in doc["picked"]),

@@ -53,7 +53,7 @@ TRANSITIONS: Tuple[Transition, ...] = tuple(
      *_fails(State.SEARCH, "every viewpoint visited", Failure.TARGET_LOST),
      Transition(State.NAVIGATE, State.APPROACH, "planner succeeded (or stopped near the goal: missed_tolerance)"),
      *_fails(State.NAVIGATE, "planner failed (stuck: after its own recoveries)", *NAV_FAILURES),
-     Transition(State.APPROACH, State.GRASP, "base pose reached (or missed_tolerance) and KB can_grasp(target)"),
+     Transition(State.APPROACH, State.GRASP, "KB can_grasp(target), on entry or once the base pose is reached"),
      *_fails(State.APPROACH, "reached, no can_grasp for approach_look_s", Failure.UNREACHABLE),
      *_fails(State.APPROACH, "no target estimate or base pose", Failure.TARGET_LOST),
      *_fails(State.APPROACH, "planner failed", *NAV_FAILURES),
