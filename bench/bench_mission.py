@@ -128,8 +128,9 @@ def main() -> None:
         bl.Figure(f"wall time, {args.jobs} at once", wall / 60.0, "min", decimals=1),
     ]
     bl.print_figures(figs)
-    path = bl.write_results("bench_mission", {"seeds": seeds, "budget_s": args.budget, "jobs": args.jobs, "machine": bl.machine(),
-                                              "figures": [f.as_dict() for f in figs], "worlds": rows})
+    path = bl.write_results("bench_mission", {"seeds": seeds, "budget_s": args.budget, "jobs": args.jobs,
+                                              "machine": bl.machine(), "figures": [f.as_dict() for f in figs],
+                                              "worlds": rows})
     print(f"\nresults: {bl.shown_path(path)}")
     raise SystemExit(1 if bl.missed(figs) else 0)
 

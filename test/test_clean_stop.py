@@ -13,6 +13,8 @@ import signal
 import subprocess
 import time
 
+import pytest
+
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Image
 
@@ -111,3 +113,39 @@ def test_a_recorder_whose_disk_fills_says_so_in_one_line(tmp_path):
     assert "Traceback" not in text, text[-2000:]
     fatal = [line for line in text.splitlines() if "[FATAL]" in line]
     assert len(fatal) == 1 and "bag output failed" in fatal[0] and "No space left" in fatal[0], text[-2000:]
+
+
+def test_a_callback_that_fails_once_the_context_is_down_is_not_a_fatal_error():
+    """NavgraspNode wraps every subscription and timer callback: an exception while the
+    context is up passes (the executor logs it), one raised after Ctrl-C shut the context
+    down (a publish: "publisher's context is invalid") is dropped; the wrapper keeps the
+    callback's signature, so rclpy still passes the message info to a two-argument one."""
+    import rclpy
+    from rclpy.subscription import Subscription
+    from std_msgs.msg import String
+
+    from navgrasp_common.core.params import Param, ParamTable
+    from navgrasp_common.node_support import NavgraspNode
+
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = NavgraspNode(ParamTable("quiet_probe", [Param("unused", "Nothing.", default=0)]), context=context)
+    calls = []
+
+    def failing(msg):
+        calls.append(msg)
+        raise RuntimeError("Failed to publish: publisher's context is invalid")
+
+    sub = node.create_subscription(String, "/quiet_probe", failing, 1)
+    with_info = node.create_subscription(String, "/quiet_probe", lambda msg, info: None, 1)
+    timer = node.create_timer(10.0, lambda: failing("tick"))
+    assert with_info._callback_type is Subscription.CallbackType.WithMessageInfo
+    assert sub._callback_type is Subscription.CallbackType.MessageOnly
+    try:
+        with pytest.raises(RuntimeError):
+            sub.callback(String(data="up"))
+    finally:
+        node.destroy_node()
+        context.try_shutdown()
+    assert sub.callback(String(data="down")) is None and timer.callback() is None
+    assert [getattr(m, "data", m) for m in calls] == ["up", "down", "tick"]

@@ -88,6 +88,11 @@ def test_seed_3_is_a_referee_confirmed_success(full_run):
     assert glob.glob(os.path.join(run_dir, "*_0.mcap")) and os.path.exists(os.path.join(run_dir, "metadata.yaml"))
     facts = json.load(open(os.path.join(run_dir, "fsm_knowledge.json")))
     assert ["target", "red"] in facts["color"] and any(p[0] == "target" for p in facts["position"])
+    # the end is clean: no node logged a fatal error (before: a callback's publish after
+    # Ctrl-C shut the context down, "publisher's context is invalid", in half the runs)
+    for log in glob.glob(os.path.join(run_dir, "*.log")):
+        text = open(log).read()
+        assert "FATAL" not in text, f"{os.path.basename(log)}: {text[-2000:]}"
 
 
 def test_the_target_was_behind_the_robot_and_search_found_it(full_run):

@@ -8,6 +8,7 @@ more than spin (the sim bridge, the bag player and recorder, the observer) runs 
 """
 from __future__ import annotations
 
+import functools
 import math
 import os
 import signal
@@ -73,6 +74,30 @@ class NavgraspNode(Node):
     def parameters_changed(self, names: List[str]) -> None:
         """Runtime parameters ``names`` were set (``self.p`` holds the new values); a node
         whose runtime parameters feed derived state rebuilds it here."""
+
+    def create_subscription(self, msg_type, topic, callback, *args: Any, **kwargs: Any):
+        return super().create_subscription(msg_type, topic, self._quiet_at_shutdown(callback), *args, **kwargs)
+
+    def create_timer(self, timer_period_sec, callback, *args: Any, **kwargs: Any):
+        return super().create_timer(timer_period_sec, self._quiet_at_shutdown(callback), *args, **kwargs)
+
+    def _quiet_at_shutdown(self, callback: Callable) -> Callable:
+        """``callback`` for the executor, except that what it raises once the context is
+        shut down (Ctrl-C in the middle of it: a publish then fails with "publisher's
+        context is invalid") is dropped instead of logged as fatal. While the context is
+        up every exception passes. The wrapper has the callback's signature (rclpy reads
+        it to pass the message info or not)."""
+        context = self.context
+
+        @functools.wraps(callback)
+        def call(*args: Any) -> Any:
+            try:
+                return callback(*args)
+            except Exception:
+                if context.ok():
+                    raise
+                return None
+        return call
 
 
 def quiet_publisher() -> PublisherEventCallbacks:

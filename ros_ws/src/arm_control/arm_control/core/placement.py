@@ -233,7 +233,8 @@ class BasePlacer:
             reason += f" ({reasons[-1]})"
         return BasePlacement(False, reason, None, target, samples=samples)
 
-    def _kept(self, target: np.ndarray, table: Table, smap: Optional[SemanticMap], pose: Pose2D) -> Optional[BasePlacement]:
+    def _kept(self, target: np.ndarray, table: Table, smap: Optional[SemanticMap],
+              pose: Pose2D) -> Optional[BasePlacement]:
         """``pose`` as the placement for ``target`` if it passes every check a new one must
         (footprint, nominal grasp, the tolerance box), else None."""
         if _blocked(pose, smap, self.config):

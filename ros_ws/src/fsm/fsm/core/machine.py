@@ -187,8 +187,8 @@ def _enter(mem: Memory, state: State, t: int, why: str = "", **changes) -> Memor
     if STAGE.get(state, -1) > best:
         best, since = STAGE[state], 0
     fields = dict(state=state, entered_ns=t, best_stage=best, failures_since_progress=since,
-                  history=mem.history + ((state.value, t, why),), nav_goal=None, head_start=False, reached_ns=None,
-                  adjustments=0, arm_stamp=None)
+                  history=mem.history + ((state.value, t, why),), nav_goal=None, head_start=False,
+                  reached_ns=None, adjustments=0, arm_stamp=None)
     fields.update(changes)
     return dataclasses.replace(mem, **fields)
 
