@@ -21,11 +21,13 @@ spawn pose. A second run of the same world gives the same joint trajectories and
 commands, bit for bit. A third run (the bridge's test-only ``world_edits``) moves the
 cylinder 25 cm along the table while the arm descends onto it: the pads close on nothing
 (no touch), re-open, the arm backs off to the pre-grasp, failed ``missed``, and a new base
-goal follows for where the cylinder is now. The runs, the judge and the pybullet model of the
+goal follows for where the cylinder is now (the same pose: it still passes every check for
+the moved cylinder, so the base is not sent on). The runs, the judge and the pybullet model of the
 robot are in ``navgrasp_eval.grasp_eval`` (the grasp benchmark uses them too).
 """
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -263,10 +265,18 @@ def test_missed_grasp_reopens_backs_off_and_fails(missed_run):
     print(f"missed grasp: descending at the move ({MISS_MOVE_S} s), closing at {closing / 1e9:.2f} s, pads "
           f"closed to {closed * 1000:.1f} mm, failed at {done['stamp'] / 1e9:.2f} s ({done['reason']}); lift "
           f"{at_grasp:.3f} -> {at_end:.3f} m, pads {opening(settled[-1]) * 1000:.1f} mm")
-    # the FSM can retry: a new base goal for where the cylinder is now
+    # the FSM can retry: a new base goal for where the cylinder is now. The base stays where
+    # it stands when that pose passes every check for the new estimate (grasp and tolerance
+    # box): here it does, the cylinder moved 0.25 m along the edge, within the arm's reach
     first = r["/arm/base_goal"][0].pose.position
     later = [m for m in r["/arm/base_goal"] if ns_of(m.header.stamp) > done["stamp"]]
     assert later, f"no new base goal after the miss\n{ctx}"
+    placed = [tuple(map(float, g)) for g in re.findall(
+        r"base goal \(([-\d.]+), ([-\d.]+), [-\d.]+ deg\) for the target at \(([-\d.]+), ([-\d.]+), ", r["log"])]
+    assert len(placed) >= 2, ctx
+    target_moved = math.hypot(placed[-1][2] - placed[0][2], placed[-1][3] - placed[0][3])
     moved = math.hypot(later[-1].pose.position.x - first.x, later[-1].pose.position.y - first.y)
-    print(f"base goal moved {moved:.3f} m after the miss (cylinder moved {MISS_MOVE} m)")
-    assert abs(moved - MISS_MOVE) <= BASE_GOAL_XY, moved
+    print(f"base goal moved {moved:.3f} m after the miss, for the target {target_moved:.3f} m on "
+          f"(cylinder moved {MISS_MOVE} m)")
+    assert abs(target_moved - MISS_MOVE) <= BASE_GOAL_XY, target_moved  # placed for the cylinder where it is
+    assert moved < 1e-3, moved  # from where the base stands: kept
