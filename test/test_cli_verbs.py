@@ -162,10 +162,13 @@ def test_topic_echo_streams_until_ctrl_c(bridge, tmp_path):
 
 
 def test_topic_hz_of_imu_is_100_hz(bridge):
-    result = ros2("topic", "hz", "/imu", "--count", "2")
+    """Four reports, the last (the average over ~4 s of arrivals) against 100 Hz: the
+    realtime bridge catches up after a stall, so the first second can run fast (measured
+    once under load: 133 Hz, then 117 Hz over two seconds)."""
+    result = ros2("topic", "hz", "/imu", "--count", "4")
     assert result.returncode == 0, result.stderr
     rates = [float(r) for r in re.findall(r"^average rate: ([\d.]+)$", result.stdout, re.M)]
-    assert len(rates) == 2, result.stdout
+    assert len(rates) == 4, result.stdout
     assert re.search(r"^\tmin: [\d.]+s max: [\d.]+s std dev: [\d.]+s window: \d+$",
                      result.stdout, re.M)
     assert abs(rates[-1] - IMU_RATE_HZ) <= RATE_TOLERANCE * IMU_RATE_HZ, result.stdout
