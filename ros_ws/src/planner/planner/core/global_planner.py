@@ -187,23 +187,19 @@ def _frozen(a: np.ndarray) -> np.ndarray:
     return out
 
 
-def _poses_fit(costmap: Costmap, poses: np.ndarray, margin: float, skip_until: int = 0) -> bool:
-    return bool(poses_clear_mask(costmap, poses[skip_until:], margin).all())
-
-
-def _way_out(costmap: Costmap, start: Pose2D, pts: np.ndarray, path: Path, margin: float) -> int:
+def _way_out(costmap: Costmap, start: Pose2D, pts: np.ndarray, path: Path, margin: float,
+             fits: np.ndarray) -> int:
     """Index of the first path pose the footprint check applies to. A start where the
     footprint may not turn clear of what is near (beside the table after a grasp, wedged
     between the table and a wall) has its way out exempt: the first leg of the route and
     every pose before the footprint first fits (the route keeps the base's centre out of
-    the lethal zone there)."""
+    the lethal zone there). ``fits``: the footprint check of every path pose."""
     near = costmap.cfg.footprint.circumscribed_radius + margin
     if costmap.distance_at(start.x, start.y) >= near or len(pts) < 2:
         return 0
     escape = float(np.hypot(pts[1, 0] - start.x, pts[1, 1] - start.y))
     along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(path.poses[:, :2], axis=0).T))])
     skip = int(np.searchsorted(along, escape + 1e-9, side="right"))
-    fits = poses_clear_mask(costmap, path.poses, margin)
     first_fit = int(np.argmax(fits)) if fits.any() else len(fits)
     return max(skip, first_fit)
 
@@ -256,7 +252,8 @@ def plan_path(costmap: Costmap, start: Pose2D, goal: Pose2D,
             return _fail(reason, f"{where} (start ({start.x:.2f}, {start.y:.2f}), goal "
                          f"({goal.x:.2f}, {goal.y:.2f}))", expansions)
         path = _assemble(cfg, pts, ending, goal)
-        if _poses_fit(costmap, path.poses, margin, skip_until=_way_out(costmap, start, pts, path, margin)):
+        fits = poses_clear_mask(costmap, path.poses, margin)
+        if fits[_way_out(costmap, start, pts, path, margin, fits):].all():
             return PlanResult(path, expansions=expansions, strict=strict)
     return _fail(PlanFailure.NO_PATH, f"no route where the footprint fits (start ({start.x:.2f}, "
                  f"{start.y:.2f}), goal ({goal.x:.2f}, {goal.y:.2f}))", expansions)
