@@ -33,7 +33,7 @@ planner:
     approach_max_backoff: 1.5
     approach_backoff_step: 0.05
     approach_check_step: 0.025
-    turn_margin: 0.03
+    turn_margin: 0.06
     stop_turn_angle: 0.1
     on_leg_lateral: 0.005
     at_goal_distance: 0.05

@@ -89,3 +89,25 @@ def test_a_staging_point_passes_the_check_of_the_turn_made_there(goal):
         # even with the check as strict as the staging point's margin
         strict = ProgressConfig(turn_clear_margin=ApproachConfig().turn_margin)
         assert not turn_blocked(strict, cm, pose, goal.yaw, ICR), (arrive, st)
+
+
+
+@pytest.mark.parametrize("goal", [
+    Pose2D(4.145, 1.058, math.radians(171.7)),  # seed 146's base pose: its back to the east wall
+    Pose2D(3.95, -4.09, math.radians(106.3)),  # seed 100's: the corner behind it
+])
+def test_a_staging_point_leaves_room_for_the_turning_point_arriving_off(goal):
+    """The base turns onto the final leg about its turning point P where P is when the
+    follower starts the turn, not where the leg's end puts it: in seed 146 (arriving at
+    60 deg for a final heading of 172 deg) P turned 7.5 cm beyond its target, toward the
+    wall behind, and the turn's sweep touched the wall. With P that far off in any
+    direction, the sweep about it still keeps 2 cm to every obstacle."""
+    from planner.core.approach import ApproachConfig, choose_ending, turn_radius
+    cfg = ApproachConfig()
+    cm = Costmap(room_map(table_pose=Pose2D(3.27, 1.12, 1.43)))
+    ending = choose_ending(cm, Pose2D(0.0, 0.0, 0.0), goal, cfg, 0.03)
+    assert ending is not None and ending.staging is not None
+    px, py = ending.staging.apply(cfg.icr_offset, 0.0)
+    ang = np.linspace(0.0, 2.0 * math.pi, 16, endpoint=False)
+    d = obstacle_distance_at(cm, px + 0.075 * np.cos(ang), py + 0.075 * np.sin(ang))
+    assert d.min() >= turn_radius(cm.cfg.footprint, cfg.icr_offset) + 0.02, (ending, d.min())

@@ -32,7 +32,7 @@ class ApproachConfig:
     backoff_step: float = 0.05  # m between staging candidates
     check_step: float = 0.025  # m between footprint checks along the final leg
     icr_offset: float = 0.117  # m, turning on the spot the base rotates about a point this far ahead
-    turn_margin: float = 0.03  # m, clearance of the turning footprint at the staging point
+    turn_margin: float = 0.06  # m, clearance of the turning footprint at the staging point
     stop_turn_angle: float = 0.10  # rad, a sharper join onto the final leg is a stop and a turn in place
     on_leg_lateral: float = 0.005  # m, a start this close to the final leg's line ...
     on_leg_heading: float = 0.10  # rad, ... and this well aligned drives the leg straight away

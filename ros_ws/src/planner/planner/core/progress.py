@@ -50,7 +50,7 @@ class ProgressConfig:
     max_recoveries: int = 3  # recoveries before the goal fails as stuck
     # before a turn on the spot: the swept footprint (rectangle and wheel discs) must stay
     # this clear, else the base first drives straight to where it is
-    turn_clear_margin: float = 0.02  # m (staging points keep turn_margin, 3 cm: a base stopped 1 cm off is not moved)
+    turn_clear_margin: float = 0.02  # m (staging points keep turn_margin, 6 cm: a base stopped 1 cm off is not moved)
     turn_clear_max_shift: float = 0.5  # m, farthest such a drive (forward or back)
     turn_clear_step: float = 0.025  # m between the places tried
     turn_clear_speed: float = 0.15  # m/s
