@@ -175,6 +175,18 @@ class ScanUpdate:
     cleared: int  # mapped cube cells cleared
 
 
+def _distinct(values: np.ndarray, counts: bool = False):
+    """The distinct values, ascending, and with ``counts`` how often each occurs
+    (np.unique's results; its hashing unique cost about 1 ms a call here)."""
+    v = np.sort(values)
+    keep = np.ones(v.size, dtype=bool)
+    keep[1:] = v[1:] != v[:-1]
+    if not counts:
+        return v[keep]
+    starts = np.flatnonzero(keep)
+    return v[starts], np.diff(np.append(starts, v.size))
+
+
 # ---------------------------------------------------------------- geometry helpers
 def rect_distance(px, py, rect: Rect) -> np.ndarray:
     """Exact distance (m) from points to a yawed rectangle (0 on or inside it)."""
@@ -515,9 +527,11 @@ class Costmap:
             inside = g.contains(ix, iy)
             flat = ix[inside] * g.ny + iy[inside]
             beam = beam[inside]
-            # each beam counts once per cell
-            flat = np.unique(beam.astype(np.int64) * (g.nx * g.ny) + flat) % (g.nx * g.ny)
-            passed, counts = np.unique(flat, return_counts=True)
+            # each beam counts once per cell: a beam's samples (in order along it) pass
+            # through a cell in one run, so only a sample starting a run counts
+            first = np.ones(flat.size, dtype=bool)
+            first[1:] = (flat[1:] != flat[:-1]) | (beam[1:] != beam[:-1])
+            passed, counts = _distinct(flat[first], counts=True)
             pi, pj = np.divmod(passed, g.ny)
             hits = self.live_hits[pi, pj]
             self.live_hits[pi, pj] = np.maximum(hits - counts, 0).astype(np.int16)
@@ -537,7 +551,7 @@ class Costmap:
             inside = g.contains(ix, iy)
             ix, iy = ix[inside], iy[inside]
             explained = self._map_distance_grid()[ix, iy] <= lc.explain_distance
-            flat = np.unique(ix[~explained] * g.ny + iy[~explained])
+            flat = _distinct(ix[~explained] * g.ny + iy[~explained])
             mi, mj = np.divmod(flat, g.ny)
             self.live_hits[mi, mj] = np.minimum(self.live_hits[mi, mj] + 1, lc.max_hits).astype(np.int16)
 

@@ -14,6 +14,7 @@ Units: m, rad, ns for stamps (s for durations in configs); poses in map.
 """
 from __future__ import annotations
 
+import bisect
 import enum
 import math
 from dataclasses import dataclass, replace
@@ -116,32 +117,31 @@ class CommandHistory:
         self.items: List[Tuple[int, float, float]] = []
 
     def add(self, stamp_ns: int, v: float, omega: float) -> None:
+        if self.items and stamp_ns < self.items[-1][0]:  # time went back (a reset): start over
+            self.items.clear()
         self.items.append((stamp_ns, v, omega))
         cut = stamp_ns - self.keep_ns
-        k = 0
-        while k < len(self.items) and self.items[k][0] < cut:
-            k += 1
-        if k:
-            del self.items[:k]
+        if self.items[0][0] < cut:
+            del self.items[:bisect.bisect_left(self.items, cut, key=_stamp)]
 
     def predict(self, pose: Pose2D, pose_ns: int, target_ns: int, latency_ns: int, icr: float) -> Pose2D:
         """``pose`` (at ``pose_ns``) carried to ``target_ns``: the command stamped s acts from
         s + ``latency_ns`` until the next one does; before the first known command, none."""
-        t = pose_ns
         items = self.items
+        t = pose_ns
+        k = bisect.bisect_right(items, t - latency_ns, key=_stamp)  # the commands acting by t
         while t < target_ns:
-            v = w = 0.0
-            nxt = target_ns
-            for stamp, cv, cw in items:
-                act = stamp + latency_ns
-                if act <= t:
-                    v, w = cv, cw
-                else:
-                    nxt = min(nxt, act)
-                    break
+            v, w = (items[k - 1][1], items[k - 1][2]) if k else (0.0, 0.0)
+            nxt = min(target_ns, items[k][0] + latency_ns) if k < len(items) else target_ns
             pose = predict_pose(pose, v, w, (nxt - t) / NS, icr)
             t = nxt
+            while k < len(items) and items[k][0] + latency_ns <= t:
+                k += 1
         return pose
+
+
+def _stamp(item: Tuple[int, float, float]) -> int:
+    return item[0]
 
 
 class Navigator:
