@@ -43,6 +43,7 @@ from navgrasp_common.node_support import (IDLE_SPIN_S, JOIN_PERIOD_S, NavgraspNo
                                           exit_on_help, quiet_publisher, use_fastdds_profile,
                                           warn_incompatible_qos)
 from navgrasp_common.pose_msgs import PoseRejected, planar_pose_2d
+from navgrasp_common.sim_clock import take_over_sim_clock
 from navgrasp_common.stamps import ns_of, time_of
 from rclpy.clock import Clock as WallClock, ClockType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -196,7 +197,9 @@ class ArmControlNode(NavgraspNode):
         self._publish_status(force=True)
         if self._lockstep:
             upstream = {**self._pose_sources, **self._target_sources, **self._goal_sources}
-            # our own /clock reader: its source timestamps place the unstamped touch samples
+            # our own /clock reader: its source timestamps place the unstamped touch samples,
+            # and it sets the node's clock (the TimeSource's reader is removed)
+            self._set_clock = take_over_sim_clock(self)
             self.create_subscription(Clock, "/clock", self._on_clock, qos.CLOCK)
             matched = [self._urdf_sub, self._map_sub, self._joint_sub, self._touch_sub, self._diag_sub]
             if self._pose_sources:
@@ -256,6 +259,7 @@ class ArmControlNode(NavgraspNode):
 
     def _on_clock(self, msg: Clock, info) -> None:
         ns = ns_of(msg.clock)
+        self._set_clock(ns)
         self._clocks.append((info["source_timestamp"], ns))
         while len(self._clocks) > 400:
             self._clocks.popleft()

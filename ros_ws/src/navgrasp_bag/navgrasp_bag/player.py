@@ -7,9 +7,10 @@ Messages sharing a log_time form one instant: they are published, then /clock fo
 At ``--rate R`` instants are paced to R x the recorded time line. With lockstep
 participants the player goes as fast as the consumers allow: after each instant it
 waits for every participant's ack, like the sim bridge, so a node under test sees the
-same inputs in the same order on every replay. It also acks each instant on
-/lockstep/ack as node ``player`` ("published everything up to it"), so a node that waits
-for an upstream node's acks can name the player as that node in a replay. The recorded
+same inputs in the same order on every replay. It also acks each instant as node
+``player`` ("published everything up to it") on /lockstep/ack/player, the ack topic of a
+participant for the nodes reading its outputs, so a node that waits for an upstream
+node's acks can name the player as that node in a replay. The recorded
 /clock is not republished, but its times are instants too (when /clock is among the
 played topics, as by default): a node under test runs at the recorded control rate.
 
@@ -32,7 +33,7 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from navgrasp_common import qos
-from navgrasp_common.lockstep import ACK_TOPIC, LockstepLeader
+from navgrasp_common.lockstep import LockstepLeader, ack_topic_of
 from navgrasp_common.node_support import flush_publishers, run_node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from navgrasp_common.stamps import time_of
@@ -87,9 +88,10 @@ class Player(Node):
         self.clock_pub = self.create_publisher(Clock, "/clock", qos.CLOCK)
         self.lockstep = LockstepLeader(self, opts.lockstep_participants, self.clock_pub,
                                        LOCKSTEP_TIMEOUT_S, opts.settle)
-        # "done up to" acks under the player's name: a node under test that waits for an
-        # upstream node's acks (the planner for the filter's) names the player instead
-        self.ack_pub = self.create_publisher(Header, ACK_TOPIC, qos.ACK)
+        # "done up to" acks under the player's name (on its own ack topic, which the nodes
+        # reading its outputs subscribe to): a node under test that waits for an upstream
+        # node's acks (the planner for the filter's) names the player instead
+        self.ack_pub = self.create_publisher(Header, ack_topic_of(self.get_name()), qos.ACK)
         self.published = 0
         self.last_ns: Optional[int] = None  # log_time of the last instant played
 

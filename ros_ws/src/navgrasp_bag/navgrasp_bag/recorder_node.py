@@ -19,6 +19,7 @@ from typing import Dict, List, Optional
 from navgrasp_common import qos
 from navgrasp_common.lockstep import LockstepJoin, LockstepParticipant
 from navgrasp_common.node_support import EXIT_FATAL, NavgraspNode, NodeFatal, run_node, spin
+from navgrasp_common.sim_clock import take_over_sim_clock
 from navgrasp_common.stamps import ns_of
 from rclpy.clock import Clock as RosClock, ClockType
 from rclpy.event_handler import SubscriptionEventCallbacks
@@ -72,6 +73,7 @@ class Recorder(NavgraspNode):
         # its own. Each more would be one more reader for the bridge to serve every instant.
         if (self.sim_time or p["lockstep"]) and not self._records("/clock"):
             self.create_subscription(Clock, "/clock", self._on_clock, qos.CLOCK, event_callbacks=QUIET)
+        take_over_sim_clock(self)  # the recorder keeps its own sim time: no TimeSource reader
         self._discover()
         # a wall-clock timer: with use_sim_time a ROS timer would wait for the first /clock,
         # which the bridge only sends once we have joined

@@ -4,7 +4,8 @@
 In lockstep the node's participant takes its /clock from here (``subscribe_clock=False``,
 :meth:`ClockGuard.forward_to`), after the window has seen it: the inputs of an instant are
 judged against that instant's clock, whatever order the executor serves them in, and the
-leader serves one /clock reader per node, not two.
+leader serves one /clock reader per node, not three (the node's clock is set from here:
+:func:`~navgrasp_common.sim_clock.take_over_sim_clock`).
 """
 from __future__ import annotations
 
@@ -16,6 +17,7 @@ from rosgraph_msgs.msg import Clock
 
 from . import qos
 from .core.clock_window import ClockWindow
+from .sim_clock import take_over_sim_clock
 from .stamps import ns_of
 
 
@@ -30,6 +32,7 @@ class ClockGuard:
         self._logger = node.get_logger()
         self._on_back, self._on_first, self._warn = on_back, on_first, warn
         self.participant = None  # a LockstepParticipant(subscribe_clock=False) fed every /clock
+        self._set_clock = take_over_sim_clock(node)  # this reader sets the node's clock too
         node.create_subscription(Clock, "/clock", self._on_clock, qos.CLOCK,
                                  event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
 
@@ -40,6 +43,7 @@ class ClockGuard:
 
     def _on_clock(self, msg: Clock) -> None:
         ns = ns_of(msg.clock)
+        self._set_clock(ns)
         first = self.window.now_ns is None
         if self.window.on_clock(ns):
             self._on_back()

@@ -37,9 +37,18 @@ from std_msgs.msg import Header
 
 from . import qos
 from .core.lockstep import AckAhead, AckBarrier, InstantGate, Presence
+from .sim_clock import take_over_sim_clock
 from .stamps import ns_of, time_of
 
 ACK_TOPIC = "/lockstep/ack"
+
+
+def ack_topic_of(name: str) -> str:
+    """The topic on which participant ``name`` also publishes its acks, for the nodes that
+    read its outputs (each reads only its upstream nodes' acks, not every participant's:
+    in the mission graph 10 instead of 28 ack samples an instant reach those nodes)."""
+    return f"{ACK_TOPIC}/{name}"
+
 CLOCK_RESEND_S = 0.5  # wall s without all acks before the leader sends /clock again
 DISCOVERY_POLL_S = 0.05  # wall s between the leader's looks at the graph before the start
 WAIT_POLL_S = 0.01  # wall s the leader's executor waits per spin while acks are missing
@@ -113,7 +122,9 @@ class LockstepParticipant:
     s - delay). ``ack_ahead_ns`` > 0 (a node nobody reads, a recorder): each instant is
     acked on arrival as "done up to stamp + ack_ahead_ns" (:class:`AckAhead`).
     ``subscribe_clock=False``: the node takes every /clock itself and passes each stamp
-    to :meth:`on_clock` (one reader less for the leader to serve each instant)."""
+    to :meth:`on_clock` (one reader less for the leader to serve each instant); with its
+    own, the participant's reader also sets the node's clock
+    (:func:`~navgrasp_common.sim_clock.take_over_sim_clock`)."""
 
     def __init__(self, node: Node, on_instant: Optional[Callable[[int], Optional[int]]] = None,
                  name: Optional[str] = None, inputs: Sequence = (),
@@ -129,17 +140,26 @@ class LockstepParticipant:
         self.gate = InstantGate(upstream)
         self.done_until = -1  # the last stamp acked as done (not for acking ahead)
         # no QoS-event handlers: each is a waitable every executor wait walks
-        self._ack_pub = node.create_publisher(Header, ACK_TOPIC, qos.ACK,
-                                              event_callbacks=PublisherEventCallbacks(
-                                                  use_default_callbacks=False))
-        self._ack_sub = (node.create_subscription(Header, ACK_TOPIC, self._on_ack, qos.ACK,
-                                                  event_callbacks=_quiet_sub()) if upstream else None)
-        if subscribe_clock:
-            node.create_subscription(Clock, "/clock", lambda msg: self.on_clock(ns_of(msg.clock)),
-                                     qos.CLOCK, event_callbacks=_quiet_sub())
+        quiet = PublisherEventCallbacks(use_default_callbacks=False)
+        # the leader's topic, and (unless acking ahead: nobody reads such a node) our own
+        self._ack_pubs = [node.create_publisher(Header, topic, qos.ACK, event_callbacks=quiet)
+                          for topic in ([ACK_TOPIC] if self._ahead else [ACK_TOPIC, ack_topic_of(self.name)])]
+        self._ack_subs = [node.create_subscription(Header, ack_topic_of(n), self._on_ack, qos.ACK,
+                                                   event_callbacks=_quiet_sub()) for n in sorted(upstream or {})]
+        if subscribe_clock:  # the node's one /clock reader: it sets the node's clock too
+            feed = take_over_sim_clock(node)
+
+            def on_clock_msg(msg: Clock) -> None:
+                ns = ns_of(msg.clock)
+                feed(ns)
+                self.on_clock(ns)
+
+            node.create_subscription(Clock, "/clock", on_clock_msg, qos.CLOCK, event_callbacks=_quiet_sub())
 
     def _ack(self, ns: int) -> None:
-        self._ack_pub.publish(Header(stamp=time_of(ns), frame_id=self.name))
+        msg = Header(stamp=time_of(ns), frame_id=self.name)
+        for pub in self._ack_pubs:
+            pub.publish(msg)
 
     def on_clock(self, ns: int) -> None:
         """One /clock instant: from the participant's own subscription, or, with
@@ -164,11 +184,14 @@ class LockstepParticipant:
     def _run(self) -> None:
         # upstream acks first, then the inputs: whatever an upstream node published before
         # an ack taken here is then taken too
-        if self._ack_sub is not None:
-            for msg, _ in take_messages(self._ack_sub):
+        for sub in self._ack_subs:
+            for msg, _ in take_messages(sub):
                 self.gate.on_upstream_ack(msg.frame_id, ns_of(msg.stamp))
+        ready = self.gate.ready()
+        if not ready:  # nothing to handle yet: the inputs are taken when something is
+            return
         take_pending(self._inputs)
-        for ns in self.gate.ready():
+        for ns in ready:
             done = self._on_instant(ns) if self._on_instant is not None else None
             self.report_done(ns if done is None else min(done, ns))
 

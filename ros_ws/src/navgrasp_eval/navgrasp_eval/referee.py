@@ -20,6 +20,7 @@ from navgrasp_common import qos
 from navgrasp_common.core.text_input import TextInputError, load_json
 from navgrasp_common.lockstep import LockstepParticipant
 from navgrasp_common.node_support import NavgraspNode, exit_on_help, use_fastdds_profile
+from navgrasp_common.sim_clock import take_over_sim_clock
 from navgrasp_common.stamps import ns_of
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -61,6 +62,7 @@ class RefereeNode(NavgraspNode):
                 self.create_subscription(MarkerArray, "/viz/scene", self._on_scene, qos.RELIABLE),
                 self.create_subscription(String, "/fsm/state", self._on_fsm, LATCHED)]
         self.create_subscription(Clock, "/clock", self._on_clock, qos.CLOCK)
+        take_over_sim_clock(self)  # the referee keeps its sim time from stamps: no TimeSource reader
         self.lockstep = (LockstepParticipant(self, inputs=subs, subscribe_clock=False,
                                              ack_ahead_ns=int(self.p["lockstep_lead_s"] * 1e9))
                          if self.p["lockstep"] else None)
