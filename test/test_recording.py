@@ -25,6 +25,7 @@ from sensor_msgs.msg import Image, Imu, LaserScan
 from navgrasp_common.launch import executable, ros_env
 from navgrasp_eval.harness import DRIVER, ros_node, spin_for, spin_until, wait_matched
 from navgrasp_common.lockstep import LockstepParticipant
+from navgrasp_common.stamps import time_of
 
 QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 STREAMS = {"/test/image": (Image, 10.0), "/test/imu": (Imu, 100.0), "/test/scan": (LaserScan, 20.0)}
@@ -248,3 +249,25 @@ def test_lockstep_without_lead_is_refused(tmp_path):
     log = open(rec.log_path).read()
     assert rc != 0 and "lockstep_lead_s must be > 0 (got 0.0)" in log, log
     assert not (tmp_path / "no_lead").exists()  # refused before any file is made
+
+
+def test_a_participants_own_ack_topic_is_not_recorded(tmp_path):
+    """``-a`` records /lockstep/ack, not the copies on a participant's own ack topic."""
+    from navgrasp_bag.core.bagfile import read_topics
+    from navgrasp_common.lockstep import ACK_TOPIC, ack_topic_of
+    bag = tmp_path / "acks"
+    with ros_node(DRIVER) as (node, executor):
+        clock = node.create_publisher(Clock, "/clock", QOS)
+        LockstepParticipant(node)
+        rec = start("ros2_bag_record", "-a", "-o", str(bag))
+        spin_until(executor, lambda: clock.get_subscription_count() > 0
+                   and node.count_subscribers(ACK_TOPIC) > 0, 60, what="the recorder to subscribe")
+        spin_for(executor, 1.0)  # its discovery period: every topic subscribed
+        for k in range(1, 21):
+            clock.publish(Clock(clock=time_of(k * 10_000_000)))
+            spin_for(executor, 0.02)
+        spin_for(executor, 0.5)
+        rc, log = stop(rec, signal.SIGINT)
+    assert rc == 0, log
+    counts = {t.name: t.count for t in read_topics(str(bag)).values()}
+    assert counts.get(ACK_TOPIC) == 20 and ack_topic_of(DRIVER) not in counts, counts

@@ -17,7 +17,7 @@ import time
 from typing import Dict, List, Optional
 
 from navgrasp_common import qos
-from navgrasp_common.lockstep import LockstepJoin, LockstepParticipant
+from navgrasp_common.lockstep import ACK_TOPIC, LockstepJoin, LockstepParticipant
 from navgrasp_common.node_support import EXIT_FATAL, NavgraspNode, NodeFatal, run_node, spin
 from navgrasp_common.sim_clock import take_over_sim_clock
 from navgrasp_common.stamps import ns_of
@@ -135,6 +135,8 @@ class Recorder(NavgraspNode):
             self._lockstep.on_clock(ns)
 
     def _records(self, topic: str) -> bool:
+        if topic.startswith(ACK_TOPIC + "/"):  # a participant's own ack topic: copies of /lockstep/ack's
+            return False
         return ((not self.wanted or topic in self.wanted)
                 and not (self.exclude is not None and self.exclude.search(topic)))
 
