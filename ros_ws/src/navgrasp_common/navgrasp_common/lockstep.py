@@ -30,6 +30,7 @@ import time
 from typing import Callable, Dict, Hashable, Iterable, Mapping, Optional, Sequence
 
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.subscription import Subscription
 from rosgraph_msgs.msg import Clock
@@ -260,6 +261,24 @@ def parse_upstream(items: Sequence[str], default_delay_s: float) -> Dict[str, in
     return out
 
 
+class SubscriptionWait:
+    """Blocks until one subscription has a message (or a wall timeout), on a wait set of
+    that subscription alone. An executor's spin_once builds its wait set from every entity
+    of the node in Python on each call (for the bridge: its commands, services, parameter
+    services), and the leader waits once or more for every instant."""
+
+    def __init__(self, sub: Subscription, context) -> None:
+        self._sub = sub
+        self._context = context
+        self._wait_set = _rclpy.WaitSet(1, 0, 0, 0, 0, 0, context.handle)
+
+    def wait(self, timeout_s: float) -> None:
+        with self._context.handle, self._sub.handle:
+            self._wait_set.clear_entities()
+            self._wait_set.add_subscription(self._sub.handle)
+            self._wait_set.wait(int(timeout_s * 1e9))
+
+
 class LockstepLeader:
     """Barrier side of lockstep. ``participants``: every node that must ack; ``leads_ns``:
     how far behind the leader's instant each may be (default 0: the instant itself).
@@ -280,6 +299,7 @@ class LockstepLeader:
         self.settle_s = settle_s
         self._ack_sub = node.create_subscription(Header, ACK_TOPIC, self._on_ack, qos.ACK,
                                                  event_callbacks=_quiet_sub())
+        self._ack_wait = SubscriptionWait(self._ack_sub, node.context)
         self._commands = list(commands)
         self.waited_s: Dict[str, float] = {n: 0.0 for n in self.barrier.participants}
         self.wait_total_s = 0.0
@@ -426,6 +446,7 @@ class LockstepLeader:
             last = now
             if now >= graph_look:
                 graph_look = now + GRAPH_POLL_S
+                executor.spin_once(timeout_sec=0.0)  # services, parameters, during a long wait
                 # one came back (its ack timeout starts again), or one is still away (the
                 # ack timeout counts only while every participant is present)
                 if self._look_at_graph(now) or self.presence.absent:
@@ -438,7 +459,7 @@ class LockstepLeader:
                 self._clock_pub.publish(Clock(clock=time_of(self.barrier.stamp_ns)))
                 self.resends += 1
                 resend = now + CLOCK_RESEND_S
-            executor.spin_once(timeout_sec=WAIT_POLL_S)
+            self._ack_wait.wait(WAIT_POLL_S)
             self.take_pending()
             missing = self.barrier.missing()
         if self.presence.absent:  # it acked before a look at the graph saw it back: look now
