@@ -82,12 +82,8 @@ class CpuSampler:
 
     def _run(self) -> None:
         while not self._stop.is_set():
-            now, cpu = time.time(), {}
-            for name, pid in self.pids.items():
-                try:
-                    cpu[name] = benchlib.cpu_seconds(pid)
-                except (FileNotFoundError, ProcessLookupError):
-                    pass
+            # each node with the processes it started (arm_control's placement worker)
+            now, cpu = time.time(), benchlib.tree_cpu_seconds(self.pids)
             self.samples.append((now, cpu))
             self._stop.wait(SAMPLE_S)
 

@@ -30,9 +30,45 @@ CLK_TCK = os.sysconf("SC_CLK_TCK")  # /proc/<pid>/stat CPU times are in these ti
 
 # ---------------------------------------------------------------------- CPU, machine
 def cpu_seconds(pid: int) -> float:
-    """CPU seconds (user + system) process ``pid`` has used so far, from /proc."""
-    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / CLK_TCK  # utime + stime
+    """CPU seconds (user + system) process ``pid`` and every process it started (a
+    worker pool's processes, say) have used so far, from /proc."""
+    got = tree_cpu_seconds({"": pid})
+    if "" not in got:
+        raise FileNotFoundError(f"no process {pid}")
+    return got[""]
+
+
+def tree_cpu_seconds(roots: Dict[str, int]) -> Dict[str, float]:
+    """name -> CPU seconds used so far by the process ``roots[name]`` and its descendants
+    (those running, and those that ended and were waited for), from one look at /proc;
+    a root that is gone is left out."""
+    parent: Dict[int, int] = {}
+    used: Dict[int, float] = {}
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            fields = Path(f"/proc/{entry}/stat").read_text().rsplit(")", 1)[1].split()
+        except OSError:  # ended meanwhile
+            continue
+        pid = int(entry)
+        parent[pid] = int(fields[1])
+        # utime + stime, and cutime + cstime: the children it has waited for
+        used[pid] = sum(int(f) for f in fields[11:15]) / CLK_TCK
+    children: Dict[int, List[int]] = {}
+    for pid, ppid in parent.items():
+        children.setdefault(ppid, []).append(pid)
+    out: Dict[str, float] = {}
+    for name, root in roots.items():
+        if root not in used:
+            continue
+        total, todo = 0.0, [root]
+        while todo:
+            pid = todo.pop()
+            total += used.get(pid, 0.0)
+            todo.extend(children.get(pid, ()))
+        out[name] = total
+    return out
 
 
 def children_cpu_seconds() -> float:
