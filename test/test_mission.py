@@ -3,8 +3,10 @@ ros2 run in lockstep, records a bag, and the referee judges from ground truth.
 
 - Seed 3 (the README's): a referee-confirmed success, found although the table is behind
   the robot at the start (SEARCH turns to it), grasped, lifted, held, put back.
-- The same seed with a 15 s budget: the same states at the same sim times up to the
-  budget (search, navigate, approach, grasp), then FAILURE mission_timeout.
+- The same seed with a 15 s budget and two CPU hogs beside it: the same states at the
+  same sim times up to the budget (search, navigate, approach, grasp), then FAILURE
+  mission_timeout; /cmd_vel, /arm_controller/joint_trajectory and /ground_truth/odom
+  byte-identical to the full run's up to then.
 - A missed grasp: the cylinder is nudged away (bridge world_edits) as the pads close in;
   the fingers close on nothing, the FSM recovers through APPROACH and the second grasp
   succeeds.
@@ -20,7 +22,9 @@ import json
 import math
 import os
 import shutil
+import struct
 import subprocess
+import sys
 
 import pytest
 from nav_msgs.msg import Odometry
@@ -36,6 +40,7 @@ NUDGE = '{"target_nudges": [[0.07, 0.0, 0.15]]}'  # 15 cm along the table as the
 CUBE_XY = (-1.25, -0.55)  # on seed 3's route to the table; the map keeps the pink cube at (4.6, 2.1)
 CUBE_IN_ROUTE = '{"unmapped_cubes": {"obstacle1": [%.2f, %.2f, 0.0]}}' % CUBE_XY
 PLANNER_KILL_S = 8.0  # sim s: seed 3 drives to the table (NAVIGATE 2.8-13.3 s)
+COMPARED = ("/cmd_vel", "/arm_controller/joint_trajectory", "/ground_truth/odom")  # issue 12's streams
 
 
 def mission(*args, timeout=1500):
@@ -105,14 +110,40 @@ def test_the_target_was_behind_the_robot_and_search_found_it(full_run):
     assert found < 10.0  # SEARCH's first viewpoint: turn to the table where it stands
 
 
+def stamped_streams(run_dir, until_ns):
+    """topic -> the CDR bytes of its messages stamped before ``until_ns``, in the order
+    recorded (one publisher each: the order it published them)."""
+    out = {t: [] for t in COMPARED}
+    for m in read_messages(run_dir, list(COMPARED)):
+        data = bytes(m.data)
+        sec, nanosec = struct.unpack_from("<iI" if data[1] == 1 else ">iI", data, 4)  # the header's stamp
+        if sec * 1_000_000_000 + nanosec < until_ns:
+            out[m.topic].append(data)
+    return out
+
+
 def test_same_seed_same_states_at_the_same_sim_times(full_run):
-    code, out, run_dir, verdict, history = mission("--budget", str(SHORT_BUDGET_S))
+    """Also under load: the short run has two CPU hogs beside it, and its commands, arm
+    trajectories and true base track are byte-identical to the full run's up to the budget."""
+    hogs = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(2)]
+    try:
+        code, out, run_dir, verdict, history = mission("--budget", str(SHORT_BUDGET_S))
+    finally:
+        for h in hogs:
+            h.kill()
+            h.wait()
     try:
         assert code != 0 and not verdict["success"], out[-2000:]
         assert history["state"] == "failure" and history["reason"].startswith("mission_timeout"), history
         want = states(full_run[4], SHORT_BUDGET_S)
         got = states(history, SHORT_BUDGET_S)
         assert len(want) >= 5 and got == want, f"{got} vs {want}"
+        until = int((SHORT_BUDGET_S - 0.1) * 1e9)  # the budget's end stops the short run's base
+        loaded, quiet = stamped_streams(run_dir, until), stamped_streams(full_run[2], until)
+        assert len(quiet["/cmd_vel"]) > 1000 and len(quiet["/arm_controller/joint_trajectory"]) >= 1, \
+            {t: len(v) for t, v in quiet.items()}
+        for topic in COMPARED:
+            assert loaded[topic] == quiet[topic], (topic, len(loaded[topic]), len(quiet[topic]))
     finally:
         shutil.rmtree(run_dir, ignore_errors=True)
 

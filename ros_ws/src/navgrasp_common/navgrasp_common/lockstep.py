@@ -433,7 +433,7 @@ class LockstepLeader:
         self.take_pending()
         if self.barrier.complete:
             return
-        start = last = time.monotonic()
+        began = start = last = time.monotonic()
         resend = start + CLOCK_RESEND_S
         graph_look = start + GRAPH_POLL_S
         paused = False
@@ -462,8 +462,12 @@ class LockstepLeader:
             self._ack_wait.wait(WAIT_POLL_S)
             self.take_pending()
             missing = self.barrier.missing()
-        if self.presence.absent:  # it acked before a look at the graph saw it back: look now
-            self._look_at_graph(time.monotonic())
+        now = time.monotonic()
+        if self.presence.absent or now - began >= GRAPH_POLL_S:
+            # a long wait ends with a look at the graph: a participant back, or restarted
+            # (a new ack publisher), and acking between two looks is still seen and logged
+            if self._look_at_graph(now):
+                paused = True
         if paused:
             self.pauses += 1
             self._node.get_logger().info(f"lockstep resumed at t={self.barrier.stamp_ns / 1e9:.3f} s: "
