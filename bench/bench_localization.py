@@ -70,7 +70,7 @@ from navgrasp_common.stamps import NS_PER_S, ns_of, time_of
 from navgrasp_eval.harness import RELIABLE, bridge, ros_node, run_lockstep, use_own_domain
 from navgrasp_eval.waypoint_drive import BLOCKED_KINDS, WaypointDriver, blocked_plan, drive_duration, plan
 from sensor_msgs.msg import Imu, JointState, LaserScan
-from sim_bridge.core.world_gen import generate_world
+from navgrasp_common.core.world_gen import generate_world
 
 RESULTS_NAME = "bench_localization"
 PLOT_PATH = benchlib.ROOT / "ros_ws" / "src" / "localization" / "doc" / "trajectory.png"

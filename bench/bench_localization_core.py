@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Speed benchmark of the localization core (no ROS): one particle-filter step.
 
-For a few generated worlds (``sim_bridge.core.world_gen.generate_world``) it takes poses
+For a few generated worlds (``navgrasp_common.core.world_gen.generate_world``) it takes poses
 along the robot's route from the spawn to the table (the world's own solvability route),
 spreads a cloud around each like a tracking filter (std 3 cm in x and y, 1 deg in yaw),
 simulates the scan there (exact ranges + 0.02 m noise) and times one full step:
@@ -34,7 +34,7 @@ from localization.core.motion import twist_delta
 from localization.core.particle_filter import ParticleFilter
 from localization.core.world_map import WorldMap, expected_ranges
 from localization.parameters import PARAMS
-from sim_bridge.core import world_gen
+from navgrasp_common.core import world_gen
 
 RESULTS_NAME = "localization_core"
 RESULTS_PATH = benchlib.RESULTS_DIR / f"{RESULTS_NAME}.json"

@@ -66,7 +66,7 @@ from planner.parameters import PARAMS as PLANNER_PARAMS
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sim_bridge.core.world_edits import apply_edits, parse_world_edits
-from sim_bridge.core.world_gen import WorldSpec, generate_world, staging_pose
+from navgrasp_common.core.world_gen import WorldSpec, generate_world, staging_pose
 from std_msgs.msg import String
 from visualization_msgs.msg import MarkerArray
 

@@ -41,7 +41,7 @@ from perception.core.pipeline import annotate, process_frame
 from perception.core.tracking import CHI2_99, EmaTrack, SceneMap
 from sim_bridge.core import robot_model as rm
 from sim_bridge.core.sim import SimConfig, Simulation, camera_intrinsics
-from sim_bridge.core.world_gen import ROOM_HALF, TABLE_HEIGHT, TARGET_HEIGHT, TARGET_RADIUS, generate_world
+from navgrasp_common.core.world_gen import ROOM_HALF, TABLE_HEIGHT, TARGET_HEIGHT, TARGET_RADIUS, generate_world
 
 RESULTS_NAME = "perception"
 DOC_DIR = benchlib.ROOT / "ros_ws" / "src" / "perception" / "doc"

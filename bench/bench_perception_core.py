@@ -28,7 +28,7 @@ from navgrasp_common.core.pose import quaternion_of_yaw
 from perception.core.geometry import CameraIntrinsics
 from perception.core.pipeline import process_frame
 from sim_bridge.core.sim import SimConfig, Simulation, camera_intrinsics
-from sim_bridge.core.world_gen import ROOM_HALF, generate_world
+from navgrasp_common.core.world_gen import ROOM_HALF, generate_world
 
 RESULTS_NAME = "perception_core"
 TARGET_MEDIAN_MS = 10.0  # full core pipeline per 320x240 frame, median

@@ -33,7 +33,7 @@ from navgrasp_common.core.semantic_map import SemanticMap
 from navgrasp_eval.nav_geometry import shortest_length, world_rects
 from planner.core.costmap import Costmap
 from planner.core.global_planner import PlanFailure, SearchConfig, plan_path
-from sim_bridge.core.world_gen import generate_world
+from navgrasp_common.core.world_gen import generate_world
 
 RESULTS_NAME = "planner_core"
 EDGE_DISTANCE = 0.33  # m, base centre to the table edge at a grasp approach (front 8 cm off)

@@ -32,7 +32,7 @@ from benchlib import BridgeResult, Figure, run_bridge
 from sim_bridge.core import robot_model as rm
 from sim_bridge.core.lockstep import control_instant_step, rate_divisor
 from sim_bridge.core.sim import Simulation
-from sim_bridge.core.world_gen import generate_world
+from navgrasp_common.core.world_gen import generate_world
 from sim_bridge.parameters import PARAMS
 
 RESULTS_NAME = "bench_sim_bridge"

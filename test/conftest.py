@@ -25,7 +25,7 @@ class Renderer:
         self.seed = None
 
     def build(self, seed: int):
-        from sim_bridge.core.world_gen import generate_world
+        from navgrasp_common.core.world_gen import generate_world
         if self.seed != seed:
             self.spec = generate_world(seed)
             self.sim.build(self.spec)

@@ -42,7 +42,7 @@ def rendered_view(seed: int, behind: float = 0.6) -> dict:
     from sensor_msgs.msg import CameraInfo
     from sim_bridge.core import robot_model as rm
     from sim_bridge.core.sim import SimConfig, Simulation, camera_intrinsics
-    from sim_bridge.core.world_gen import generate_world
+    from navgrasp_common.core.world_gen import generate_world
     spec = generate_world(seed)
     a = spec.approach
     pose = (a.x - behind * math.cos(a.yaw), a.y - behind * math.sin(a.yaw), a.yaw)

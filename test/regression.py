@@ -304,7 +304,7 @@ PERCEPTION_OUTPUTS = {  # the core is deterministic (seeded per frame): a replay
 
 def perception_spawn() -> Tuple[float, float, float]:
     """(x, y, yaw) PERCEPTION_BACK_M behind the world's approach pose, facing the table."""
-    from sim_bridge.core.world_gen import generate_world
+    from navgrasp_common.core.world_gen import generate_world
     a = generate_world(PERCEPTION_SEED).approach
     return (a.x - PERCEPTION_BACK_M * math.cos(a.yaw), a.y - PERCEPTION_BACK_M * math.sin(a.yaw), a.yaw)
 
@@ -359,7 +359,7 @@ def record_planner(out_dir: str) -> None:
     from geometry_msgs.msg import PoseStamped
     from navgrasp_common.core.pose import quaternion_of_yaw
     from navgrasp_common.stamps import time_of
-    from sim_bridge.core.world_gen import generate_world
+    from navgrasp_common.core.world_gen import generate_world
     goal = generate_world(PLANNER_SEED).approach
     rec = start_recorder(out_dir, [*PLANNER_INPUTS, *PLANNER_OUTPUTS, "/ground_truth/odom"])
     pf, planner = start_filter(), start_planner(goal_sources=[DRIVER])
@@ -582,7 +582,7 @@ def arm_spawn():
     """(world spec, the true cylinder centre, the base pose arm_control's placement picks)."""
     from arm_control.core.arm import make_arm
     from sim_bridge.core import robot_model as rm
-    from sim_bridge.core.world_gen import generate_world
+    from navgrasp_common.core.world_gen import generate_world
     spec = generate_world(ARM_SEED)
     smap = spec.semantic_map()
     truth = [*spec.target_xy, spec.target_z]

@@ -25,7 +25,7 @@ from arm_control.core.ik import GripperTarget  # noqa: E402
 from navgrasp_common.core.pose import Pose2D, quaternion_of_yaw  # noqa: E402
 from sim_bridge.core import robot_model as rm  # noqa: E402
 from sim_bridge.core.sim import Simulation  # noqa: E402
-from sim_bridge.core.world_gen import generate_world  # noqa: E402
+from navgrasp_common.core.world_gen import generate_world  # noqa: E402
 
 FIXTURE = ROOT / "ros_ws" / "src" / "arm_control" / "test" / "data" / "robot.urdf"
 FK_TOLERANCE = 1e-6  # m and rotation-matrix entries

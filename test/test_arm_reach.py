@@ -29,7 +29,7 @@ from grasp_kinematics import self_collisions  # noqa: E402
 from navgrasp_common.core.pose import Pose2D, quaternion_of_yaw  # noqa: E402
 from sim_bridge.core import robot_model as rm  # noqa: E402
 from sim_bridge.core.sim import Simulation  # noqa: E402
-from sim_bridge.core.world_gen import (APPROACH_GAP, TARGET_HEIGHT, TARGET_RADIUS,  # noqa: E402
+from navgrasp_common.core.world_gen import (APPROACH_GAP, TARGET_HEIGHT, TARGET_RADIUS,  # noqa: E402
                                        generate_world)
 
 WORLDS = range(40)  # about 2 minutes of CPU; the grasp benchmark covers more worlds

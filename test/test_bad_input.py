@@ -120,7 +120,7 @@ def test_perception_survives_a_robot_description_whose_camera_joint_has_no_paren
 def test_the_filter_survives_a_deeply_nested_semantic_map():
     """Issue 16 defect 2: 10,000 nested '[' raised RecursionError in the filter."""
     from navgrasp_common.qos import LATCHED
-    from sim_bridge.core.world_gen import generate_world
+    from navgrasp_common.core.world_gen import generate_world
     from std_msgs.msg import String
     import regression as rg
     proc = rg.start_filter(use_sim_time=False, lockstep=False, warn_throttle_s=0.0)
@@ -139,7 +139,7 @@ def test_initialpose_is_normalised_and_refused_outside_the_room_or_degenerate():
     zero quaternion was yaw 0, and (50, 50), outside the room, was accepted."""
     from geometry_msgs.msg import PoseWithCovarianceStamped
     from navgrasp_common.qos import LATCHED
-    from sim_bridge.core.world_gen import generate_world
+    from navgrasp_common.core.world_gen import generate_world
     from std_msgs.msg import String
     import regression as rg
 

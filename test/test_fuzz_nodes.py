@@ -110,7 +110,7 @@ def _endpoints(node, name):
 
 def _texts():
     from sim_bridge.core import robot_model as rm
-    from sim_bridge.core.world_gen import generate_world
+    from navgrasp_common.core.world_gen import generate_world
     return {"/semantic_map": [generate_world(3).semantic_map().to_json()],
             "/robot_description": [rm.build_urdf()],
             "/navigate/status": ['{"state": "active", "reason": "", "goal_stamp": 5, "stamp": 7}'],
@@ -217,7 +217,7 @@ def check_filter(node, executor, proc, pubs, outputs):
     from localization.core.world_map import WorldMap, expected_ranges
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState, LaserScan
-    from sim_bridge.core.world_gen import generate_world
+    from navgrasp_common.core.world_gen import generate_world
     from std_msgs.msg import String
     spec = generate_world(3)
     pubs["/semantic_map"].publish(String(data=spec.semantic_map().to_json()))
@@ -310,7 +310,7 @@ def _statuses(outputs, topic):
 def check_planner(node, executor, proc, pubs, outputs):
     from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
     from navgrasp_common.core.pose import quaternion_of_yaw
-    from sim_bridge.core.world_gen import generate_world
+    from navgrasp_common.core.world_gen import generate_world
     from std_msgs.msg import String
     spec = generate_world(3)
     pubs["/semantic_map"].publish(String(data=spec.semantic_map().to_json()))
@@ -353,7 +353,7 @@ FSM_STATES = {"idle", "search", "navigate", "approach", "grasp", "lift", "place"
 
 def check_fsm(node, executor, proc, pubs, outputs):
     from geometry_msgs.msg import PoseWithCovarianceStamped
-    from sim_bridge.core.world_gen import generate_world
+    from navgrasp_common.core.world_gen import generate_world
     from std_msgs.msg import String
     pubs["/semantic_map"].publish(String(data=generate_world(3).semantic_map().to_json()))
     n = len(outputs.last["/fsm/state"])

@@ -20,7 +20,7 @@ from grasp_kinematics import grasp_waypoints
 from navgrasp_eval.harness import DRIVER, Recorder, bridge, ros_node, run_lockstep, stamp_s
 from sim_bridge.core import robot_model as rm
 from sim_bridge.core.sim import Simulation
-from sim_bridge.core.world_gen import generate_world
+from navgrasp_common.core.world_gen import generate_world
 
 QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 G = rm.DEFAULT_GEOMETRY

@@ -22,7 +22,7 @@ from sensor_msgs.msg import Image
 
 from navgrasp_eval.drive_scripts import MIXED, cmd_vel_driver
 from navgrasp_eval.harness import DRIVER, RELIABLE, BridgeProcess, ros_node, run_lockstep
-from sim_bridge.core.world_gen import CUBE_COLORS
+from navgrasp_common.core.world_gen import CUBE_COLORS
 
 SEED = 3
 DURATION_S = 2.0  # sim s; MIXED drives from 1 s on

@@ -128,7 +128,7 @@ def test_config_yaml_equals_the_parameter_tables():
 
 
 def test_stored_semantic_maps_equal_the_world_generator():
-    from sim_bridge.core.world_gen import generate_world
+    from navgrasp_common.core.world_gen import generate_world
     stored = json.loads((SRC / "localization" / "test" / "data" / "semantic_maps.json").read_text())
     assert len(stored) == 40
     for seed, doc in stored.items():

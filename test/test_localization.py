@@ -19,7 +19,7 @@ from navgrasp_common.stamps import time_of
 from node_testing import node_under_test
 from regression import start_filter
 from navgrasp_eval.harness import RELIABLE, spin_for, spin_until, wait_matched
-from sim_bridge.core.world_gen import generate_world
+from navgrasp_common.core.world_gen import generate_world
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)

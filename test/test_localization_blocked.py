@@ -22,7 +22,7 @@ from navgrasp_common.stamps import ns_of
 from navgrasp_eval.drive_scripts import WALL_PRESS, WALL_PRESS_GAP, cmd_vel_driver
 from navgrasp_eval.harness import DRIVER, RELIABLE, bridge, ros_node, run_lockstep
 from regression import start_filter
-from sim_bridge.core.world_gen import ROBOT_HALF_LENGTH, ROOM_HALF, generate_world
+from navgrasp_common.core.world_gen import ROBOT_HALF_LENGTH, ROOM_HALF, generate_world
 
 SEED = 13
 SPAWN = (ROOM_HALF - ROBOT_HALF_LENGTH - WALL_PRESS_GAP, 1.0, 0.0)  # facing the +x wall

@@ -31,7 +31,7 @@ from nav_msgs.msg import Odometry
 from navgrasp_bag.core.bagfile import read_messages
 from navgrasp_common.launch import ros_env
 from rclpy.serialization import deserialize_message
-from sim_bridge.core.world_gen import generate_world
+from navgrasp_common.core.world_gen import generate_world
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SEED = 3

@@ -7,7 +7,7 @@ from nav_msgs.msg import Odometry
 from navgrasp_eval.drive_scripts import cmd_vel_driver
 from navgrasp_common.core.pose import yaw_of_quaternion
 from navgrasp_eval.harness import DRIVER, Recorder, bridge, ros_node, run_lockstep, stamp_s
-from sim_bridge.core.world_gen import ROOM_HALF, generate_world
+from navgrasp_common.core.world_gen import ROOM_HALF, generate_world
 
 SEED = 5
 

@@ -13,7 +13,7 @@ import pytest
 
 from navgrasp_common.stamps import ns_of
 from planner_runs import XY_TOLERANCE, YAW_TOLERANCE, goal_msg, planner_run, timed_goals
-from sim_bridge.core.world_gen import generate_world
+from navgrasp_common.core.world_gen import generate_world
 
 SEED = 3
 DURATION_S = 35.0  # sim s of the run

@@ -19,7 +19,7 @@ from planner.core.costmap import Costmap
 from planner.core.global_planner import plan_path
 from planner_runs import XY_TOLERANCE, YAW_TOLERANCE, goal_msg, planner_run, timed_goals
 from sim_bridge.core.world_edits import apply_edits, parse_world_edits
-from sim_bridge.core.world_gen import CUBE_SIZE, generate_world
+from navgrasp_common.core.world_gen import CUBE_SIZE, generate_world
 from navgrasp_eval.nav_geometry import polygon_gap, rect_corners
 
 SPAWN = Pose2D(0.0, 0.0, 0.0)

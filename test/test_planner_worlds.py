@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from navgrasp_common.core.pose import Pose2D
 from navgrasp_eval.nav_geometry import HALF_LENGTH, HALF_WIDTH, footprint_gap, polygon_gap, rect_corners
-from sim_bridge.core.world_gen import APPROACH_GAP, TABLE_SIZE, generate_world
+from navgrasp_common.core.world_gen import APPROACH_GAP, TABLE_SIZE, generate_world
 
 from planner.core.costmap import Costmap
 from planner.core.global_planner import plan_path

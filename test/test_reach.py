@@ -5,7 +5,7 @@ import pytest
 
 from grasp_kinematics import POSITION_TOLERANCE, grasp_waypoints
 from sim_bridge.core.sim import Simulation
-from sim_bridge.core.world_gen import (TARGET_OFFSET_RANGE, Pose2D, WorldSpec, approach_pose,
+from navgrasp_common.core.world_gen import (TARGET_OFFSET_RANGE, Pose2D, WorldSpec, approach_pose,
                                        generate_world, table_to_world)
 
 GRID = 7  # per axis, over the whole spawn rectangle (edges included)

@@ -19,7 +19,7 @@ from navgrasp_common import qos
 from navgrasp_common.stamps import ns_of, time_of
 from navgrasp_eval.harness import RELIABLE, spin_until, wait_matched
 from node_testing import node_under_test
-from sim_bridge.core.world_gen import generate_world
+from navgrasp_common.core.world_gen import generate_world
 
 S = 1_000_000_000
 BEAMS = 36

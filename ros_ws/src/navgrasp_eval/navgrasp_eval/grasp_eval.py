@@ -71,7 +71,7 @@ def at(msgs: Sequence, ns: int):
 def world_setup(seed: int, placer):
     """(world spec, true cylinder centre, ``placer.place`` of it): where arm_control's own
     base placement stands the robot for the world (``placer``: an arm_control BasePlacer)."""
-    from sim_bridge.core.world_gen import generate_world
+    from navgrasp_common.core.world_gen import generate_world
     spec = generate_world(seed)
     smap = spec.semantic_map()
     truth = np.array([*spec.target_xy, spec.target_z])

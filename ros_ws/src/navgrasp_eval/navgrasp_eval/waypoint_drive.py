@@ -20,7 +20,7 @@ from typing import List, Optional, Tuple
 
 import numpy as np
 
-from sim_bridge.core.world_gen import (CUBE_SIZE, ROBOT_HALF_LENGTH, ROBOT_RADIUS, ROOM_HALF, TABLE_SIZE,
+from navgrasp_common.core.world_gen import (CUBE_SIZE, ROBOT_HALF_LENGTH, ROBOT_RADIUS, ROOM_HALF, TABLE_SIZE,
                                        Pose2D, WorldSpec, find_route, occupancy_grid, staging_pose)
 
 CRUISE = 0.3  # m/s

@@ -6,7 +6,7 @@ import pytest
 from navgrasp_eval.nav_geometry import (footprint_gaps, polygon_gap, polyline_length, rect_corners,
                                         shortest_length)
 from navgrasp_common.core.semantic_map import Walls
-from sim_bridge.core.world_gen import generate_world
+from navgrasp_common.core.world_gen import generate_world
 
 ROOM = Walls(-5.0, 5.0, -5.0, 5.0)
 

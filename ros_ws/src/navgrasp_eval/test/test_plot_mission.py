@@ -11,7 +11,7 @@ from geometry_msgs.msg import PoseWithCovarianceStamped
 from nav_msgs.msg import Odometry
 from navgrasp_bag.core.bagfile import BagWriter
 from navgrasp_common.stamps import time_of
-from sim_bridge.core.world_gen import generate_world
+from navgrasp_common.core.world_gen import generate_world
 
 from navgrasp_eval import plot_mission
 

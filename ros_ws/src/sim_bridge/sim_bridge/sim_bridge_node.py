@@ -42,7 +42,7 @@ from .core.gui import GuiUnavailable, GuiWindow, gui_camera
 from .core.lockstep import control_instant_step, rate_divisor
 from .core.sim import Simulation, camera_intrinsics
 from .core.world_edits import apply_edits, parse_world_edits
-from .core.world_gen import (ROOM_HALF, ROOM_HEIGHT, TABLE_LEG_SIZE, TABLE_SIZE, TABLE_TOP_THICKNESS,
+from navgrasp_common.core.world_gen import (ROOM_HALF, ROOM_HEIGHT, TABLE_LEG_SIZE, TABLE_SIZE, TABLE_TOP_THICKNESS,
                               TARGET_HEIGHT, TARGET_RADIUS, generate_world)
 from .parameters import PARAMS
 

@@ -10,7 +10,7 @@ from navgrasp_common.core.pose import Pose2D
 from sim_bridge.core.gui import (CAMERA_WALL_CLEARANCE_M, HEADER, GuiCamera, display_problem, gui_camera,
                                  movable_joints, pose_snapshot)
 from sim_bridge.core.sim import SimConfig, Simulation
-from sim_bridge.core.world_gen import ROOM_HALF, generate_world
+from navgrasp_common.core.world_gen import ROOM_HALF, generate_world
 
 HALF_FOV_DEG = 30.0  # the window's vertical half field of view is about this; its horizontal one wider
 PIPE_BUF = 4096  # bytes: POSIX writes to a pipe up to this size are atomic

@@ -5,7 +5,7 @@ import pytest
 
 from sim_bridge.core.commands import check_twist
 from sim_bridge.core.sim import Simulation
-from sim_bridge.core.world_gen import Pose2D, WorldSpec
+from navgrasp_common.core.world_gen import Pose2D, WorldSpec
 
 MAX_V, MAX_W = 1.2, 5.33
 

@@ -6,7 +6,7 @@ import pytest
 
 from sim_bridge.core import robot_model as rm
 from sim_bridge.core.sim import CameraConfig, Simulation, camera_intrinsics, linearize_depth
-from sim_bridge.core.world_gen import Pose2D, WorldSpec
+from navgrasp_common.core.world_gen import Pose2D, WorldSpec
 
 
 def test_urdf_joints_limits_and_inertias():

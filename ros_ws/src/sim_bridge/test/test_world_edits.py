@@ -7,7 +7,7 @@ import pytest
 
 from sim_bridge.core.sim import Simulation
 from sim_bridge.core.world_edits import WorldEditsError, apply_edits, parse_world_edits
-from sim_bridge.core.world_gen import generate_world
+from navgrasp_common.core.world_gen import generate_world
 
 
 def test_empty_text_means_no_edits():

@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from sim_bridge.core import world_gen as wg
+from navgrasp_common.core import world_gen as wg
 
 SEEDS = range(200)
 

@@ -40,7 +40,7 @@ import pybullet
 from navgrasp_common.core.pose import Pose2D
 
 from .sim import SimConfig, Simulation
-from .world_gen import ROOM_HALF
+from navgrasp_common.core.world_gen import ROOM_HALF
 
 WINDOW_SIZE = (1024, 768)  # px, the window PyBullet opens
 FRAME_PERIOD_US = 33000  # µs between the window's frames (PyBullet's default 4000 µs: 250 frames/s)

@@ -19,7 +19,7 @@ from pybullet_utils.bullet_client import BulletClient
 
 from . import robot_model as rm
 from .drive import DiffDrive
-from .world_gen import (CUBE_SIZE, ROOM_HALF, ROOM_HEIGHT, TABLE_HEIGHT, TABLE_LEG_SIZE,
+from navgrasp_common.core.world_gen import (CUBE_SIZE, ROOM_HALF, ROOM_HEIGHT, TABLE_HEIGHT, TABLE_LEG_SIZE,
                         TABLE_SIZE, TABLE_TOP_THICKNESS, TARGET_HEIGHT, TARGET_MASS,
                         TARGET_RADIUS, WALL_THICKNESS, WorldSpec,
                         table_leg_offsets)

@@ -31,7 +31,7 @@ from typing import Dict, List, Tuple
 from navgrasp_common.core.pose import Pose2D
 from navgrasp_common.core.text_input import guarded_parse
 
-from .world_gen import WorldSpec
+from navgrasp_common.core.world_gen import WorldSpec
 
 KEYS = ("cubes", "unmapped_cubes", "target_moves", "target_nudges")
 
