@@ -91,7 +91,6 @@ def test_a_staging_point_passes_the_check_of_the_turn_made_there(goal):
         assert not turn_blocked(strict, cm, pose, goal.yaw, ICR), (arrive, st)
 
 
-
 @pytest.mark.parametrize("goal", [
     Pose2D(4.145, 1.058, math.radians(171.7)),  # seed 146's base pose: its back to the east wall
     Pose2D(3.95, -4.09, math.radians(106.3)),  # seed 100's: the corner behind it
