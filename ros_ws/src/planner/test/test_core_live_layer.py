@@ -109,3 +109,23 @@ def test_bad_scans_change_nothing():
     cm.update(Pose2D(0.0, 0.0, 0.0), np.full(36, np.nan), angles, RANGE_MAX)  # NaN: no reading
     cm.update(Pose2D(0.0, 0.0, 0.0), np.full(36, 0.05), angles, RANGE_MAX)  # the robot itself
     assert cm.revision == rev and not cm.live.any()
+
+
+def test_explained_cells_match_the_truncated_distance_of_the_whole_map():
+    """A beam end's check against the mapped obstacles, made in its cell's neighbourhood,
+    agrees with the distance transform of the whole map (static layer and the movable
+    cells still believed there) in every cell, including after cube cells were cleared."""
+    from planner.core.costmap import truncated_distance
+    cm = Costmap(room_map(obstacles=[box("c0", 1.5, 1.5, 0.4), box("c1", -2.0, 1.0, 1.1)]))
+    rng = np.random.default_rng(3)
+    cells = np.argwhere(cm.movable)
+    cm.movable[tuple(cells[rng.choice(len(cells), len(cells) // 3, replace=False)].T)] = False  # beams cleared some
+    lc = cm.cfg.live
+    limit = lc.explain_distance + cm.resolution
+    reference = np.minimum(cm.static_distance, truncated_distance(cm.movable, cm.resolution, limit)) \
+        <= lc.explain_distance
+    ix, iy = np.indices(cm.geometry.shape)
+    assert np.array_equal(cm._explained(ix.ravel(), iy.ravel()).reshape(cm.geometry.shape), reference)
+    cm.movable[:] = False  # every cube cleared: the static layer alone
+    assert np.array_equal(cm._explained(ix.ravel(), iy.ravel()).reshape(cm.geometry.shape),
+                          cm.static_distance <= lc.explain_distance)

@@ -343,8 +343,6 @@ class Costmap:
         self._intact: Tuple[int, ...] = tuple(range(len(self.cube_rects)))
         self._cells_revision = -1
         self._cells = self.movable
-        self._map_revision = -1
-        self._map_distance = static_distance
 
     # ------------------------------------------------------------ conversions
     @property
@@ -470,18 +468,30 @@ class Costmap:
         return np.ascontiguousarray(vals.T)
 
     # ------------------------------------------------------------ live layer
-    def _map_distance_grid(self) -> np.ndarray:
-        """Distance (m) to the mapped obstacles still believed there (static + movable),
-        exact up to the explain distance: what a beam end point is compared with."""
-        if self._map_revision != self._movable_version:
-            limit = self.cfg.live.explain_distance + self.resolution
-            if self.movable.any():
-                self._map_distance = np.minimum(self.static_distance,
-                                                truncated_distance(self.movable, self.resolution, limit))
-            else:
-                self._map_distance = self.static_distance
-            self._map_revision = self._movable_version
-        return self._map_distance
+    def _explained(self, ix: np.ndarray, iy: np.ndarray) -> np.ndarray:
+        """Whether each cell (ix, iy) of the grid is within ``explain_distance`` of a mapped
+        obstacle still believed there: the static distance, or the movable cells around
+        it at the distance :func:`truncated_distance` would give (the same float32 sums
+        of squared cell offsets), looked up in each cell's neighbourhood alone."""
+        explain = self.cfg.live.explain_distance
+        out = self.static_distance[ix, iy] <= explain
+        todo = np.flatnonzero(~out)
+        if todo.size == 0 or not self.movable.any():
+            return out
+        res = self.resolution
+        limit = explain + res
+        w = int(math.ceil(limit / res)) + 1  # cells: anything farther is beyond the limit
+        k = np.arange(-w, w + 1)
+        f = np.maximum(np.abs(k).astype(np.float32) - np.float32(0.5), np.float32(0.0))
+        d2_offset = (f * f)[:, None] + (f * f)[None, :]
+        cx, cy = np.broadcast_arrays(ix[todo, None, None] + k[None, :, None], iy[todo, None, None] + k[None, None, :])
+        inside = self.geometry.contains(cx, cy)
+        occupied = np.zeros(cx.shape, dtype=bool)
+        occupied[inside] = self.movable[cx[inside], cy[inside]]
+        d2 = np.where(occupied, d2_offset[None], np.float32(np.inf)).min(axis=(1, 2))
+        movable = np.minimum(np.sqrt(d2) * np.float32(res), np.float32(limit))
+        out[todo] = np.minimum(self.static_distance[ix[todo], iy[todo]], movable) <= explain
+        return out
 
     def update(self, pose: Pose2D, ranges: Sequence[float], angles: Sequence[float],
                range_max: float, range_min: Optional[float] = None) -> ScanUpdate:
@@ -550,7 +560,7 @@ class Costmap:
             ix, iy = g.world_to_cell(ex, ey)
             inside = g.contains(ix, iy)
             ix, iy = ix[inside], iy[inside]
-            explained = self._map_distance_grid()[ix, iy] <= lc.explain_distance
+            explained = self._explained(ix, iy)
             flat = _distinct(ix[~explained] * g.ny + iy[~explained])
             mi, mj = np.divmod(flat, g.ny)
             self.live_hits[mi, mj] = np.minimum(self.live_hits[mi, mj] + 1, lc.max_hits).astype(np.int16)
