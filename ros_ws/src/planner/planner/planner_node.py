@@ -30,9 +30,11 @@ from navgrasp_common.lockstep import LockstepJoin, LockstepParticipant, parse_up
 from navgrasp_common.node_support import (NavgraspNode, ThrottledWarnings, quiet_publisher, spin_node,
                                           warn_incompatible_qos)
 from navgrasp_common.pose_msgs import PoseRejected, map_pose_2d
+from navgrasp_common.sim_clock import take_over_sim_clock
 from navgrasp_common.stamps import ns_of, time_of
 from rclpy.clock import Clock, ClockType
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import LaserScan
 from std_msgs.msg import Header, String
 
@@ -124,6 +126,18 @@ class PlannerNode(NavgraspNode):
                 inputs=[self._pose_sub, self._scan_sub, self._map_sub], settle_s=p["lockstep_join_settle_s"])
             # re-checks an instant waiting for its pose (wall time: sim time stands still then)
             self.create_timer(POSE_WAIT_POLL_S, self._drain, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        elif self.get_parameter("use_sim_time").value:
+            # one command per /clock instant (the bridge's control steps), from the node's
+            # own /clock reader: no timer to wake besides it
+            feed = take_over_sim_clock(self)
+
+            def on_clock(msg: ClockMsg) -> None:
+                ns = ns_of(msg.clock)
+                feed(ns)
+                if ns > 0 and ns != self._last_ns:
+                    self.on_instant(ns)
+
+            self.create_subscription(ClockMsg, "/clock", on_clock, qos.CLOCK)
         else:
             self.create_timer(1.0 / CONTROL_RATE_HZ, self._on_timer)
         self.get_logger().info(f"planner: lockstep={self._lockstep}, pose delay {self._pose_delay_ns / 1e6:.0f} ms, "
@@ -178,8 +192,9 @@ class PlannerNode(NavgraspNode):
 
     # ------------------------------------------------------------------ the instant
     def _on_timer(self) -> None:
+        """Realtime on the system clock: the instant is the clock's time."""
         now = self.get_clock().now().nanoseconds
-        if now > 0 and now != self._last_ns:  # 0: no /clock yet
+        if now != self._last_ns:
             self.on_instant(now)
 
     def _usable_pose(self, until_ns: int) -> Tuple[Optional[Pose2D], int]:
