@@ -72,3 +72,43 @@ def test_a_participant_reads_only_its_upstream_nodes_ack_topics_and_sets_its_clo
         for n in (down, sink, driver):
             n.destroy_node()
         rclpy.try_shutdown(context=context)
+
+
+def test_a_participant_done_through_a_later_stamp_acks_once_per_step():
+    """A node stepping every 50 ms (its on_instant returns the stamp before its next step:
+    nothing it publishes is stamped earlier) acks that at its step, and not the instants
+    up to it, which it still handles."""
+    use_fastdds_profile()
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = Node("stepper", context=context)
+    driver = Node("driver", context=context)
+    executor = SingleThreadedExecutor(context=context)
+    for n in (node, driver):
+        executor.add_node(n)
+    try:
+        handled, last_step = [], [None]
+
+        def on_instant(ns):
+            handled.append(ns)
+            if last_step[0] is None or ns - last_step[0] >= 50 * MS:
+                last_step[0] = ns
+            return last_step[0] + 50 * MS - 1
+
+        LockstepParticipant(node, on_instant, name="stepper")
+        clock = driver.create_publisher(Clock, "/clock", qos.CLOCK)
+        acks = []
+        driver.create_subscription(Header, ack_topic_of("stepper"),
+                                   lambda m: acks.append(m.stamp.sec * 10 ** 9 + m.stamp.nanosec), qos.ACK)
+        wait_matched(executor, publishers=[clock])
+        stamps = [k * 10 * MS for k in range(1, 13)]  # 10 .. 120 ms
+        for ns in stamps:
+            clock.publish(Clock(clock=time_of(ns)))
+        spin_until(executor, lambda: handled == stamps and len(acks) == 3, 10.0, what="the instants and acks")
+        executor.spin_once(timeout_sec=0.3)
+        assert acks == [60 * MS - 1, 110 * MS - 1, 160 * MS - 1]  # steps at 10, 60 and 110 ms
+    finally:
+        executor.shutdown()
+        for n in (node, driver):
+            n.destroy_node()
+        rclpy.try_shutdown(context=context)

@@ -267,7 +267,10 @@ class FsmNode(NavgraspNode):
         return Observation(stamp_ns, pose, m.table if m else None, m.room.walls if m else None, target,
                            self.kb.target_found(), self.kb.can_grasp(), base, nav, arm)
 
-    def on_instant(self, stamp_ns: int) -> None:
+    def on_instant(self, stamp_ns: int) -> int:
+        """Handle instant ``stamp_ns``: a step once ``step_period_s`` has passed since the
+        last. Returns the stamp the node is done through: nothing is published before the
+        next step (the lockstep acks that at once, not each instant)."""
         if stamp_ns < self._last_ns:  # a world reset: start the mission over
             for q in self.inputs.values():
                 q.items.clear()
@@ -276,7 +279,7 @@ class FsmNode(NavgraspNode):
         self._last_ns = stamp_ns
         period = int(round(self.p["step_period_s"] * 1e9))
         if self._last_step_ns is not None and stamp_ns - self._last_step_ns < period:
-            return
+            return self._last_step_ns + period - 1
         self._last_step_ns = stamp_ns
         before = self.mem
         self.mem, actions = step(self.mem, self.observe(stamp_ns), self.cfg)
@@ -299,6 +302,7 @@ class FsmNode(NavgraspNode):
         if self._due(self._last_knowledge_ns, stamp_ns, self.p["knowledge_period_s"]):
             self._last_knowledge_ns = stamp_ns
             self.pub_knowledge.publish(String(data=json.dumps({"stamp": stamp_ns, "facts": self.kb.facts()})))
+        return stamp_ns + period - 1
 
     @staticmethod
     def _due(last: Optional[int], now: int, period_s: float) -> bool:

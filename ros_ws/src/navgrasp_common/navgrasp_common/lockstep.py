@@ -116,7 +116,10 @@ class LockstepParticipant:
 
     ``on_instant(stamp_ns)`` handles an instant and returns the stamp the node is done up
     to (None: the instant itself; less when work is still pending, for example a camera
-    frame waiting for its pose: the node reports later progress with :meth:`report_done`).
+    frame waiting for its pose: the node reports later progress with :meth:`report_done`;
+    more when nothing it publishes will be stamped before a later stamp, for example a node
+    that steps at a lower rate than the instants': acked at once, and the instants up to
+    it, still handled, are not acked again).
     ``inputs``: the node's subscriptions whose messages are
     taken before each instant. ``upstream``: node name -> input delay (ns) of the
     participants whose outputs this node reads (it handles instant s once each has acked
@@ -194,7 +197,12 @@ class LockstepParticipant:
         take_pending(self._inputs)
         for ns in ready:
             done = self._on_instant(ns) if self._on_instant is not None else None
-            self.report_done(ns if done is None else min(done, ns))
+            if done is not None and done > ns:  # no output stamped before `done`: done through it
+                if done > self.done_until:
+                    self.done_until = done
+                    self._ack(done)
+            else:
+                self.report_done(ns if done is None else done)
 
     def report_done(self, ns: int) -> None:
         """The node is done up to ``ns`` (at most the last instant handled): ack it if that
