@@ -4,16 +4,49 @@ Used by system tests, benchmarks and the mission tooling: :func:`executable` is 
 place that knows where ``ros2 run <pkg> <exe>`` finds an executable, :func:`ros_env` the
 environment every child gets (loopback discovery, Fast DDS), :class:`NodeProcess` a node
 in its own process with its output in a log file, stopped with SIGINT like Ctrl-C.
+
+Files made for a run (log files without a given path, :func:`scratch_path`) go in one
+temporary directory per Python process, removed when it exits, unless a node process
+exited with an error or ``NAVGRASP_KEEP_LOGS=1`` is set: then its path is printed.
 """
 from __future__ import annotations
 
+import atexit
 import os
+import shutil
 import signal
 import subprocess
+import sys
 import tempfile
 from typing import Dict, List, Mapping, Optional, Sequence
 
 from ament_index_python.packages import get_package_prefix
+
+
+CLEAN_EXITS = (0, -signal.SIGINT, -signal.SIGTERM)
+_scratch = {"dir": None, "keep": False}
+
+
+def _remove_scratch() -> None:
+    path = _scratch["dir"]
+    if path is None or not os.path.isdir(path):
+        return
+    if _scratch["keep"] or os.environ.get("NAVGRASP_KEEP_LOGS") == "1":
+        print(f"[navgrasp] node logs kept in {path}", file=sys.stderr)
+    else:
+        shutil.rmtree(path, ignore_errors=True)
+
+
+def scratch_path(prefix: str, suffix: str) -> str:
+    """A new file path (not created) in this process's scratch directory (see the module
+    doc)."""
+    if _scratch["dir"] is None:
+        _scratch["dir"] = tempfile.mkdtemp(prefix=f"navgrasp_{os.getpid()}_")
+        atexit.register(_remove_scratch)
+    fd, path = tempfile.mkstemp(prefix=prefix, suffix=suffix, dir=_scratch["dir"])
+    os.close(fd)
+    os.remove(path)
+    return path
 
 
 def executable(package: str, name: str) -> str:
@@ -77,7 +110,7 @@ class NodeProcess:
                  args: Sequence[str] = (), env: Optional[Mapping[str, str]] = None,
                  log_path: Optional[str] = None, launcher: Optional[Sequence[str]] = None) -> None:
         self.name = name
-        self.log_path = log_path or tempfile.mktemp(prefix=f"{name}_", suffix=".log")
+        self.log_path = log_path or scratch_path(f"{name}_", ".log")
         cmd = [*(launcher or [executable(package, name)]), *args] + ros_args(params or {})
         self._log = open(self.log_path, "w")
         self.proc = subprocess.Popen(cmd, env=ros_env(env), stdout=self._log, stderr=subprocess.STDOUT)
@@ -108,4 +141,6 @@ class NodeProcess:
                 self.proc.kill()
                 self.proc.wait()
         self._log.close()
+        if self.proc.returncode not in CLEAN_EXITS:
+            _scratch["keep"] = True  # its log may be what explains a failure
         return self.proc.returncode

@@ -7,13 +7,12 @@ every message the graph publishes and publishes scripted commands each instant.
 from __future__ import annotations
 
 import os
-import tempfile
 import time
 from contextlib import contextmanager
 from typing import Callable, Dict, Iterable, List, Optional, Sequence
 
 import rclpy
-from navgrasp_common.launch import NodeProcess, ros_env
+from navgrasp_common.launch import NodeProcess, ros_env, scratch_path
 from navgrasp_common.lockstep import LockstepParticipant
 from navgrasp_common.node_support import use_fastdds_profile
 from rclpy.executors import SingleThreadedExecutor
@@ -37,7 +36,7 @@ class BridgeProcess(NodeProcess):
 
     def __init__(self, params: Dict[str, object], launcher: Optional[List[str]] = None,
                  env: Optional[Dict[str, str]] = None):
-        self.map_path = tempfile.mktemp(prefix="initial_map_", suffix=".json")
+        self.map_path = scratch_path("initial_map_", ".json")
         super().__init__("sim_bridge", "sim_bridge_node", {"initial_map_path": self.map_path, **params},
                          env=env, launcher=launcher)
 
