@@ -6,8 +6,9 @@ environment every child gets (loopback discovery, Fast DDS), :class:`NodeProcess
 in its own process with its output in a log file, stopped with SIGINT like Ctrl-C.
 
 Files made for a run (log files without a given path, :func:`scratch_path`) go in one
-temporary directory per Python process, removed when it exits, unless a node process
-exited with an error or ``NAVGRASP_KEEP_LOGS=1`` is set: then its path is printed.
+temporary directory per Python process, removed when it exits; the logs of node
+processes that exited with an error stay (and the directory's path is printed), and
+``NAVGRASP_KEEP_LOGS=1`` keeps everything.
 """
 from __future__ import annotations
 
@@ -24,17 +25,24 @@ from ament_index_python.packages import get_package_prefix
 
 
 CLEAN_EXITS = (0, -signal.SIGINT, -signal.SIGTERM)
-_scratch = {"dir": None, "keep": False}
+_scratch: Dict[str, object] = {"dir": None, "failed": set()}  # failed: logs of nodes that exited with an error
 
 
 def _remove_scratch() -> None:
     path = _scratch["dir"]
     if path is None or not os.path.isdir(path):
         return
-    if _scratch["keep"] or os.environ.get("NAVGRASP_KEEP_LOGS") == "1":
+    if os.environ.get("NAVGRASP_KEEP_LOGS") == "1":
         print(f"[navgrasp] node logs kept in {path}", file=sys.stderr)
-    else:
+        return
+    kept = sorted(f for f in os.listdir(path) if os.path.join(path, f) in _scratch["failed"])
+    if not kept:
         shutil.rmtree(path, ignore_errors=True)
+        return
+    for f in os.listdir(path):
+        if f not in kept:
+            os.remove(os.path.join(path, f))
+    print(f"[navgrasp] logs of nodes that exited with an error kept in {path}: {', '.join(kept)}", file=sys.stderr)
 
 
 def scratch_path(prefix: str, suffix: str) -> str:
@@ -142,5 +150,5 @@ class NodeProcess:
                 self.proc.wait()
         self._log.close()
         if self.proc.returncode not in CLEAN_EXITS:
-            _scratch["keep"] = True  # its log may be what explains a failure
+            _scratch["failed"].add(self.log_path)  # its log may be what explains a failure
         return self.proc.returncode

@@ -1,5 +1,5 @@
-"""Node logs and scratch files of a Python process: gone when it exits, unless a node
-failed (or NAVGRASP_KEEP_LOGS=1)."""
+"""Node logs and scratch files of a Python process: gone when it exits, but for the logs
+of nodes that failed (NAVGRASP_KEEP_LOGS=1: everything stays)."""
 import os
 import shutil
 import subprocess
@@ -15,7 +15,7 @@ p.stop()
 extra = scratch_path("initial_map_", ".json")
 open(extra, "w").write("{}")
 assert "hello" in p.log()
-print(os.path.dirname(p.log_path))
+print(p.log_path)
 """
 
 
@@ -27,22 +27,24 @@ def _run(code: int, **env):
 
 
 def test_a_clean_run_leaves_no_files():
-    folder, err = _run(0)
-    assert not os.path.exists(folder) and "kept" not in err
+    log, err = _run(0)
+    assert not os.path.exists(os.path.dirname(log)) and "kept" not in err
 
 
-def test_a_failed_node_keeps_the_logs_and_says_where():
-    folder, err = _run(3)
+def test_a_failed_node_keeps_its_log_and_says_where():
+    log, err = _run(3)
+    folder = os.path.dirname(log)
     try:
-        assert sorted(f.split("_")[0] for f in os.listdir(folder)) == ["initial", "node"]
-        assert f"node logs kept in {folder}" in err
+        assert os.listdir(folder) == [os.path.basename(log)]  # the map file is gone
+        assert f"kept in {folder}: {os.path.basename(log)}" in err
     finally:
         shutil.rmtree(folder)
 
 
 def test_keep_logs_on_request():
-    folder, err = _run(0, NAVGRASP_KEEP_LOGS="1")
+    log, err = _run(0, NAVGRASP_KEEP_LOGS="1")
+    folder = os.path.dirname(log)
     try:
-        assert os.path.isdir(folder) and folder in err
+        assert sorted(f.split("_")[0] for f in os.listdir(folder)) == ["initial", "node"] and folder in err
     finally:
         shutil.rmtree(folder)
