@@ -40,8 +40,8 @@ from navgrasp_common.core.semantic_map import SemanticMapError, parse_semantic_m
 from navgrasp_common.core.text_input import load_json
 from navgrasp_common.lockstep import LockstepJoin, LockstepParticipant, parse_upstream
 from navgrasp_common.node_support import (IDLE_SPIN_S, JOIN_PERIOD_S, NavgraspNode, ThrottledWarnings,
-                                          exit_on_help, quiet_publisher, settle_garbage_collector,
-                                          use_fastdds_profile, warn_incompatible_qos)
+                                          exit_on_help, quiet_publisher, use_fastdds_profile,
+                                          warn_incompatible_qos)
 from navgrasp_common.pose_msgs import PoseRejected, planar_pose_2d
 from navgrasp_common.sim_clock import take_over_sim_clock
 from navgrasp_common.stamps import ns_of, time_of
@@ -709,7 +709,6 @@ def main(args: Optional[List[str]] = None) -> None:
     node = None
     try:
         node = ArmControlNode()
-        settle_garbage_collector()
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         join = node.lockstep_join

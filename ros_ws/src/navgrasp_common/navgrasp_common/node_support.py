@@ -9,7 +9,6 @@ more than spin (the sim bridge, the bag player and recorder, the observer) runs 
 from __future__ import annotations
 
 import functools
-import gc
 import math
 import os
 import signal
@@ -188,14 +187,6 @@ def _interrupt_once(signum, frame) -> None:
     raise KeyboardInterrupt
 
 
-def settle_garbage_collector() -> None:
-    """Collect once, then move every object alive (modules, the node, its messages'
-    classes) out of the cyclic collector's reach (``gc.freeze``): a full collection then
-    walks only what was made since, not the whole heap of rclpy and numpy."""
-    gc.collect()
-    gc.freeze()
-
-
 def run_node(factory: Callable[[], Node], body: Callable[[Any], None], args: Optional[List[str]] = None, *,
              leader: bool = False, close: Optional[Callable[[Any], None]] = None,
              own_signals: bool = False, params: Optional[ParamTable] = None,
@@ -232,7 +223,6 @@ def run_node(factory: Callable[[], Node], body: Callable[[Any], None], args: Opt
                 signal.signal(sig, _interrupt_once)
         rclpy.init(args=args, **init_kwargs)
         node = factory()
-        settle_garbage_collector()
         body(node)
     except (LockstepTimeout, NodeFatal) as exc:
         (node.get_logger() if node is not None else get_logger("navgrasp")).fatal(str(exc))
