@@ -179,11 +179,17 @@ def exit_on_help(args: Optional[List[str]] = None, tables: Iterable[ParamTable] 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
+_stop_signalled = [False]
+
+
 def _interrupt_once(signum, frame) -> None:
     """The first SIGINT/SIGTERM: KeyboardInterrupt in the main thread; later ones are ignored
-    (the clean-up is under way)."""
+    (the clean-up is under way). Raised while rclpy's C++ converts a message it takes (the
+    handler runs in that call back into Python), it comes out as pybind11's RuntimeError
+    "Unable to convert call argument": :func:`run_node` takes that for the stop it is."""
     for sig in STOP_SIGNALS:
         signal.signal(sig, signal.SIG_IGN)
+    _stop_signalled[0] = True
     raise KeyboardInterrupt
 
 
@@ -230,8 +236,8 @@ def run_node(factory: Callable[[], Node], body: Callable[[Any], None], args: Opt
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RuntimeError:
-        # anything while the context is up is a real error
-        if rclpy.ok():
+        # anything while the context is up, before a stop signal, is a real error
+        if rclpy.ok() and not _stop_signalled[0]:
             raise
     finally:
         if own_signals:
