@@ -92,9 +92,23 @@ ros2_start BRIDGE sim_bridge sim_bridge_node --ros-args -p seed:="$SEED" -p dura
   -p "lockstep_followers:=[referee, recorder, particle_filter, perception]" \
   -p initial_map_path:="$RUN_DIR/initial_map.json" > "$RUN_DIR/sim_bridge.log" 2>&1
 NODES=("$FSM" "$ARM" "$PLANNER" "$PERCEPTION" "$LOCALIZATION")
+STOP_TIMEOUT_S=15  # a node still running this long after SIGINT is killed (and named)
 stop_all() {
-  kill -INT "$BRIDGE" "${NODES[@]}" "$REFEREE" 2>/dev/null || true
-  wait "$BRIDGE" "${NODES[@]}" "$REFEREE" 2>/dev/null || true
+  local pids=("$BRIDGE" "${NODES[@]}" "$REFEREE") left p waited=0
+  kill -INT "${pids[@]}" 2>/dev/null || true
+  while :; do
+    left=(); for p in "${pids[@]}"; do kill -0 "$p" 2>/dev/null && left+=("$p"); done
+    [ ${#left[@]} -eq 0 ] && break
+    if [ "$waited" -ge $((STOP_TIMEOUT_S * 10)) ]; then
+      for p in "${left[@]}"; do
+        echo "[mission] still running ${STOP_TIMEOUT_S} s after SIGINT, killed: $(ps -o args= -p "$p" | cut -c1-120)"
+        pkill -KILL -P "$p" 2>/dev/null || true; kill -KILL "$p" 2>/dev/null || true
+      done
+      break
+    fi
+    sleep 0.1; waited=$((waited + 1))
+  done
+  wait "${pids[@]}" 2>/dev/null || true
   kill -TERM "$RECORDER" 2>/dev/null || true; wait "$RECORDER" 2>/dev/null || true
   kill "$PROGRESS" 2>/dev/null || true
 }
