@@ -23,11 +23,11 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
 from navgrasp_common.core.pose import Pose2D
+from navgrasp_common.core.robot_geometry import DEFAULT_GEOMETRY
 from navgrasp_common.core.robot_names import FINGER_JOINTS, TCP_LINK, WHEEL_JOINTS
 from navgrasp_common.launch import NodeProcess
 from navgrasp_common.stamps import ns_of, time_of
 from sensor_msgs.msg import JointState
-from sim_bridge.core.robot_model import DEFAULT_GEOMETRY
 from sim_bridge.core.sim import Simulation
 from std_msgs.msg import Float64, String
 from trajectory_msgs.msg import JointTrajectory
