@@ -59,6 +59,10 @@ DISCOVERY = {
 SEED = 5
 DURATION_S = 6.0  # sim s of MIXED: straight, turn in place, arc
 CONTROL_HZ, SCAN_HZ = 100, 20  # the bridge's defaults (instants, /scan)
+# the bridge's lockstep_settle_s across hosts (README, "Across two hosts"): a node in B may
+# learn of the recorder's subscriptions in A only ~1 s after A sees them all matched (a
+# lost discovery packet waits for the next heartbeat), and publishes to them only from then
+SETTLE_S = 3.0
 MAX_ERROR_M = 0.05
 RUN_TIMEOUT_S = 90.0  # wall s for the bridge to finish the drive
 STOP_TIMEOUT_S = 20.0
@@ -186,7 +190,7 @@ def test_lockstep_drive_with_the_filter_across_two_namespaces(namespaces, tmp_pa
         procs.append(rec)
         bridge = in_ns(NS_A, env_a, "sim_bridge", "sim_bridge_node", {
             "seed": SEED, "duration_s": DURATION_S, "camera_rate_hz": 1.0, "ground_truth_rate_hz": 100.0,
-            "stats_path": stats_path, "initial_map_path": str(tmp_path / "initial_map.json"),
+            "lockstep_settle_s": SETTLE_S, "stats_path": stats_path, "initial_map_path": str(tmp_path / "initial_map.json"),
             "lockstep_participants": [DRIVER, "recorder", "particle_filter"]})
         procs.append(bridge)
         try:

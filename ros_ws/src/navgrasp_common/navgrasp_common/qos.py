@@ -21,8 +21,10 @@ STATIC_FRAMES = QoSProfile(depth=20, reliability=ReliabilityPolicy.RELIABLE,
 #: what a node publishes for other nodes (poses, detections, paths, status) and what a
 #: participant subscribes to: every message, with room for a lockstep lead
 RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
-#: commands to the bridge (cmd_vel, trajectories, gripper)
-COMMAND = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
+#: commands to the bridge (cmd_vel, trajectories, gripper): 0.5 s at the 100 Hz control rate,
+#: as SENSOR. A reliable writer repairs a lost sample only while it still holds it, and a
+#: reader the lockstep lets run 0.3 s behind (the recorder) must be able to ask for one
+COMMAND = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
 #: /clock and /lockstep/ack: every instant counts
 CLOCK = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
 #: /lockstep/ack: as /clock, and transient_local: a node that (re)joins mid-run hears the

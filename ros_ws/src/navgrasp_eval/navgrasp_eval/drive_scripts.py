@@ -5,7 +5,7 @@ from typing import Callable, List, Tuple
 
 from geometry_msgs.msg import TwistStamped
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from navgrasp_common import qos
 
 
 Segment = Tuple[float, float, float, float]  # t_start, t_end (sim s), v (m/s), omega (rad/s)
@@ -28,8 +28,7 @@ def command_at(t: float, segments: List[Segment]) -> Tuple[float, float]:
 
 def cmd_vel_driver(node: Node, segments: List[Segment]) -> Callable[[int], None]:
     """on_instant callback publishing /cmd_vel for the segment active at each instant."""
-    pub = node.create_publisher(TwistStamped, "/cmd_vel",
-                                QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+    pub = node.create_publisher(TwistStamped, "/cmd_vel", qos.COMMAND)
 
     def on_instant(stamp_ns: int) -> None:
         v, w = command_at(stamp_ns / 1e9, segments)

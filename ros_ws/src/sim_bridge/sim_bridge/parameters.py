@@ -31,7 +31,8 @@ PARAMS = ParamTable("sim_bridge", [
           "failing loudly; 0: fail at once.", "s", default=60.0,
           check=lambda s: "" if s >= 0 else "must be >= 0"),
     Param("lockstep_settle_s", "Before the first instant, wall seconds the graph's topics and endpoint "
-          "counts must stay unchanged (every output matched by its consumers).", "s", default=0.3),
+          "counts must stay unchanged (every output matched by its consumers); across hosts 3 s, the "
+          "time a remote node may take to learn of this host's subscriptions.", "s", default=0.3),
     Param("duration_s", "Sim seconds to run, then exit cleanly; 0 runs until shutdown.", "s", default=0.0),
     Param("exit_flush_timeout_s", "At the end of duration_s, wait up to this long (wall s) for every "
           "reliable reader to acknowledge every sample, so none is lost at exit.", "s", default=2.0),
