@@ -141,13 +141,19 @@ def test_topic_echo_once_and_field(bridge):
     assert re.search(r"^name: '<sequence type: string, length: \d+>'$", result.stdout, re.M)
 
 
-@pytest.mark.xfail(reason="open defect: in the whole suite (3 of 3 runs, never alone) echo ignores the "
-                   "SIGINT and runs on; a leaked one ran 70 min", strict=False)
-def test_topic_echo_streams_until_ctrl_c(bridge, tmp_path):
+def _ignore_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+@pytest.mark.parametrize("inherited", ["default", "ignored"])
+def test_topic_echo_streams_until_ctrl_c(bridge, tmp_path, inherited):
+    """Ctrl-C ends it, also when it was started with SIGINT ignored, as a script's
+    background job is (``ros2 topic echo /imu &``)."""
     out = tmp_path / "echo.txt"
     with open(out, "w") as fh:
         proc = subprocess.Popen([ROS2, "topic", "echo", "/imu", "--field", "header.frame_id"],
-                                env=ros_env(), stdout=fh, stderr=subprocess.STDOUT)
+                                env=ros_env(), stdout=fh, stderr=subprocess.STDOUT,
+                                preexec_fn=_ignore_sigint if inherited == "ignored" else None)
         deadline = time.monotonic() + DISCOVERY_S
         while out.read_text().count("---") < ECHO_RECORDS and time.monotonic() < deadline:
             time.sleep(0.1)

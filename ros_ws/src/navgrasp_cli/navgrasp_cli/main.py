@@ -24,6 +24,7 @@ import argparse
 import importlib
 import importlib.util
 import os
+import signal
 import sys
 from typing import Callable, List, Optional, Sequence
 
@@ -171,6 +172,12 @@ def run(argv: List[str]) -> int:
 
 def main() -> int:
     """Console entry point `ros2`."""
+    if _first_positional(sys.argv[1:]) != "run":
+        # Ctrl-C ends a verb even when started with SIGINT ignored, as a script's background
+        # job is (`ros2 topic echo /imu &`): Python then installs no KeyboardInterrupt
+        # handler, and rclpy none for the verbs' own context. `ros2 run` execs the node,
+        # which keeps the signal as it came.
+        signal.signal(signal.SIGINT, signal.default_int_handler)
     ros2cli_main = real_ros2cli_main()
     if ros2cli_main is not None:
         return ros2cli_main()
