@@ -7,7 +7,6 @@
   gap-free prefix;
 - the player republishes the recorded bytes, with /clock from log_time, remapped on request.
 """
-import os
 import signal
 import subprocess
 import time
@@ -22,7 +21,7 @@ from rosbags.typesys import Stores, get_typestore
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image, Imu, LaserScan
 
-from navgrasp_common.launch import executable, ros_env
+from navgrasp_common.launch import executable, ros_env, scratch_path
 from navgrasp_eval.harness import DRIVER, ros_node, spin_for, spin_until, wait_matched
 from navgrasp_common.lockstep import LockstepParticipant
 from navgrasp_common.stamps import time_of
@@ -34,7 +33,7 @@ EXCLUDE = "^/(rosout|parameter_events)$"
 
 
 def start(exe, *args):
-    log = open(f"/tmp/{exe}_{os.getpid()}_{time.monotonic_ns()}.log", "w")
+    log = open(scratch_path(f"{exe}_", ".log"), "w")  # removed with the scratch directory
     proc = subprocess.Popen([executable("navgrasp_bag", exe), *args], env=ros_env(), stdout=log,
                             stderr=subprocess.STDOUT)
     proc.log_path = log.name
