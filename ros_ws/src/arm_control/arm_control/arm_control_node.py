@@ -35,6 +35,7 @@ from builtin_interfaces.msg import Duration
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from navgrasp_common import qos
+from navgrasp_common.core.lockstep import PendingInstants
 from navgrasp_common.core.pose import Pose2D, quaternion_of_yaw
 from navgrasp_common.core.semantic_map import SemanticMapError, parse_semantic_map
 from navgrasp_common.core.text_input import load_json
@@ -163,10 +164,9 @@ class ArmControlNode(NavgraspNode):
         # (request, due ns, target, the base goal it may keep)
         self._placement_pending: Optional[Tuple[int, int, np.ndarray, Optional[Tuple[float, float, float]]]] = None
         self._placement_requests = 0
-        self._waiting: Deque[int] = deque()  # lockstep instants waiting for their joint states and touch
-        self._first_instant: Optional[int] = None
-        self._done_until = -1
-        self._wait_since: Optional[float] = None
+        # lockstep instants, each handled once the joint states and touch it uses are in
+        self._pending = PendingInstants(self._samples_in, self.on_instant, p["sample_wait_s"], self._samples_late,
+                                        time.monotonic)
         self._sample_ns = int(round(p["joint_states_period_s"] * 1e9))
         self._base_goal: Optional[Tuple[float, float, float]] = None
         self._inline: Optional[PlacementResult] = None  # placement_worker false: computed at the request
@@ -282,13 +282,13 @@ class ArmControlNode(NavgraspNode):
             self._warnings.warn("joints", "/joint_states with a non-finite position: ignored")
             return
         _push(self._joints, ns_of(msg.header.stamp), q, fingers)
-        if self._waiting:
+        if self._pending:
             self._drain()
 
     def _on_touch(self, msg: Bool, info) -> None:
         if self._lockstep:
             self._touch_unstamped.append((info["source_timestamp"], bool(msg.data)))
-            if self._waiting:
+            if self._pending:
                 self._drain()
         else:
             _push(self._touch, self.get_clock().now().nanoseconds, bool(msg.data))
@@ -370,43 +370,30 @@ class ArmControlNode(NavgraspNode):
         The bridge publishes them before the instant's /clock, but DDS orders samples per
         writer, not across a node's topics: a sample lost and repaired may arrive after the
         /clock, and stepping on the older one would make two runs differ."""
-        if self._first_instant is None:
-            self._first_instant = stamp_ns
-        self._waiting.append(stamp_ns)
+        self._pending.add(stamp_ns)
         self._drain()
-        return self._done_until
+        return self._pending.done_until
 
     def _samples_in(self, stamp_ns: int) -> bool:
         """True when the instant needs no step, or its step's samples have arrived: each
         stream's newest sample within 0.6 sample periods before it (the bridge's instants
         sit on physics steps, a few ms off the 10 ms grid)."""
         steps = self._last_step_ns is None or stamp_ns // self._period_ns > self._last_step_ns // self._period_ns
-        if not steps or stamp_ns - self._first_instant < self._sample_ns or self.arm is None:
+        if not steps or stamp_ns - self._pending.first < self._sample_ns or self.arm is None:
             return True
         self._stamp_touches()
         need = stamp_ns - int(0.6 * self._sample_ns)
         return bool(self._joints and self._joints[-1][0] >= need and self._touch and self._touch[-1][0] >= need)
 
+    def _samples_late(self, stamp_ns: int) -> None:
+        self._warnings.warn("sample_wait", f"no /joint_states or /gripper/touch for {stamp_ns / 1e9:.3f} s after "
+                            f"{self.p['sample_wait_s']:g} s: the instant goes on without them")
+
     def _drain(self) -> None:
         """Handle the waiting instants whose samples are in (or that waited sample_wait_s)."""
-        progressed = False
-        while self._waiting:
-            t = self._waiting[0]
-            if not self._samples_in(t):
-                now = time.monotonic()
-                self._wait_since = self._wait_since or now
-                if now - self._wait_since < self.p["sample_wait_s"]:
-                    break
-                self._warnings.warn("sample_wait", f"no /joint_states or /gripper/touch for {t / 1e9:.3f} s after "
-                                    f"{self.p['sample_wait_s']:g} s: the instant goes on without them")
-            self._wait_since = None
-            self._waiting.popleft()
-            self.on_instant(t)
-            self._done_until = t
-            progressed = True
         join = self.lockstep_join
-        if progressed and join is not None and join.participant is not None:
-            join.participant.report_done(self._done_until)
+        if self._pending.drain() and join is not None and join.participant is not None:
+            join.participant.report_done(self._pending.done_until)
 
     # ------------------------------------------------------------------ the instant
     def _on_timer(self) -> None:

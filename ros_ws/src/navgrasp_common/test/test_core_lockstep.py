@@ -1,7 +1,7 @@
 """The barrier's bookkeeping, the participants' gate and the ack-ahead policy, without ROS."""
 import pytest
 
-from navgrasp_common.core.lockstep import AckAhead, AckBarrier, InstantGate, Presence, PresenceEvent
+from navgrasp_common.core.lockstep import AckAhead, AckBarrier, InstantGate, PendingInstants, Presence, PresenceEvent
 
 
 def test_barrier_counts_known_acks_up_to_their_stamp():
@@ -120,3 +120,48 @@ def test_presence_takes_a_new_ack_publisher_beside_the_dead_one_for_a_restart():
     assert p.absent == set()
     with pytest.raises(ValueError):
         Presence(["a"], -1.0)
+
+
+# ---------------------------------------------------------------------- PendingInstants
+class _Wall:
+    def __init__(self) -> None:
+        self.t = 0.0
+
+    def __call__(self) -> float:
+        return self.t
+
+
+def _pending(have, wait_s=2.0):
+    wall, handled, late = _Wall(), [], []
+    queue = PendingInstants(lambda t: t in have, handled.append, wait_s, late.append, wall)
+    return queue, wall, handled, late
+
+
+def test_pending_instants_are_handled_in_order_once_their_inputs_are_in():
+    have = {10}
+    queue, wall, handled, late = _pending(have)
+    for t in (10, 20, 30):
+        queue.add(t)
+    assert queue.drain() and handled == [10] and queue.done_until == 10 and queue
+    have.add(30)  # 30's input came before 20's: 30 still waits behind 20
+    assert not queue.drain() and handled == [10]
+    have.add(20)
+    assert queue.drain() and handled == [10, 20, 30] and queue.done_until == 30 and not queue
+    assert late == [] and queue.first == 10
+
+
+def test_a_pending_instant_goes_on_after_wait_s_with_a_late_call():
+    queue, wall, handled, late = _pending(set(), wait_s=2.0)
+    queue.add(10)
+    queue.add(20)
+    assert not queue.drain()
+    wall.t = 1.9
+    assert not queue.drain() and handled == []
+    wall.t = 2.0  # waited 2 s since it began to wait: handled without its input, and said so
+    assert queue.drain() and handled == [10] and late == [10]
+    # the next one waits its own 2 s, from when it became the oldest
+    assert handled == [10] and queue
+    wall.t = 3.9
+    assert not queue.drain()
+    wall.t = 4.0
+    assert queue.drain() and handled == [10, 20] and late == [10, 20]

@@ -24,6 +24,7 @@ import numpy as np
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped, TwistStamped
 from nav_msgs.msg import OccupancyGrid, Path as PathMsg
 from navgrasp_common import qos
+from navgrasp_common.core.lockstep import PendingInstants
 from navgrasp_common.core.pose import DegenerateQuaternion, Pose2D, quaternion_of_yaw, yaw_of_quaternion
 from navgrasp_common.core.semantic_map import SemanticMapError, parse_semantic_map
 from navgrasp_common.lockstep import LockstepJoin, LockstepParticipant, parse_upstream
@@ -94,10 +95,9 @@ class PlannerNode(NavgraspNode):
         self._last_costmap_ns: Optional[int] = None
         self._costmap_dirty = False
         self._last_ns = 0
-        self._waiting: Deque[int] = deque()  # lockstep instants waiting for their pose
-        self._first_instant: Optional[int] = None
-        self._done_until = -1
-        self._wait_since: Optional[float] = None
+        # lockstep instants, each handled once the pose it uses is in
+        self._pending = PendingInstants(self._pose_in, self.on_instant, p["pose_wait_s"], self._pose_late,
+                                        time.monotonic)
         self._pose_period_ns = int(round(p["pose_period_s"] * 1e9))
 
         quiet, warn = quiet_publisher(), warn_incompatible_qos(self)
@@ -167,7 +167,7 @@ class PlannerNode(NavgraspNode):
         self._poses.append((stamp, pose))
         while self._poses and self._poses[0][0] < stamp - POSE_HISTORY_NS:
             self._poses.popleft()
-        if self._waiting:
+        if self._pending:
             self._drain()
 
     def _on_scan(self, msg: LaserScan) -> None:
@@ -211,11 +211,9 @@ class PlannerNode(NavgraspNode):
         but DDS orders samples per writer, not across a node's topics: a pose lost and
         repaired may arrive after the ack, and taking the older pose then would make two
         runs differ."""
-        if self._first_instant is None:
-            self._first_instant = stamp_ns
-        self._waiting.append(stamp_ns)
+        self._pending.add(stamp_ns)
         self._drain()
-        return self._done_until
+        return self._pending.done_until
 
     def _needed_pose(self, stamp_ns: int) -> int:
         """Stamp of the filter's pose the instant uses: the last pose instant (a multiple of
@@ -223,27 +221,18 @@ class PlannerNode(NavgraspNode):
         period = self._pose_period_ns
         return (stamp_ns - self._pose_delay_ns) // period * period
 
+    def _pose_in(self, stamp_ns: int) -> bool:
+        need = self._needed_pose(stamp_ns)
+        return need < self._pending.first or any(stamp == need for stamp, _ in reversed(self._poses))
+
+    def _pose_late(self, stamp_ns: int) -> None:
+        self._warnings.warn("pose_wait", f"no pose stamped {self._needed_pose(stamp_ns) / 1e9:.3f} s after "
+                            f"{self.p['pose_wait_s']:g} s: instant {stamp_ns / 1e9:.3f} s goes on without it")
+
     def _drain(self) -> None:
         """Handle the waiting instants whose pose is in (or that waited pose_wait_s)."""
-        progressed = False
-        while self._waiting:
-            t = self._waiting[0]
-            need = self._needed_pose(t)
-            have = need < self._first_instant or any(stamp == need for stamp, _ in reversed(self._poses))
-            if not have:
-                now = time.monotonic()
-                self._wait_since = self._wait_since or now
-                if now - self._wait_since < self.p["pose_wait_s"]:
-                    break
-                self._warnings.warn("pose_wait", f"no pose stamped {need / 1e9:.3f} s after "
-                                    f"{self.p['pose_wait_s']:g} s: instant {t / 1e9:.3f} s goes on without it")
-            self._wait_since = None
-            self._waiting.popleft()
-            self.on_instant(t)
-            self._done_until = t
-            progressed = True
-        if progressed and self.lockstep_join is not None and self.lockstep_join.participant is not None:
-            self.lockstep_join.participant.report_done(self._done_until)
+        if self._pending.drain() and self.lockstep_join is not None and self.lockstep_join.participant is not None:
+            self.lockstep_join.participant.report_done(self._pending.done_until)
 
     def on_instant(self, stamp_ns: int) -> None:
         """Handle control instant ``stamp_ns``: inputs its stamp allows, one command."""

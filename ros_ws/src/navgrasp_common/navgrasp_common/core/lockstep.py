@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass, field
-from typing import Deque, Dict, FrozenSet, Iterable, List, Mapping, Optional, Set, Tuple
+from typing import Callable, Deque, Dict, FrozenSet, Iterable, List, Mapping, Optional, Set, Tuple
 
 ACK_HISTORY = 256  # acks (with their source times) kept per participant to place unstamped commands
 
@@ -172,6 +172,56 @@ class InstantGate:
             return set()
         s = self.pending[0]
         return {n for n, d in self.delays_ns.items() if self.upstream_acked[n] < s - d}
+
+
+class PendingInstants:
+    """The instants a participant has been given, handled in order, each once the input
+    samples it uses are in.
+
+    The leader publishes an instant's data before its /clock, but DDS orders samples per
+    writer, not across a node's topics: a sample lost and repaired may arrive after the
+    /clock (or the upstream ack), and handling the instant on the older sample would make
+    two runs differ. So an instant waits until ``ready(stamp)``; after ``wait_s`` seconds
+    of ``clock`` (wall time: sim time stands still meanwhile) without it, ``late(stamp)`` is
+    called (to warn) and it is handled all the same, by ``handle(stamp)``. :meth:`drain`
+    runs whenever something may have changed (a new instant, an input, a wall-time poll).
+    """
+
+    def __init__(self, ready: Callable[[int], bool], handle: Callable[[int], None], wait_s: float,
+                 late: Callable[[int], None], clock: Callable[[], float]) -> None:
+        self._ready, self._handle, self._late, self._clock = ready, handle, late, clock
+        self.wait_s = wait_s
+        self._queue: Deque[int] = deque()
+        self._since: Optional[float] = None  # when the oldest instant began to wait
+        self.first: Optional[int] = None  # the first instant given (inputs before it are not waited for)
+        self.done_until = -1  # the last instant handled
+
+    def __bool__(self) -> bool:
+        return bool(self._queue)
+
+    def add(self, stamp_ns: int) -> None:
+        if self.first is None:
+            self.first = stamp_ns
+        self._queue.append(stamp_ns)
+
+    def drain(self) -> bool:
+        """Handle every waiting instant that may be handled; True if any was."""
+        progressed = False
+        while self._queue:
+            t = self._queue[0]
+            if not self._ready(t):
+                now = self._clock()
+                if self._since is None:
+                    self._since = now
+                if now - self._since < self.wait_s:
+                    break
+                self._late(t)
+            self._since = None
+            self._queue.popleft()
+            self._handle(t)
+            self.done_until = t
+            progressed = True
+        return progressed
 
 
 @dataclass(frozen=True)
