@@ -168,6 +168,7 @@ class ArmControlNode(NavgraspNode):
         self._pending = PendingInstants(self._samples_in, self.on_instant, p["sample_wait_s"], self._samples_late,
                                         time.monotonic)
         self._sample_ns = int(round(p["joint_states_period_s"] * 1e9))
+        self._grips_sent = 0  # gripper commands published (they carry no stamp)
         self._base_goal: Optional[Tuple[float, float, float]] = None
         self._inline: Optional[PlacementResult] = None  # placement_worker false: computed at the request
 
@@ -369,10 +370,31 @@ class ArmControlNode(NavgraspNode):
         its control step uses are in (returns the stamp done up to; less while it waits).
         The bridge publishes them before the instant's /clock, but DDS orders samples per
         writer, not across a node's topics: a sample lost and repaired may arrive after the
-        /clock, and stepping on the older one would make two runs differ."""
+        /clock, and stepping on the older one would make two runs differ. Once nothing
+        waits, it is done through the last stamp before it may publish again."""
+        grips = self._grips_sent
         self._pending.add(stamp_ns)
         self._drain()
-        return self._pending.done_until
+        if self._pending or self.arm is None:  # waiting, or outputs may start at any instant
+            return self._pending.done_until
+        if self._grips_sent != grips:
+            # the bridge gives an unstamped gripper command the stamp of our next ack: this one
+            return self._pending.done_until
+        return self._quiet_until(stamp_ns)
+
+    def _quiet_until(self, stamp_ns: int) -> int:
+        """The last stamp before the next instant at which the node may publish, after
+        handling ``stamp_ns``: it publishes only at a control step (trajectory, gripper,
+        a status change), when a base goal falls due, and when the periodic status is due."""
+        until = (stamp_ns // self._period_ns + 1) * self._period_ns - 1  # before the next step
+        if self._placement_pending is not None:
+            until = min(until, self._placement_pending[1] - 1)
+        period_ns = self.p["status_period_s"] * 1e9
+        if period_ns > 0:
+            if self._last_status_ns is None:
+                return stamp_ns
+            until = min(until, int(math.ceil(self._last_status_ns + period_ns)) - 1)
+        return max(until, stamp_ns)
 
     def _samples_in(self, stamp_ns: int) -> bool:
         """True when the instant needs no step, or its step's samples have arrived: each
@@ -475,6 +497,7 @@ class ArmControlNode(NavgraspNode):
                 self._send_trajectory(action.trajectory, stamp_ns)
             elif isinstance(action, P.SetGripper):
                 self.pub_grip.publish(Float64(data=float(action.opening)))
+                self._grips_sent += 1
             elif isinstance(action, P.RequestPlan):
                 self._plan_answer = self._plan(action, stamp_ns)
         if self.state.phase is not before.phase:
