@@ -389,11 +389,9 @@ class ArmControlNode(NavgraspNode):
         until = (stamp_ns // self._period_ns + 1) * self._period_ns - 1  # before the next step
         if self._placement_pending is not None:
             until = min(until, self._placement_pending[1] - 1)
-        period_ns = self.p["status_period_s"] * 1e9
-        if period_ns > 0:
-            if self._last_status_ns is None:
-                return stamp_ns
-            until = min(until, int(math.ceil(self._last_status_ns + period_ns)) - 1)
+        status_due = self._status_due_ns()
+        if status_due is not None:
+            until = min(until, status_due - 1)
         return max(until, stamp_ns)
 
     def _samples_in(self, stamp_ns: int) -> bool:
@@ -690,12 +688,18 @@ class ArmControlNode(NavgraspNode):
         doc.setdefault("holding", False)
         return {"stamp": stamp_ns, **doc}
 
+    def _status_due_ns(self) -> Optional[int]:
+        """The first stamp at which the periodic status is due (0: at once; None: never)."""
+        period_ns = self.p["status_period_s"] * 1e9
+        if period_ns <= 0:
+            return None
+        return 0 if self._last_status_ns is None else int(math.ceil(self._last_status_ns + period_ns))
+
     def _publish_status(self, stamp_ns: Optional[int] = None, force: bool = False) -> None:
         doc = self.status_doc(self._last_ns if stamp_ns is None else stamp_ns)
         key = json.dumps({k: v for k, v in doc.items() if k != "stamp"}, sort_keys=True)
-        period_ns = self.p["status_period_s"] * 1e9
-        due = (stamp_ns is not None and period_ns > 0
-               and (self._last_status_ns is None or stamp_ns - self._last_status_ns >= period_ns))
+        status_due = self._status_due_ns()
+        due = stamp_ns is not None and status_due is not None and stamp_ns >= status_due
         if force or key != self._last_status_key or due:
             self._last_status_key = key
             if stamp_ns is not None:
