@@ -35,6 +35,7 @@ from navgrasp_common.launch import NodeProcess  # noqa: E402
 from navgrasp_common.stamps import ns_of  # noqa: E402
 from navgrasp_eval.drive_scripts import MIXED, cmd_vel_driver  # noqa: E402
 from navgrasp_eval.harness import DRIVER, bridge, ros_node, run_lockstep, wait_matched  # noqa: E402
+from planner.core.follower import FollowerConfig  # noqa: E402
 
 ROOT = os.path.dirname(HERE)
 
@@ -663,7 +664,8 @@ CASES: Dict[str, Case] = {c.name: c for c in (
          counts={"/perception/detections": int(PERCEPTION_DURATION * PERCEPTION_CAMERA_HZ)},
          nonempty=("/perception/target_pose",)),
     Case("planner_drive", PLANNER_OUTPUTS, record_planner, replay_planner,
-         counts={"/cmd_vel": int(PLANNER_DURATION * 100)}, nonempty=("/planner/path", "/navigate/status"),
+         counts={"/cmd_vel": int(round(PLANNER_DURATION / FollowerConfig().control_period))},  # one a period
+         nonempty=("/planner/path", "/navigate/status"),
          golden=golden_planner),
     Case("arm_grasp", ARM_OUTPUTS, record_arm, replay_arm,
          counts={}, nonempty=("/arm_controller/joint_trajectory", "/gripper_controller/command", "/arm/status"),

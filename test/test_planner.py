@@ -14,6 +14,7 @@ import pytest
 from navgrasp_common.stamps import ns_of
 from planner_runs import XY_TOLERANCE, YAW_TOLERANCE, goal_msg, planner_run, timed_goals
 from navgrasp_common.core.world_gen import generate_world
+from planner.core.follower import FollowerConfig
 
 SEED = 3
 DURATION_S = 35.0  # sim s of the run
@@ -23,6 +24,7 @@ NAN_GOAL_NS = 1_000_000_000
 APPROACH_GOAL_NS = 1_500_000_000
 REACH_WITHIN_S = 60.0  # sim s after the approach goal
 STILL = 0.002  # m the base may drift while refusing goals
+COMMANDS_PER_S = round(1.0 / FollowerConfig().control_period)  # one /cmd_vel per control period
 
 
 def bad_goals_then_approach():
@@ -81,6 +83,6 @@ def _commands(cmds):
 def test_same_seed_same_commands(first_run):
     _, again = bad_goals_then_approach()
     a, b = _commands(first_run[1].cmds), _commands(again.cmds)
-    assert len(a) == len(b) == int(DURATION_S * 100), (len(a), len(b))
+    assert len(a) == len(b) == int(DURATION_S * COMMANDS_PER_S), (len(a), len(b))
     diff = next((i for i, (u, v) in enumerate(zip(a, b)) if u != v), None)
     assert diff is None, f"/cmd_vel differs from message {diff} on: {a[diff]} vs {b[diff]}"

@@ -39,7 +39,7 @@ planner:
     at_goal_distance: 0.05
     on_leg_heading: 0.1
     icr_offset: 0.117
-    control_period: 0.01
+    control_period: 0.02
     max_speed: 0.5
     min_speed: 0.02
     final_speed: 0.25

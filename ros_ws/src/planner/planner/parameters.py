@@ -95,7 +95,8 @@ PARAMS = ParamTable(NODE_NAME, [
           "of base_link (measured in the simulator: 0.11-0.13; localization uses 0.117). The follower "
           "steers that point; 0: an ideal differential drive.", "m", get=_get_icr, set=_set_icr),
     # ---- follower
-    Param("control_period", "Step assumed for the first command after a (re)start.", "s",
+    Param("control_period", "Command period: one /cmd_vel per period, at the first instant in it "
+          "(also the step assumed for the first command after a (re)start).", "s",
           field="follower.control_period"),
     Param("max_speed", "Forward speed limit.", "m/s", field="follower.max_speed"),
     Param("min_speed", "Creeping speed at the end of a leg.", "m/s", field="follower.min_speed"),

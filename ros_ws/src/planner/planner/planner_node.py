@@ -18,7 +18,7 @@ import json
 import math
 import time
 from collections import deque
-from typing import Deque, List, Optional, Tuple
+from typing import Deque, List, Optional, Set, Tuple
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped, TwistStamped
@@ -42,7 +42,6 @@ from std_msgs.msg import Header, String
 from .core.navigator import GOAL_NAN, UNKNOWN_FRAME, NavigatorConfig, Navigator, Status
 from .parameters import NODE_NAME, PARAMS
 
-CONTROL_RATE_HZ = 100.0  # the bridge's control rate: one command per instant
 POSE_HISTORY_NS = 2_000_000_000  # poses kept to place scans and predict
 POSE_WAIT_POLL_S = 0.05  # wall s between re-checks of an instant waiting for its pose
 MAP_FRAMES = ("map", "")
@@ -96,9 +95,14 @@ class PlannerNode(NavgraspNode):
         self._costmap_dirty = False
         self._last_ns = 0
         # lockstep instants, each handled once the pose it uses is in
-        self._pending = PendingInstants(self._pose_in, self.on_instant, p["pose_wait_s"], self._pose_late,
+        self._pending = PendingInstants(self._pose_in, self._handle_instant, p["pose_wait_s"], self._pose_late,
                                         time.monotonic)
         self._pose_period_ns = int(round(p["pose_period_s"] * 1e9))
+        # one command per control period, at the first instant in it
+        self._control_ns = int(round(p["control_period"] * 1e9))
+        self._control_k: Optional[int] = None  # the period of the last command
+        self._prev_instant = -1
+        self._control_stamps: Set[int] = set()  # lockstep instants waiting that carry a command
 
         quiet, warn = quiet_publisher(), warn_incompatible_qos(self)
         self.pub_cmd = self.create_publisher(TwistStamped, "/cmd_vel", qos.COMMAND, event_callbacks=quiet)
@@ -134,12 +138,12 @@ class PlannerNode(NavgraspNode):
             def on_clock(msg: ClockMsg) -> None:
                 ns = ns_of(msg.clock)
                 feed(ns)
-                if ns > 0 and ns != self._last_ns:
+                if ns > 0 and ns != self._last_ns and self._control_instant(ns):
                     self.on_instant(ns)
 
             self.create_subscription(ClockMsg, "/clock", on_clock, qos.CLOCK)
         else:
-            self.create_timer(1.0 / CONTROL_RATE_HZ, self._on_timer)
+            self.create_timer(p["control_period"], self._on_timer)
         self.get_logger().info(f"planner: lockstep={self._lockstep}, pose delay {self._pose_delay_ns / 1e6:.0f} ms, "
                                f"goal sources {sorted(sources) or 'none'}")
 
@@ -194,7 +198,7 @@ class PlannerNode(NavgraspNode):
     def _on_timer(self) -> None:
         """Realtime on the system clock: the instant is the clock's time."""
         now = self.get_clock().now().nanoseconds
-        if now != self._last_ns:
+        if now != self._last_ns:  # the timer's period is the control period
             self.on_instant(now)
 
     def _usable_pose(self, until_ns: int) -> Tuple[Optional[Pose2D], int]:
@@ -211,9 +215,33 @@ class PlannerNode(NavgraspNode):
         but DDS orders samples per writer, not across a node's topics: a pose lost and
         repaired may arrive after the ack, and taking the older pose then would make two
         runs differ."""
+        if self._control_instant(stamp_ns):
+            self._control_stamps.add(stamp_ns)
         self._pending.add(stamp_ns)
         self._drain()
-        return self._pending.done_until
+        if self._pending:  # waiting for a pose
+            return self._pending.done_until
+        # nothing it publishes is stamped in this control period any more: done through its end
+        return (self._period_of(stamp_ns) + 1) * self._control_ns
+
+    def _period_of(self, stamp_ns: int) -> int:
+        """Control period k holds the stamps in (k, k + 1] x control_period (a replay's
+        instant 0, before the run, is in a period of its own)."""
+        return (stamp_ns - 1) // self._control_ns
+
+    def _control_instant(self, stamp_ns: int) -> bool:
+        """True for the first instant of a control period (and after time went back)."""
+        k = self._period_of(stamp_ns)
+        first = k != self._control_k or stamp_ns < self._prev_instant
+        self._prev_instant = stamp_ns
+        if first:
+            self._control_k = k
+        return first
+
+    def _handle_instant(self, stamp_ns: int) -> None:
+        if stamp_ns in self._control_stamps:
+            self._control_stamps.discard(stamp_ns)
+            self.on_instant(stamp_ns)
 
     def _needed_pose(self, stamp_ns: int) -> int:
         """Stamp of the filter's pose the instant uses: the last pose instant (a multiple of
@@ -222,6 +250,8 @@ class PlannerNode(NavgraspNode):
         return (stamp_ns - self._pose_delay_ns) // period * period
 
     def _pose_in(self, stamp_ns: int) -> bool:
+        if stamp_ns not in self._control_stamps:
+            return True  # no command: nothing to wait for
         need = self._needed_pose(stamp_ns)
         return need < self._pending.first or any(stamp == need for stamp, _ in reversed(self._poses))
 

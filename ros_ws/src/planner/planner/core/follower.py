@@ -61,7 +61,7 @@ class Mode(enum.Enum):
 
 @dataclass(frozen=True)
 class FollowerConfig:
-    control_period: float = 0.01  # s, the step assumed for the first command
+    control_period: float = 0.02  # s, the command period (the step assumed for the first command)
     max_speed: float = 0.5  # m/s
     min_speed: float = 0.02  # m/s, creeping speed at the end of a leg
     final_speed: float = 0.25  # m/s, speed cap over the last final_distance m before a stop
