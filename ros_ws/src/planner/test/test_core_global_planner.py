@@ -9,7 +9,7 @@ from navgrasp_common.core.pose import Pose2D, wrap_angle
 
 from planner.core.approach import turn_clear
 from planner.core.costmap import Costmap
-from planner.core.footprint import footprint_clear, poses_clear_mask
+from planner.core.footprint import footprint_clear, poses_clear_mask, wheels_clear_mask
 from planner.core.global_planner import PlanFailure, SearchConfig, plan_path
 
 ORIGIN = Pose2D(0.0, 0.0, 0.0)
@@ -160,6 +160,23 @@ def test_a_start_on_the_final_leg_drives_it_straight():
     assert res.path.length == pytest.approx(0.4, abs=0.01)
 
 
+def test_paths_keep_the_wheels_clear_where_only_the_rectangle_fits():
+    """A 0.66 m gap: the rectangle (0.5 m wide) passes it 8 cm clear each side, the wheel
+    discs (0.325 m out from base_link) only 0.5 cm. The path goes round the walls instead."""
+    half_gap, sy = 0.33, 2.0
+    walls = [box("upper", 0.0, half_gap + sy / 2, sy=sy), box("lower", 0.0, -half_gap - sy / 2, sy=sy)]
+    cm = Costmap(room_map(obstacles=walls))
+    margin = SearchConfig().footprint_margin
+    through = np.column_stack([np.linspace(-2.0, 2.0, 81), np.zeros(81), np.zeros(81)])
+    assert poses_clear_mask(cm, through, margin).all()  # the rectangle fits through the gap
+    assert not wheels_clear_mask(cm, through, margin).all()  # the wheels do not
+    res = plan_path(cm, Pose2D(-2.0, 0.0, 0.0), Pose2D(2.0, 0.0, 0.0))
+    assert res.ok
+    poses = res.path.poses
+    assert wheels_clear_mask(cm, poses, margin).all() and poses_clear_mask(cm, poses, margin).all()
+    assert np.abs(poses[:, 1]).max() > half_gap + sy  # round the end of a wall, not through the gap
+
+
 def test_free_space_goals_end_with_an_aligned_leg():
     cm = Costmap(room_map())
     goal = Pose2D(2.0, -1.0, 2.5)
@@ -167,7 +184,8 @@ def test_free_space_goals_end_with_an_aligned_leg():
     assert res.ok
     k = res.path.approach_from
     assert k is not None
-    assert math.hypot(*(res.path.poses[k, :2] - [goal.x, goal.y])) == pytest.approx(0.5, abs=1e-9)
+    align = SearchConfig().approach.align_distance
+    assert math.hypot(*(res.path.poses[k, :2] - [goal.x, goal.y])) == pytest.approx(align, abs=1e-9)
     assert len(res.path.stops) == 2  # the join onto the leg is sharp: stop and turn there
 
 

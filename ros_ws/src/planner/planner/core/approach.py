@@ -8,7 +8,7 @@ a straight leg of at least ``align_distance`` along the goal heading. Beside the
 circumscribed inflation) this is the only way in: the route ends at a staging point
 straight back along the goal heading, far enough out that the base may turn there
 (:func:`turn_clear`), and the leg from there is checked pose by pose with the oriented
-rectangle (:func:`footprint.footprint_clear`).
+rectangle and the wheel discs (:func:`footprint.base_clear_mask`).
 
 Units: metres, radians, ``map`` frame.
 """
@@ -22,12 +22,12 @@ import numpy as np
 from navgrasp_common.core.pose import Pose2D, wrap_angle
 
 from .costmap import Costmap, FootprintConfig
-from .footprint import obstacle_distance_at, poses_clear_mask
+from .footprint import base_clear_mask, obstacle_distance_at
 
 
 @dataclass(frozen=True)
 class ApproachConfig:
-    align_distance: float = 0.50  # m, the shortest straight final leg along the goal heading
+    align_distance: float = 0.30  # m, the shortest straight final leg along the goal heading
     max_backoff: float = 1.50  # m, the farthest staging point back from the goal
     backoff_step: float = 0.05  # m between staging candidates
     check_step: float = 0.025  # m between footprint checks along the final leg
@@ -83,7 +83,7 @@ def leg_poses(goal: Pose2D, start_back: float, end_back: float, step: float) -> 
 
 
 def _clear(costmap: Costmap, poses: np.ndarray, margin: float) -> bool:
-    return bool(poses_clear_mask(costmap, poses, margin).all())
+    return bool(base_clear_mask(costmap, poses, margin).all())
 
 
 def _distances_at(costmap: Costmap, x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -132,7 +132,7 @@ def choose_ending(costmap: Costmap, start: Pose2D, goal: Pose2D, cfg: ApproachCo
     leg = np.column_stack([goal.x - backs * c, goal.y - backs * s, np.full(len(backs), goal.yaw)])
     w = costmap.walls
     fine = ((leg[:, 0] >= w.x_min) & (leg[:, 0] <= w.x_max) & (leg[:, 1] >= w.y_min) & (leg[:, 1] <= w.y_max))
-    fine &= poses_clear_mask(costmap, leg, margin)
+    fine &= base_clear_mask(costmap, leg, margin)
     bad = np.nonzero(~fine)[0]
     reach = backs[bad[0]] if bad.size else math.inf  # m, a staging point must be nearer than this
     n = int(math.floor(cfg.max_backoff / cfg.backoff_step + 1e-9))

@@ -76,6 +76,11 @@ class FootprintConfig:
         return max(corners, wheels if self.wheel_radius > 0.0 else 0.0)
 
     @property
+    def half_width_with_wheels(self) -> float:
+        """How far (m) the base reaches sideways from base_link, wheel discs included."""
+        return max(self.half_width, self.wheel_y + self.wheel_radius if self.wheel_radius > 0.0 else 0.0)
+
+    @property
     def inscribed_radius(self) -> float:
         """Largest circle about base_link inside the footprint (m)."""
         return min(self.front, self.rear, self.half_width)

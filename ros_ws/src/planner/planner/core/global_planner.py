@@ -4,14 +4,15 @@ Pure Python + numpy. :func:`plan_path` checks the request (a bad one fails with 
 :class:`PlanFailure` code and a message, never a path through a wall), chooses how the
 path ends (:mod:`approach`), searches the costmap (:func:`search.astar`), shortens and
 smooths the result, spaces poses evenly and checks every pose with the oriented
-footprint. The returned :class:`Path` is what the follower tracks:
+footprint and the wheel discs (a pose that does not fit: the search again with a larger
+lethal radius). The returned :class:`Path` is what the follower tracks:
 
 - ``poses`` (N, 3): base_link [x, y (m), yaw (rad)] in map; ``yaw[k]`` is the direction
   of travel from pose k to k + 1, and the last pose carries the goal's heading.
 - ``stops``: indices where the base comes to rest and turns in place to ``yaw[k]`` (the
   start of a straight final leg entered at a sharp angle); the last index is always one.
-- ``approach_from``: index where the straight final leg along the goal heading begins
-  (its poses were checked with the oriented footprint), or None.
+- ``approach_from``: index where the straight final leg along the goal heading begins,
+  or None.
 
 Units: metres, radians, ``map`` frame.
 """
@@ -27,7 +28,7 @@ from navgrasp_common.core.pose import Pose2D, wrap_angle
 
 from .approach import ApproachConfig, Ending, choose_ending, turn_clear
 from .costmap import Costmap
-from .footprint import footprint_clear, poses_clear_mask
+from .footprint import base_clear_mask, footprint_clear
 from .search import (COARSE_BLOCK, SearchGrid, astar, coarse_components, motion_multiplier, resample, segment_free,
                      shortcut, smooth)
 
@@ -45,7 +46,7 @@ class PlanFailure(enum.Enum):
 
 @dataclass(frozen=True)
 class SearchConfig:
-    cost_weight: float = 1.0  # motion cost = length (m) x (1 + cost_weight x cost)
+    cost_weight: float = 0.5  # motion cost = length (m) x (1 + cost_weight x cost)
     shortcut_tolerance: float = 0.0  # a shortcut may cost this fraction more than the steps it replaces
     smoothing_iterations: int = 4  # Chaikin corner-cutting passes
     smoothing_max_cut: float = 0.30  # m, farthest a corner cut starts from the corner
@@ -235,11 +236,16 @@ def plan_path(costmap: Costmap, start: Pose2D, goal: Pose2D,
         return PlanResult(Path(_frozen(leg), (len(leg) - 1,), goal, 0))
     end = np.array([ending.staging.x, ending.staging.y]) if ending.staging else np.array([goal.x, goal.y])
     expansions = 0
-    for strict in (False, True):
+    fp = costmap.cfg.footprint
+    # lethal radii, tried in turn while a path pose does not fit: the costmap's; the
+    # wheels' sideways reach plus the margin (the wheels clear what the base drives past);
+    # the circumscribed radius (clear at any heading)
+    radii = (None, fp.half_width_with_wheels + margin, fp.circumscribed_radius + costmap.cfg.lethal_margin)
+    for r in radii:
+        strict = r is not None
         grid = mult
         if strict:
-            r = costmap.cfg.footprint.circumscribed_radius + costmap.cfg.lethal_margin
-            grid = costmap.memo(("strict", cfg.cost_weight),
+            grid = costmap.memo(("strict", cfg.cost_weight, r),
                                 lambda: np.where(costmap.distance() < r, np.inf, mult))
         pts, n, code = _free_route(costmap, cfg, grid, start, end)
         expansions += n
@@ -252,7 +258,7 @@ def plan_path(costmap: Costmap, start: Pose2D, goal: Pose2D,
             return _fail(reason, f"{where} (start ({start.x:.2f}, {start.y:.2f}), goal "
                          f"({goal.x:.2f}, {goal.y:.2f}))", expansions)
         path = _assemble(cfg, pts, ending, goal)
-        fits = poses_clear_mask(costmap, path.poses, margin)
+        fits = base_clear_mask(costmap, path.poses, margin)
         if fits[_way_out(costmap, start, pts, path, margin, fits):].all():
             return PlanResult(path, expansions=expansions, strict=strict)
     return _fail(PlanFailure.NO_PATH, f"no route where the footprint fits (start ({start.x:.2f}, "
