@@ -88,6 +88,7 @@ planner:
     turn_clear_speed: 0.15
     turn_clear_max: 3
     replan_period_s: 1.0
+    replan_min_gain: 0.05
     costmap_publish_period_s: 2.0
     status_period_s: 1.0
     goal_timeout_s: 180.0

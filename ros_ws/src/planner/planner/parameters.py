@@ -180,6 +180,8 @@ PARAMS = ParamTable(NODE_NAME, [
     # ---- node
     Param("replan_period_s", "Sim seconds between replans while a goal is active (also on a costmap "
           "change that blocks the path).", "s", default=1.0),
+    Param("replan_min_gain", "A periodic replan replaces the path only when it costs this fraction "
+          "less than the rest of the current path (a blocked path is always replaced).", "", default=0.05),
     Param("costmap_publish_period_s", "Sim seconds between /planner/costmap messages (0: only on a new "
           "map).", "s", default=2.0),
     Param("status_period_s", "Sim seconds between repeats of /navigate/status.", "s", default=1.0),

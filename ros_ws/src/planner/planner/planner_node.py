@@ -75,7 +75,8 @@ class PlannerNode(NavgraspNode):
         super().__init__(PARAMS)
         p = self.p
         self.nav = Navigator(PARAMS.config(p), NavigatorConfig(
-            replan_period_s=p["replan_period_s"], goal_timeout_s=p["goal_timeout_s"],
+            replan_period_s=p["replan_period_s"], replan_min_gain=p["replan_min_gain"],
+            goal_timeout_s=p["goal_timeout_s"],
             pose_timeout_s=p["pose_timeout_s"], predict_pose=p["predict_pose"],
             actuation_latency_s=p["actuation_latency_s"]))
         self._warnings = ThrottledWarnings(self, p["warn_throttle_s"])

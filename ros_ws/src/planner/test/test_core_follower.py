@@ -86,6 +86,31 @@ def test_converges_within_tolerance_without_oscillating(name, latency, icr):
     assert np.count_nonzero(np.diff(signs)) <= 1
 
 
+def circle_path(radius: float) -> Path:
+    """1 m straight along +x at y = -radius, then half a circle of ``radius`` about the
+    origin turning left."""
+    a = np.linspace(-math.pi / 2, math.pi / 2, int(radius * math.pi / 0.05) + 1)
+    pre = np.column_stack([np.linspace(-1.0, 0.0, 21)[:-1], np.full(20, -radius), np.zeros(20)])
+    poses = np.vstack([pre, np.column_stack([radius * np.cos(a), radius * np.sin(a), a + math.pi / 2])])
+    poses[:-1, 2] = np.arctan2(np.diff(poses[:, 1]), np.diff(poses[:, 0]))
+    return Path(poses, (len(poses) - 1,), Pose2D(*poses[-1]), None)
+
+
+@pytest.mark.parametrize("radius, worst", [(0.3, 0.03), (0.5, 0.02), (1.0, 0.01)])
+def test_base_link_stays_on_a_curve(radius, worst):
+    """The base turning about a point 0.117 m ahead, 20 ms steps, one step of latency:
+    base_link keeps to the arc (before: 2.4-3.2 cm inside, up to 4.2 cm, the PID taking
+    the curve's own bearing for an error)."""
+    cfg = dataclasses.replace(FollowerConfig(), icr_offset=ICR)
+    follower = PathFollower(cfg)
+    follower.set_path(circle_path(radius))
+    run = simulate(follower, Pose2D(-1.0, -radius, 0.0), BaseModel(dt=0.02, latency_steps=1, icr_offset=ICR))
+    on_arc = [math.hypot(p.x, p.y) - radius for p in run.poses if p.x > 0.05 * radius or p.y > 0.0]
+    assert len(on_arc) > 20
+    assert abs(float(np.median(on_arc))) <= 0.012
+    assert float(np.abs(on_arc).max()) <= worst
+
+
 def test_turns_on_the_spot_first_when_facing_away():
     path = straight_path()
     _, _, result = run(path, 2, ICR, start=Pose2D(0.0, 0.0, math.pi - 0.2))

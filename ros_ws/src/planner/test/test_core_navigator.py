@@ -189,3 +189,19 @@ def test_a_new_goal_while_driving_takes_over_at_the_speed_the_base_has():
     v, _ = nav.step(t_ns, end, t_ns)
     dt = STEP_NS / NS
     assert v >= v_before - nav.cfg.follower.max_accel * dt - 1e-9
+
+
+@pytest.mark.parametrize("gain, adopted", [(0.05, False), (-1.0, True)])
+def test_a_periodic_replan_is_followed_only_when_it_is_cheaper(gain, adopted):
+    """Driving a straight, clear path, the periodic replans (every second) find the same
+    route: with the default gain the path stays the one planned first (two near-equal
+    routes would otherwise take turns); with any new plan accepted (gain -1) it is replaced."""
+    nav = Navigator(PlannerConfig(), NavigatorConfig(replan_min_gain=gain))
+    nav.set_map(room_map(obstacles=[box("c0", 1.5, 1.5)]))
+    start = Pose2D(0.0, 0.0, 0.0)
+    nav.set_goal(Pose2D(3.0, 0.0, 0.0), 1, 0, start)
+    first = nav.path
+    drive(nav, start, 2.5)
+    assert nav.status.state is NavState.ACTIVE
+    assert (nav.path is not first) is adopted
+    assert (nav.status.replans >= 2) is adopted

@@ -13,8 +13,12 @@ Per control step (a few ms of Python):
 - **track**: pure pursuit of P along the leg, lookahead ``lookahead_min + lookahead_gain
   * |v|`` (capped), the path extended straight past its end so the lookahead never
   shrinks to nothing; omega = v * curvature (pure pursuit) + PID on the heading error to
-  the lookahead point (``nav_kp/ki/kd``; the integral clamped and frozen while omega
-  saturates; the derivative of the error over sim time, low-pass filtered). Speed: the
+  the lookahead point less the bearing it has from the path itself (0 on a straight; on
+  a curve that part is the curve, already in the pure-pursuit term) (``nav_kp/ki/kd``;
+  the integral clamped and frozen while omega saturates; the derivative of the error
+  over sim time, low-pass filtered). P's path is the base's path shifted ``icr_offset``
+  along the heading the base has there on a curve (:func:`body_headings`), so that
+  base_link, not P, stays on the planned curve. Speed: the
   least of ``max_speed``, slower near obstacles (the cost at the robot), the stopping
   profile ``sqrt(2 a d)`` to the leg's end, the curvature's lateral acceleration and
   turn-rate limits, scaled by cos(heading error); accelerations limited.
@@ -110,6 +114,27 @@ class Leg:
     first_index: int  # path index of the leg's first pose
 
 
+def body_headings(poses: np.ndarray, icr_offset: float, window: int = 5) -> np.ndarray:
+    """(N,) the heading the base must have at each path pose (N, 3) for base_link to stay
+    on the path while the turning point P, ``icr_offset`` ahead, moves like a unicycle
+    (its velocity along the heading). On an arc of radius R, P runs on the arc of radius
+    sqrt(R^2 - icr^2) inside it and the heading leads the path's direction by
+    asin(icr / R); with the path's own direction the base would run
+    sqrt(R^2 + 2 icr^2) - R wide once settled (4.3 cm at R = 0.3 m). The curvature is the change of
+    direction per metre between poses, averaged over ``window`` poses."""
+    yaw = np.asarray(poses[:, 2], dtype=float)
+    if len(poses) < 3 or icr_offset == 0.0:
+        return yaw.copy()
+    step = np.hypot(*np.diff(poses[:, :2], axis=0).T)
+    turn = np.angle(np.exp(1j * np.diff(yaw)))  # wrapped change between consecutive directions
+    kappa = np.zeros(len(yaw))
+    kappa[1:] = turn / np.maximum(step, 1e-6)
+    kappa[-1] = 0.0  # the last pose carries the goal's (or the stop's) heading, not a direction
+    if 1 < window <= len(kappa):
+        kappa = np.convolve(kappa, np.ones(window) / window, mode="same")
+    return yaw + np.arcsin(np.clip(icr_offset * kappa, -0.9, 0.9))
+
+
 @dataclass(frozen=True)
 class Track:
     """A path cut into legs at its stops, precomputed for the follower."""
@@ -124,8 +149,8 @@ class Track:
         for stop in path.stops:
             seg = poses[first:stop + 1]
             yaw_end = float(path.goal.yaw) if stop == len(poses) - 1 else float(poses[stop, 2])
-            heading = np.column_stack([np.cos(seg[:, 2]), np.sin(seg[:, 2])])
-            pts = seg[:, :2] + icr_offset * heading
+            psi = body_headings(seg, icr_offset)
+            pts = seg[:, :2] + icr_offset * np.column_stack([np.cos(psi), np.sin(psi)])
             target = poses[stop, :2] + icr_offset * np.array([math.cos(yaw_end), math.sin(yaw_end)])
             pts[-1] = target
             if len(pts) == 1:
@@ -288,6 +313,7 @@ def follow(cfg: FollowerConfig, track: Track, state: FollowerState, pose: Pose2D
     to_target = leg.target - p
     d_target = float(math.hypot(to_target[0], to_target[1]))
     homing = s_here + lookahead >= leg.s[-1] or d_target <= cfg.homing_distance
+    alpha_path = 0.0
     if homing:  # the lookahead reaches the end: steer P straight at the leg's target
         ahead = float(to_target[0] * c + to_target[1] * s)  # m, target ahead of P along the heading
         if d_target < cfg.heading_freeze_distance:  # too close for a bearing: hold the heading
@@ -301,6 +327,12 @@ def follow(cfg: FollowerConfig, track: Track, state: FollowerState, pose: Pose2D
         aim = _point_at(leg, s_here + lookahead)
         dx, dy = float(aim[0] - p[0]), float(aim[1] - p[1])
         alpha = wrap_angle(math.atan2(dy, dx) - pose.yaw)
+        # the bearing the lookahead point has from the path itself (0 on a straight): on a
+        # curve that much of alpha is the curve, not an error for the PID
+        here = _point_at(leg, s_here)
+        tangent = leg.points[seg + 1] - leg.points[seg]
+        alpha_path = wrap_angle(math.atan2(float(aim[1] - here[1]), float(aim[0] - here[0]))
+                                - math.atan2(float(tangent[1]), float(tangent[0])))
         dist_aim = max(math.hypot(dx, dy), 1e-6)
         to_end = float(leg.s[-1] - s_here)
         arrived = False
@@ -316,11 +348,13 @@ def follow(cfg: FollowerConfig, track: Track, state: FollowerState, pose: Pose2D
     elif mode is Mode.TURN and abs(alpha) < cfg.turn_resume_angle:
         mode = Mode.TRACK
 
-    # heading PID on alpha (sim-time derivative, low-pass; clamped, conditional integral)
+    # heading PID on alpha, less the path's own bearing while tracking (sim-time
+    # derivative, low-pass; clamped, conditional integral)
+    error = alpha if mode is Mode.TURN else wrap_angle(alpha - alpha_path)
     if state.prev_error is None:
         deriv = 0.0
     else:
-        raw = wrap_angle(alpha - state.prev_error) / dt
+        raw = wrap_angle(error - state.prev_error) / dt
         k = dt / (cfg.derivative_tau + dt)
         deriv = state.derivative + k * (raw - state.derivative)
     curvature = 2.0 * math.sin(alpha) / dist_aim
@@ -342,14 +376,14 @@ def follow(cfg: FollowerConfig, track: Track, state: FollowerState, pose: Pose2D
     v = _limit(v_des, state.v, cfg.max_accel, dt)
 
     integral = state.integral
-    pid = cfg.nav_kp * alpha + cfg.nav_ki * integral + cfg.nav_kd * deriv
+    pid = cfg.nav_kp * error + cfg.nav_ki * integral + cfg.nav_kd * deriv
     w_des = v * curvature + pid
-    saturated = abs(w_des) >= cfg.max_omega and (w_des * alpha) > 0.0
+    saturated = abs(w_des) >= cfg.max_omega and (w_des * error) > 0.0
     if not saturated:  # anti-windup: integrate only while the output has room
-        integral = _clip(integral + alpha * dt, cfg.integral_limit)
+        integral = _clip(integral + error * dt, cfg.integral_limit)
     w = _limit(_clip(w_des, cfg.max_omega), state.omega, cfg.max_alpha, dt)
     return out(v, w, mode, wrap_angle(pose.yaw + alpha) if mode is Mode.TURN else None,
-               index=seg, integral=integral, prev_error=alpha, derivative=deriv)
+               index=seg, integral=integral, prev_error=error, derivative=deriv)
 
 
 class PathFollower:

@@ -205,6 +205,21 @@ def _way_out(costmap: Costmap, start: Pose2D, pts: np.ndarray, path: Path, margi
     return max(skip, first_fit)
 
 
+def route_cost(costmap: Costmap, xy: np.ndarray, cost_weight: float) -> float:
+    """The search's motion cost of a polyline (K, 2): each segment's length x (1 +
+    ``cost_weight`` x the mean cost of its end points' cells)."""
+    xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+    if len(xy) < 2:
+        return 0.0
+    g = costmap.geometry
+    ix, iy = g.world_to_cell(xy[:, 0], xy[:, 1])
+    inside = g.contains(ix, iy)
+    cost = np.ones(len(xy))
+    cost[inside] = costmap.cost()[ix[inside], iy[inside]]
+    lengths = np.hypot(*np.diff(xy, axis=0).T)
+    return float((lengths * (1.0 + cost_weight * 0.5 * (cost[:-1] + cost[1:]))).sum())
+
+
 def plan_path(costmap: Costmap, start: Pose2D, goal: Pose2D,
               cfg: Optional[SearchConfig] = None) -> PlanResult:
     """A path from ``start`` to ``goal`` (base_link poses in map), or the reason there is none."""
@@ -265,4 +280,4 @@ def plan_path(costmap: Costmap, start: Pose2D, goal: Pose2D,
                  f"{start.y:.2f}), goal ({goal.x:.2f}, {goal.y:.2f}))", expansions)
 
 
-__all__ = ["PlanFailure", "SearchConfig", "Path", "PlanResult", "plan_path", "turn_clear"]
+__all__ = ["PlanFailure", "SearchConfig", "Path", "PlanResult", "plan_path", "route_cost", "turn_clear"]

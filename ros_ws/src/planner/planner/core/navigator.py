@@ -28,7 +28,7 @@ from .config import PlannerConfig
 from .costmap import Costmap
 from .follower import Command, FollowerState, Mode, PathFollower, predict_pose
 from .footprint import poses_clear_mask
-from .global_planner import Path, PlanResult, plan_path
+from .global_planner import Path, PlanResult, plan_path, route_cost
 from .progress import ProgressMonitor, Recovery, backoff_command, plan_recovery, plan_turn_clearance, turn_blocked
 
 NS = 1_000_000_000
@@ -84,6 +84,9 @@ def next_state(state: NavState, event: Event) -> NavState:
 @dataclass(frozen=True)
 class NavigatorConfig:
     replan_period_s: float = 1.0  # s between periodic replans while following
+    # a periodic replan replaces the path only when it costs this fraction less than the
+    # rest of the current one (two near-equal routes would otherwise take turns)
+    replan_min_gain: float = 0.05
     goal_timeout_s: float = 180.0  # s a goal may stay active (0: never)
     pose_timeout_s: float = 0.5  # s without a fresh pose: the base is stopped
     predict_pose: bool = True  # carry the pose forward with the commands sent since its stamp
@@ -258,8 +261,9 @@ class Navigator:
             self.progress.reset()
             self.follower.state = replace(self.follower.state, v=0.0, omega=0.0)
 
-        if self._should_replan(now_ns):
-            result = self._plan(pose, now_ns)
+        why = self._replan_due(now_ns)
+        if why is not None:
+            result = self._plan(pose, now_ns, periodic=why == "periodic")
             if not result.ok:
                 if self._path_blocked():
                     self._fail(result.failure.value, result.message)
@@ -319,10 +323,14 @@ class Navigator:
         if not keep_status:
             self._goal = None
 
-    def _plan(self, pose: Pose2D, now_ns: int) -> PlanResult:
+    def _plan(self, pose: Pose2D, now_ns: int, periodic: bool = False) -> PlanResult:
+        """Plan from ``pose`` and follow the result; a ``periodic`` replan is followed only
+        when it is ``replan_min_gain`` cheaper than the rest of the current path."""
         result = plan_path(self.costmap, pose, self._goal, self.cfg.search)
         self._last_plan_ns = now_ns
         self._path_revision = self.costmap.revision
+        if result.ok and periodic and self.path is not None and not self._cheaper(result.path, pose):
+            return result
         if result.ok:
             if self.path is not None:
                 self.status = self._with(replans=self.status.replans + 1)
@@ -330,6 +338,13 @@ class Navigator:
             self.follower.set_path(result.path)
             self.new_path = True
         return result
+
+    def _cheaper(self, path: Path, pose: Pose2D) -> bool:
+        """``path`` costs ``replan_min_gain`` less than the rest of the current path from ``pose``."""
+        w = self.cfg.search.cost_weight
+        rest = np.vstack([[pose.x, pose.y], np.asarray(self.path.poses)[self._remaining_index():, :2]])
+        return route_cost(self.costmap, path.poses[:, :2], w) < (1.0 - self.nav.replan_min_gain) * \
+            route_cost(self.costmap, rest, w)
 
     def _remaining_index(self) -> int:
         track, st = self.follower.track, self.follower.state
@@ -364,15 +379,17 @@ class Navigator:
             return False
         return not bool(poses_clear_mask(self.costmap, poses, 0.0).all())
 
-    def _should_replan(self, now_ns: int) -> bool:
+    def _replan_due(self, now_ns: int) -> Optional[str]:
+        """"blocked" (a costmap change put the rest of the path in collision), "periodic",
+        or None."""
         if self.costmap.revision != self._path_revision:
             self._path_revision = self.costmap.revision
             if self._path_blocked():
-                return True
+                return "blocked"
         if self._on_final_leg() or self.follower.state.mode is Mode.TURN:
-            return False  # the final approach is driven as planned; a turn on the spot is finished first
+            return None  # the final approach is driven as planned; a turn on the spot is finished first
         period = self.nav.replan_period_s
-        return period > 0 and now_ns - self._last_plan_ns >= period * NS
+        return "periodic" if period > 0 and now_ns - self._last_plan_ns >= period * NS else None
 
     def _clear_turn(self, pose: Pose2D, turn_to: float, now_ns: int) -> Optional[Tuple[float, float]]:
         """Before (and during) a turn on the spot: where the base will have stopped (at the
