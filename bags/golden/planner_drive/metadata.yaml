@@ -5,11 +5,11 @@ rosbag2_bagfile_information:
     nanoseconds: 20000000000
   starting_time: &id001
     nanoseconds_since_epoch: 0
-  message_count: 4835
+  message_count: 4830
   topics_with_message_count:
   - topic_metadata:
-      name: /cmd_vel
-      type: geometry_msgs/msg/TwistStamped
+      name: /navigate/goal
+      type: geometry_msgs/msg/PoseStamped
       serialization_format: cdr
       offered_qos_profiles:
       - history: unknown
@@ -27,8 +27,8 @@ rosbag2_bagfile_information:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_5f0fcd4f81d5d06ad9b4c4c63e3ea51b82d6ae4d0558f1d475229b1121db6f64
-    message_count: 1000
+      type_description_hash: RIHS01_10f3786d7d40fd2b54367835614bff85d4ad3b5dab62bf8bca0cc232d73b4cd8
+    message_count: 1
   - topic_metadata:
       name: /localization/pose
       type: geometry_msgs/msg/PoseWithCovarianceStamped
@@ -52,8 +52,8 @@ rosbag2_bagfile_information:
       type_description_hash: RIHS01_26432f9803e43727d3c8f668d1fdb3c630f548af631e2f4e31382371bfea3b6e
     message_count: 400
   - topic_metadata:
-      name: /navigate/goal
-      type: geometry_msgs/msg/PoseStamped
+      name: /cmd_vel
+      type: geometry_msgs/msg/TwistStamped
       serialization_format: cdr
       offered_qos_profiles:
       - history: unknown
@@ -71,8 +71,8 @@ rosbag2_bagfile_information:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_10f3786d7d40fd2b54367835614bff85d4ad3b5dab62bf8bca0cc232d73b4cd8
-    message_count: 1
+      type_description_hash: RIHS01_5f0fcd4f81d5d06ad9b4c4c63e3ea51b82d6ae4d0558f1d475229b1121db6f64
+    message_count: 1000
   - topic_metadata:
       name: /navigate/status
       type: std_msgs/msg/String
@@ -116,7 +116,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_1957a5bb3cee5da65c4e52e52b65a93df227efce4c20f8458b36e73066ca334b
-    message_count: 10
+    message_count: 5
   - topic_metadata:
       name: /clock
       type: rosgraph_msgs/msg/Clock
@@ -213,6 +213,6 @@ rosbag2_bagfile_information:
   - path: planner_drive_0.mcap
     starting_time: *id001
     duration: *id002
-    message_count: 4835
+    message_count: 4830
   custom_data: {}
   ros_distro: jazzy
