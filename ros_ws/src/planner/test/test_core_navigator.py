@@ -205,3 +205,21 @@ def test_a_periodic_replan_is_followed_only_when_it_is_cheaper(gain, adopted):
     assert nav.status.state is NavState.ACTIVE
     assert (nav.path is not first) is adopted
     assert (nav.status.replans >= 2) is adopted
+
+
+@pytest.mark.parametrize("gain, reached", [(0.05, True), (-1.0, False)])
+def test_two_near_equal_routes_do_not_take_turns(gain, reached):
+    """World 123 from the spawn to its approach pose: two routes round a cube cost nearly
+    the same, and from where the base stands after each turn on the spot the other one
+    is a little cheaper. Following every periodic replan (gain -1) the base turns back and
+    forth at the spawn; with the default gain it goes."""
+    from navgrasp_common.core.world_gen import generate_world
+    spec = generate_world(123)
+    nav = Navigator(PlannerConfig(), NavigatorConfig(replan_min_gain=gain))
+    nav.set_map(spec.semantic_map())
+    start = Pose2D(0.0, 0.0, 0.0)
+    nav.set_goal(spec.approach, 1, 0, start)
+    end = drive(nav, start, 40.0)
+    assert (nav.status.state is NavState.SUCCEEDED) is reached, nav.status
+    if not reached:
+        assert math.hypot(end.x, end.y) < 0.5  # still at the spawn
