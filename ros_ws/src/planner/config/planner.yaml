@@ -21,7 +21,7 @@ planner:
     live_clear_stop: 0.1
     lidar_range_min: 0.12
     lidar_offset: [0.0, 0.0]
-    cost_weight: 0.5
+    cost_weight: 1.0
     shortcut_tolerance: 0.0
     smoothing_iterations: 4
     smoothing_max_cut: 0.3
@@ -29,7 +29,7 @@ planner:
     start_escape_radius: 0.6
     footprint_margin: 0.03
     connectivity_check_after: 3000
-    align_distance: 0.3
+    align_distance: 0.5
     approach_max_backoff: 1.5
     approach_backoff_step: 0.05
     approach_check_step: 0.025

@@ -209,13 +209,16 @@ def test_a_periodic_replan_is_followed_only_when_it_is_cheaper(gain, adopted):
 
 @pytest.mark.parametrize("gain, reached", [(0.05, True), (-1.0, False)])
 def test_two_near_equal_routes_do_not_take_turns(gain, reached):
-    """World 123 from the spawn to its approach pose: two routes round a cube cost nearly
-    the same, and from where the base stands after each turn on the spot the other one
-    is a little cheaper. Following every periodic replan (gain -1) the base turns back and
-    forth at the spawn; with the default gain it goes."""
+    """World 123 from the spawn to its approach pose, with a weaker clearance cost
+    (cost_weight 0.5): two routes round a cube cost nearly the same, and from where the
+    base stands after each turn on the spot the other one is a little cheaper. Following
+    every periodic replan (gain -1) the base turns back and forth at the spawn; with the
+    default gain it goes."""
     from navgrasp_common.core.world_gen import generate_world
     spec = generate_world(123)
-    nav = Navigator(PlannerConfig(), NavigatorConfig(replan_min_gain=gain))
+    cfg = PlannerConfig()
+    cfg = replace(cfg, search=replace(cfg.search, cost_weight=0.5))
+    nav = Navigator(cfg, NavigatorConfig(replan_min_gain=gain))
     nav.set_map(spec.semantic_map())
     start = Pose2D(0.0, 0.0, 0.0)
     nav.set_goal(spec.approach, 1, 0, start)

@@ -27,7 +27,7 @@ from .footprint import base_clear_mask, obstacle_distance_at
 
 @dataclass(frozen=True)
 class ApproachConfig:
-    align_distance: float = 0.30  # m, the shortest straight final leg along the goal heading
+    align_distance: float = 0.50  # m, the shortest straight final leg along the goal heading
     max_backoff: float = 1.50  # m, the farthest staging point back from the goal
     backoff_step: float = 0.05  # m between staging candidates
     check_step: float = 0.025  # m between footprint checks along the final leg

@@ -17,7 +17,7 @@ Per control step (a few ms of Python):
   a curve that part is the curve, already in the pure-pursuit term) (``nav_kp/ki/kd``;
   the integral clamped and frozen while omega saturates; the derivative of the error
   over sim time, low-pass filtered). P's path is the base's path shifted ``icr_offset``
-  along the heading the base has there on a curve (:func:`body_headings`), so that
+  along the heading the base has there on a curve (:func:`footprint.body_headings`), so that
   base_link, not P, stays on the planned curve. Speed: the
   least of ``max_speed``, slower near obstacles (the cost at the robot), the stopping
   profile ``sqrt(2 a d)`` to the leg's end, the curvature's lateral acceleration and
@@ -47,6 +47,7 @@ from typing import Optional, Tuple
 import numpy as np
 from navgrasp_common.core.pose import Pose2D, wrap_angle
 
+from .footprint import path_headings
 from .global_planner import Path
 
 PROJECTION_WINDOW = 40  # path segments ahead of the last progress index searched for the nearest point
@@ -114,27 +115,6 @@ class Leg:
     first_index: int  # path index of the leg's first pose
 
 
-def body_headings(poses: np.ndarray, icr_offset: float, window: int = 5) -> np.ndarray:
-    """(N,) the heading the base must have at each path pose (N, 3) for base_link to stay
-    on the path while the turning point P, ``icr_offset`` ahead, moves like a unicycle
-    (its velocity along the heading). On an arc of radius R, P runs on the arc of radius
-    sqrt(R^2 - icr^2) inside it and the heading leads the path's direction by
-    asin(icr / R); with the path's own direction the base would run
-    sqrt(R^2 + 2 icr^2) - R wide once settled (4.3 cm at R = 0.3 m). The curvature is the change of
-    direction per metre between poses, averaged over ``window`` poses."""
-    yaw = np.asarray(poses[:, 2], dtype=float)
-    if len(poses) < 3 or icr_offset == 0.0:
-        return yaw.copy()
-    step = np.hypot(*np.diff(poses[:, :2], axis=0).T)
-    turn = np.angle(np.exp(1j * np.diff(yaw)))  # wrapped change between consecutive directions
-    kappa = np.zeros(len(yaw))
-    kappa[1:] = turn / np.maximum(step, 1e-6)
-    kappa[-1] = 0.0  # the last pose carries the goal's (or the stop's) heading, not a direction
-    if 1 < window <= len(kappa):
-        kappa = np.convolve(kappa, np.ones(window) / window, mode="same")
-    return yaw + np.arcsin(np.clip(icr_offset * kappa, -0.9, 0.9))
-
-
 @dataclass(frozen=True)
 class Track:
     """A path cut into legs at its stops, precomputed for the follower."""
@@ -146,10 +126,11 @@ class Track:
         poses = np.asarray(path.poses, dtype=float)
         legs = []
         first = 0
+        headings = path_headings(poses, path.stops, icr_offset)
         for stop in path.stops:
             seg = poses[first:stop + 1]
             yaw_end = float(path.goal.yaw) if stop == len(poses) - 1 else float(poses[stop, 2])
-            psi = body_headings(seg, icr_offset)
+            psi = headings[first:stop + 1]
             pts = seg[:, :2] + icr_offset * np.column_stack([np.cos(psi), np.sin(psi)])
             target = poses[stop, :2] + icr_offset * np.array([math.cos(yaw_end), math.sin(yaw_end)])
             pts[-1] = target

@@ -199,6 +199,41 @@ def base_clear_mask(costmap: Costmap, poses: np.ndarray, margin: float = 0.0) ->
     return poses_clear_mask(costmap, poses, margin) & wheels_clear_mask(costmap, poses, margin)
 
 
+def body_headings(poses: np.ndarray, icr_offset: float, window: int = 5) -> np.ndarray:
+    """(N,) the heading the base must have at each path pose (N, 3) for base_link to stay
+    on the path while the turning point P, ``icr_offset`` ahead, moves like a unicycle
+    (its velocity along the heading). On an arc of radius R, P runs on the arc of radius
+    sqrt(R^2 - icr^2) inside it and the heading leads the path's direction by
+    asin(icr / R); with the path's own direction the base would run
+    sqrt(R^2 + 2 icr^2) - R wide once settled (4.3 cm at R = 0.3 m). The curvature is the change of
+    direction per metre between poses, averaged over ``window`` poses."""
+    yaw = np.asarray(poses[:, 2], dtype=float)
+    if len(poses) < 3 or icr_offset == 0.0:
+        return yaw.copy()
+    step = np.hypot(*np.diff(poses[:, :2], axis=0).T)
+    turn = np.angle(np.exp(1j * np.diff(yaw)))  # wrapped change between consecutive directions
+    kappa = np.zeros(len(yaw))
+    kappa[1:] = turn / np.maximum(step, 1e-6)
+    kappa[-1] = 0.0  # the last pose carries the goal's (or the stop's) heading, not a direction
+    if 1 < window <= len(kappa):
+        kappa = np.convolve(kappa, np.ones(window) / window, mode="same")
+    return yaw + np.arcsin(np.clip(icr_offset * kappa, -0.9, 0.9))
+
+
+def path_headings(poses: np.ndarray, stops, icr_offset: float) -> np.ndarray:
+    """(N,) :func:`body_headings` of a path's poses (N, 3), leg by leg between its stops
+    (the indices where it turns on the spot); the stops and the path's first pose keep
+    their own heading."""
+    poses = np.asarray(poses, dtype=float)
+    out = poses[:, 2].copy()
+    first = 0
+    for stop in stops:
+        if stop - first >= 2:
+            out[first + 1:stop] = body_headings(poses[first:stop + 1], icr_offset)[1:-1]
+        first = stop
+    return out
+
+
 def turn_poses(pose: Pose2D, turn_to: float, centre_x: float, step: float) -> np.ndarray:
     """(K, 3) base_link poses turning on the spot from ``pose`` to heading ``turn_to``
     (the short way) about the point ``centre_x`` m ahead of base_link, every ``step``

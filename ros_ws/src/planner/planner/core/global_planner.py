@@ -46,7 +46,7 @@ class PlanFailure(enum.Enum):
 
 @dataclass(frozen=True)
 class SearchConfig:
-    cost_weight: float = 0.5  # motion cost = length (m) x (1 + cost_weight x cost)
+    cost_weight: float = 1.0  # motion cost = length (m) x (1 + cost_weight x cost)
     shortcut_tolerance: float = 0.0  # a shortcut may cost this fraction more than the steps it replaces
     smoothing_iterations: int = 4  # Chaikin corner-cutting passes
     smoothing_max_cut: float = 0.30  # m, farthest a corner cut starts from the corner
