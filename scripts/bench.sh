@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Benchmarks: scripts/bench.sh [sim_bridge|graph|recorder|localization|localization_core|perception|perception_core|navigation|planner_core|grasp|mission|crash] [args]
+# Benchmarks: scripts/bench.sh [sim_bridge|graph|recorder|localization|localization_core|perception|perception_core|navigation|planner_core|planner_model|grasp|mission|crash] [args]
 # runs bench/bench_<name>.py (see bench/README.md); each writes its figures under results/.
 #   sim_bridge (default): real-time factor, cost split, bridge vs bare PyBullet loop
 #                         [--duration S] [--seed N] [--repeats N]
@@ -17,6 +17,9 @@
 #                         of 30 worlds vs the seed report's method, a two-cube world, the
 #                         planner's CPU in realtime [--seeds N..] [--plot]  (25-35 min)
 #   planner_core:         a full-room replan's time over 30 worlds [--seeds N..] [--lengths]
+#   planner_model:        the planner's navigator driving an ideal skid-steer model to the
+#                         navigation benchmark's approach poses, no ROS [--seeds N..] [--cost-weight W]
+#                         [--align-distance M] [--replan-min-gain G]  (1-2 min)
 #   mission:              the whole mission per world, judged by the referee: success rate,
 #                         time to a stable grasp, failures [--seeds N..] [--worlds N] [--budget S] [--jobs N]
 #   grasp:                arm_control grasps from the perceived pose over 30 worlds in lockstep,
@@ -30,5 +33,5 @@ source "$(dirname "$0")/_common.sh"
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$((60 + $$ % 40))}"
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 which="sim_bridge"
-case "${1:-}" in sim_bridge|graph|recorder|localization|localization_core|perception|perception_core|navigation|planner_core|grasp|mission|crash) which="$1"; shift ;; esac
+case "${1:-}" in sim_bridge|graph|recorder|localization|localization_core|perception|perception_core|navigation|planner_core|planner_model|grasp|mission|crash) which="$1"; shift ;; esac
 exec python "$NAVGRASP_ROOT/bench/bench_$which.py" "$@"
