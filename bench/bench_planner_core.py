@@ -155,11 +155,7 @@ def main(argv: Optional[List[str]] = None) -> int:
             benchlib.Figure("same, median CPU", statistics.median(p["replan_cpu_ms"] for p in plans), "ms",
                             decimals=1),
             benchlib.Figure("plans that found a path", len(ok), "", text=f"{len(ok)}/{len(plans)}")]
-    benchlib.print_figures(figs)
-    path = benchlib.write_results(RESULTS_NAME, {"args": vars(opts), "machine": benchlib.machine(),
-                                                 "figures": [f.as_dict() for f in figs], "worlds": worlds})
-    print(f"results written to {benchlib.shown_path(path)}")
-    return 1 if benchlib.missed(figs) else 0
+    return benchlib.finish(RESULTS_NAME, opts, figs, worlds=worlds)
 
 
 if __name__ == "__main__":

@@ -153,11 +153,7 @@ def main(argv: Optional[List[str]] = None) -> int:
             benchlib.Figure("time to goal, median (reached)",
                             statistics.median(r["time_s"] for r in reached) if reached else math.nan, "s",
                             decimals=1)]
-    benchlib.print_figures(figs)
-    path = benchlib.write_results(RESULTS_NAME, {"args": vars(opts), "machine": benchlib.machine(),
-                                                 "figures": [f.as_dict() for f in figs], "worlds": rows})
-    print(f"results written to {benchlib.shown_path(path)}")
-    return 1 if benchlib.missed(figs) else 0
+    return benchlib.finish(RESULTS_NAME, opts, figs, worlds=rows)
 
 
 if __name__ == "__main__":

@@ -168,6 +168,16 @@ def missed(figs: Sequence[Figure]) -> List[str]:
     return [f.name for f in figs if f.passed is False]
 
 
+def finish(name: str, args: argparse.Namespace, figs: Sequence[Figure], **doc: object) -> int:
+    """Print the figures, write them with ``args``, the machine and ``doc`` to
+    ``results/<name>.json``, and return the exit code: 1 when a target is missed."""
+    print_figures(figs)
+    path = write_results(name, {"args": vars(args), "machine": machine(),
+                                "figures": [f.as_dict() for f in figs], **doc})
+    print(f"results written to {shown_path(path)}")
+    return 1 if missed(figs) else 0
+
+
 def print_checks(checks: Mapping[str, bool], indent: str = "  ") -> None:
     """One 'PASS name' / 'FAIL name' line per check."""
     for name, ok in checks.items():
