@@ -665,6 +665,8 @@ def main(argv: Optional[List[str]] = None) -> int:
             panels.append((extra["ours"], extra["seed"]))
         plot(panels, PLOT_PATH)
         print(f"plot: {benchlib.shown_path(PLOT_PATH)} ({PLOT_PATH.stat().st_size // 1024} kB)")
+    elif opts.plot:
+        print(f"no plot: --plot draws both methods side by side, and this run had only {' '.join(opts.methods)}")
     print()
     benchlib.print_checks(checks)
     doc["checks"] = checks
