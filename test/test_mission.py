@@ -35,7 +35,7 @@ from navgrasp_common.core.world_gen import generate_world
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SEED = 3
-SHORT_BUDGET_S = 15.0  # s: seed 3 grasps from 13.4 s
+SHORT_BUDGET_S = 20.0  # s: seed 3 grasps from 18.2 s
 NUDGE = '{"target_nudges": [[0.07, 0.0, 0.15]]}'  # 15 cm along the table as the pads close in
 CUBE_XY = (-1.25, -0.55)  # on seed 3's route to the table; the map keeps the pink cube at (4.6, 2.1)
 CUBE_IN_ROUTE = '{"unmapped_cubes": {"obstacle1": [%.2f, %.2f, 0.0]}}' % CUBE_XY

@@ -8,7 +8,8 @@ a straight leg of at least ``align_distance`` along the goal heading. Beside the
 circumscribed inflation) this is the only way in: the route ends at a staging point
 straight back along the goal heading, far enough out that the base may turn there
 (:func:`turn_clear`), and the leg from there is checked pose by pose with the oriented
-rectangle and the wheel discs (:func:`footprint.base_clear_mask`).
+rectangle (:func:`footprint.footprint_clear`; not with the wheel discs, which pass under
+the table top's overhang there, see the package README).
 
 Units: metres, radians, ``map`` frame.
 """
@@ -22,7 +23,7 @@ import numpy as np
 from navgrasp_common.core.pose import Pose2D, wrap_angle
 
 from .costmap import Costmap, FootprintConfig
-from .footprint import base_clear_mask, obstacle_distance_at
+from .footprint import obstacle_distance_at, poses_clear_mask
 
 
 @dataclass(frozen=True)
@@ -83,7 +84,7 @@ def leg_poses(goal: Pose2D, start_back: float, end_back: float, step: float) -> 
 
 
 def _clear(costmap: Costmap, poses: np.ndarray, margin: float) -> bool:
-    return bool(base_clear_mask(costmap, poses, margin).all())
+    return bool(poses_clear_mask(costmap, poses, margin).all())
 
 
 def _distances_at(costmap: Costmap, x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -132,7 +133,7 @@ def choose_ending(costmap: Costmap, start: Pose2D, goal: Pose2D, cfg: ApproachCo
     leg = np.column_stack([goal.x - backs * c, goal.y - backs * s, np.full(len(backs), goal.yaw)])
     w = costmap.walls
     fine = ((leg[:, 0] >= w.x_min) & (leg[:, 0] <= w.x_max) & (leg[:, 1] >= w.y_min) & (leg[:, 1] <= w.y_max))
-    fine &= base_clear_mask(costmap, leg, margin)
+    fine &= poses_clear_mask(costmap, leg, margin)
     bad = np.nonzero(~fine)[0]
     reach = backs[bad[0]] if bad.size else math.inf  # m, a staging point must be nearer than this
     n = int(math.floor(cfg.max_backoff / cfg.backoff_step + 1e-9))

@@ -4,8 +4,8 @@ Pure Python + numpy. :func:`plan_path` checks the request (a bad one fails with 
 :class:`PlanFailure` code and a message, never a path through a wall), chooses how the
 path ends (:mod:`approach`), searches the costmap (:func:`search.astar`), shortens and
 smooths the result, spaces poses evenly and checks every pose with the oriented
-footprint and the wheel discs (a pose that does not fit: the search again with a larger
-lethal radius). The returned :class:`Path` is what the follower tracks:
+footprint, and the wheel discs up to the final leg (a pose that does not fit: the search
+again with a larger lethal radius). The returned :class:`Path` is what the follower tracks:
 
 - ``poses`` (N, 3): base_link [x, y (m), yaw (rad)] in map; ``yaw[k]`` is the direction
   of travel from pose k to k + 1, and the last pose carries the goal's heading.
@@ -28,7 +28,7 @@ from navgrasp_common.core.pose import Pose2D, wrap_angle
 
 from .approach import ApproachConfig, Ending, choose_ending, turn_clear
 from .costmap import Costmap
-from .footprint import base_clear_mask, footprint_clear
+from .footprint import footprint_clear, poses_clear_mask, wheels_clear_mask
 from .search import (COARSE_BLOCK, SearchGrid, astar, coarse_components, motion_multiplier, resample, segment_free,
                      shortcut, smooth)
 
@@ -273,7 +273,11 @@ def plan_path(costmap: Costmap, start: Pose2D, goal: Pose2D,
             return _fail(reason, f"{where} (start ({start.x:.2f}, {start.y:.2f}), goal "
                          f"({goal.x:.2f}, {goal.y:.2f}))", expansions)
         path = _assemble(cfg, pts, ending, goal)
-        fits = base_clear_mask(costmap, path.poses, margin)
+        # the rectangle everywhere, the wheel discs up to the final leg (beside the table
+        # they pass under the top's overhang, which the distances count as an obstacle)
+        fits = poses_clear_mask(costmap, path.poses, margin)
+        route = len(path.poses) if path.approach_from is None else path.approach_from
+        fits[:route] &= wheels_clear_mask(costmap, path.poses[:route], margin)
         if fits[_way_out(costmap, start, pts, path, margin, fits):].all():
             return PlanResult(path, expansions=expansions, strict=strict)
     return _fail(PlanFailure.NO_PATH, f"no route where the footprint fits (start ({start.x:.2f}, "
