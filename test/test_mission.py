@@ -32,6 +32,7 @@ from navgrasp_bag.core.bagfile import read_messages
 from navgrasp_common.launch import ros_env
 from rclpy.serialization import deserialize_message
 from navgrasp_common.core.world_gen import generate_world
+from planner.core.follower import FollowerConfig
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SEED = 3
@@ -140,7 +141,8 @@ def test_same_seed_same_states_at_the_same_sim_times(full_run):
         assert len(want) >= 5 and got == want, f"{got} vs {want}"
         until = int((SHORT_BUDGET_S - 0.1) * 1e9)  # the budget's end stops the short run's base
         loaded, quiet = stamped_streams(run_dir, until), stamped_streams(full_run[2], until)
-        assert len(quiet["/cmd_vel"]) > 1000 and len(quiet["/arm_controller/joint_trajectory"]) >= 1, \
+        commands = (SHORT_BUDGET_S - 0.1) / FollowerConfig().control_period  # one per control period
+        assert len(quiet["/cmd_vel"]) >= 0.9 * commands and len(quiet["/arm_controller/joint_trajectory"]) >= 1, \
             {t: len(v) for t, v in quiet.items()}
         for topic in COMPARED:
             assert loaded[topic] == quiet[topic], (topic, len(loaded[topic]), len(quiet[topic]))
