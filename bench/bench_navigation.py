@@ -24,7 +24,12 @@ their true poses (/viz/scene) along the driven trajectory, how far any cube was 
 and contact (footprint within 2 mm) with the table or the walls. The shortest route is
 that of a disc of the footprint's inscribed radius (0.25 m; navgrasp_eval.nav_geometry:
 a visibility graph over the table and the cubes grown by it): a lower bound of any
-route the footprint can drive, so the ratio is an upper bound.
+route the footprint can drive, so the ratio is an upper bound. Beside it, the ratio to a
+drive the base surely can make (``drivable_length``: its turning point along the
+shortest route of the disc that holds the footprint at any heading about it, turning on
+the spot at the start and at the corners, in along the goal heading from the nearest
+staging pose where it can turn): an upper bound of the shortest drive, so that ratio is a
+lower bound; the true ratio lies between the two.
 
 Then one extra world, two cubes in a row across the direct route (``world_edits``: one on
 the direct route's midpoint, one behind it where the seed's single bypass leads), driven
@@ -58,7 +63,7 @@ from navgrasp_common.launch import NodeProcess
 from navgrasp_common.stamps import NS_PER_S, ns_of, time_of
 from navgrasp_eval import seed_navigation as seed_nav
 from navgrasp_eval.harness import RELIABLE, bridge, ros_node, run_lockstep, use_own_domain
-from navgrasp_eval.nav_geometry import (CIRCUMSCRIBED_RADIUS, HALF_LENGTH, HALF_WIDTH, INSCRIBED_RADIUS, cube_rects,
+from navgrasp_eval.nav_geometry import (HALF_LENGTH, HALF_WIDTH, INSCRIBED_RADIUS, cube_rects, drivable_length,
                                         footprint_gaps, polyline_length, world_shortest_length)
 from planner.core.costmap import Costmap
 from planner.core.global_planner import plan_path
@@ -66,7 +71,7 @@ from planner.parameters import PARAMS as PLANNER_PARAMS
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sim_bridge.core.world_edits import apply_edits, parse_world_edits
-from navgrasp_common.core.world_gen import WorldSpec, generate_world, staging_pose
+from navgrasp_common.core.world_gen import WorldSpec, generate_world
 from std_msgs.msg import String
 from visualization_msgs.msg import MarkerArray
 
@@ -292,18 +297,6 @@ def true_world(seed: int, edits: Optional[dict]) -> WorldSpec:
     return apply_edits(spec, parse_world_edits(json.dumps(edits)))[1] if edits else spec
 
 
-def footprint_route_upper(spec: WorldSpec, start: Tuple[float, float]) -> float:
-    """Length (m) of a route the footprint can surely drive: the circumscribed disc's
-    shortest route to the world's staging point (where the base can turn on the spot,
-    straight back from the approach pose), then straight forward to the approach pose. At
-    least the footprint's true shortest route (which lies between this and the inscribed
-    disc's)."""
-    staging = staging_pose(spec.table, spec.target_offset)
-    goal = spec.approach
-    return world_shortest_length(spec.semantic_map(), start, (staging.x, staging.y), CIRCUMSCRIBED_RADIUS) + \
-        math.hypot(goal.x - staging.x, goal.y - staging.y)
-
-
 def figures(run: Dict[str, object]) -> Dict[str, object]:
     """The figures of one drive (see the module docstring)."""
     rec: Record = run["record"]
@@ -323,7 +316,7 @@ def figures(run: Dict[str, object]) -> Dict[str, object]:
     length = polyline_length(driven[:, 1:3])
     world = spec.semantic_map()
     shortest = world_shortest_length(world, (start[1], start[2]), (goal.x, goal.y), INSCRIBED_RADIUS)
-    upper = footprint_route_upper(spec, (start[1], start[2]))
+    upper = drivable_length(world, (start[1], start[2], start[3]), (goal.x, goal.y, goal.yaw))
     # clearance along the whole record after the goal (driving and holding), cubes where they were then
     cube_t = np.array([s for s, _ in rec.cubes])
     gaps = {"wall": math.inf, "table": math.inf, "cube": math.inf}
@@ -338,7 +331,7 @@ def figures(run: Dict[str, object]) -> Dict[str, object]:
     return {"seed": run["seed"], "method": run["method"], "outcome": run["outcome"], "reached": reached,
             "time_s": time_s, "final_xy": err_xy, "final_yaw_deg": math.degrees(err_yaw),
             "length": length, "shortest": shortest, "ratio": length / shortest if shortest > 0 else math.nan,
-            "shortest_upper": upper, "ratio_upper": length / upper if upper > 0 else math.nan,
+            "drivable": upper, "ratio_drivable": length / upper if 0 < upper < math.inf else math.nan,
             "planned_length": polyline_length(planned[:, :2]) if planned is not None else None,
             "clearance": min(gaps.values()), "gap_wall": gaps["wall"], "gap_table": gaps["table"],
             "gap_cube": gaps["cube"], "cube_pushed": pushed,
@@ -367,7 +360,9 @@ def totals(rows: Sequence[Dict[str, object]]) -> Dict[str, object]:
             "final_xy_max": max(r["final_xy"] for r in rows),
             "ratio_median": benchlib.percentile([r["ratio"] for r in rows], 50),
             "ratio_max": max(r["ratio"] for r in rows),
-            "ratio_upper_median": benchlib.percentile([r["ratio_upper"] for r in rows], 50),
+            "ratio_drivable_median": benchlib.percentile(
+                [r["ratio_drivable"] for r in rows if math.isfinite(r["ratio_drivable"])], 50),
+            "worlds_drivable": sum(math.isfinite(r["ratio_drivable"]) for r in rows),
             "planned_ratio_median": benchlib.percentile(
                 [r["planned_length"] / r["shortest"] for r in rows if r["planned_length"]], 50),
             "time_median_s": statistics.median(times) if times else math.nan,
@@ -393,7 +388,8 @@ def figure_list(t: Dict[str, object]) -> List[benchlib.Figure]:
           t["ratio_median"] <= TARGETS["ratio_median"]),
         F("path length / shortest, max", t["ratio_max"], ""),
         F("planned path / shortest, median", t["planned_ratio_median"], ""),
-        F("path length / footprint route (upper bound), median", t["ratio_upper_median"], ""),
+        F(f"path length / a drivable route (an upper bound of the shortest; {t['worlds_drivable']} worlds "
+          f"have one), median", t["ratio_drivable_median"], ""),
         F("largest cube push", 100 * t["cube_pushed_max"], "cm", "<= 1", t["cube_pushed_max"] <= PUSH_LIMIT,
           decimals=2),
         F("worlds with table or wall contact", t["worlds_contact"], "", "0", t["worlds_contact"] == 0,

@@ -5,9 +5,14 @@
   footprint at a pose to the walls, the table top and each cube, at the cubes' *current*
   true poses).
 - The shortest collision-free route of a disc among the table and the cubes:
-  ``shortest_length``, a visibility graph over the obstacles grown by the disc's radius
-  (each rounded corner replaced by a polygon circumscribing its arc, so the length is
-  never shorter than the true one by more than the arc's polygon error, < 0.1 %).
+  ``shortest_route`` / ``shortest_length``, a visibility graph over the obstacles grown by
+  the disc's radius (each rounded corner replaced by a polygon circumscribing its arc, so
+  the length is never shorter than the true one by more than the arc's polygon error,
+  < 0.1 %). With the footprint's inscribed radius it is a lower bound of any route the
+  base can drive.
+- ``drivable_length``: base_link's path length in one motion the base can surely drive
+  from a start pose to a goal pose, turning on the spot about its turning point: an upper
+  bound of the shortest drive.
 
 The world is a :class:`~navgrasp_common.core.semantic_map.SemanticMap` of the true world
 (a generated world's ``semantic_map()``, after any test edits). Units: metres, radians,
@@ -27,6 +32,9 @@ INSCRIBED_RADIUS = min(HALF_LENGTH, HALF_WIDTH)  # m
 CIRCUMSCRIBED_RADIUS = math.hypot(HALF_LENGTH, HALF_WIDTH)  # m
 ARC_POINTS = 6  # polygon vertices per rounded corner of a grown rectangle
 NEAR_CUBE = 1.5  # m, cubes farther than this from the base centre cannot be the nearest obstacle
+# m ahead of base_link: the simulated base turns on the spot about this point (the planner's
+# and the particle filter's icr_offset; base_link slides on a circle of this radius)
+TURNING_POINT_AHEAD = 0.117
 
 #: a rectangle: centre x, y, yaw, half length, half width
 Rect = Tuple[float, float, float, float, float]
@@ -153,12 +161,12 @@ def inside_polygon(p: np.ndarray, poly: np.ndarray) -> bool:
     return bool(np.all(edges[:, 0] * rel[:, 1] - edges[:, 1] * rel[:, 0] > 1e-9))
 
 
-def shortest_length(rects: Iterable[Rect], start: Tuple[float, float], goal: Tuple[float, float],
-                    r: float, walls: Walls) -> float:
-    """Length (m) of the shortest route of a disc of radius ``r`` from ``start`` to ``goal``
-    among the rectangles ``rects`` inside the room's ``walls``;
-    inf when there is none. Dijkstra over the visibility graph of the grown polygons'
-    vertices (those inside the room and outside every other grown polygon)."""
+def shortest_route(rects: Iterable[Rect], start: Tuple[float, float], goal: Tuple[float, float],
+                   r: float, walls: Walls) -> Optional[np.ndarray]:
+    """The shortest route (K, 2), start to goal, of a disc of radius ``r`` among the
+    rectangles ``rects`` inside the room's ``walls``; None when there is none. Dijkstra
+    over the visibility graph of the grown polygons' vertices (those inside the room and
+    outside every other grown polygon)."""
     polys = [grown_polygon(*rect, r) for rect in rects]
     nodes = [np.asarray(start, dtype=float), np.asarray(goal, dtype=float)]
     for poly in polys:
@@ -167,6 +175,7 @@ def shortest_length(rects: Iterable[Rect], start: Tuple[float, float], goal: Tup
     n = len(nodes)
     dist = np.full(n, np.inf)
     dist[0] = 0.0
+    previous = np.full(n, -1)
     done = np.zeros(n, bool)
     for _ in range(n):
         u = int(np.argmin(np.where(done, np.inf, dist)))
@@ -179,7 +188,76 @@ def shortest_length(rects: Iterable[Rect], start: Tuple[float, float], goal: Tup
             d = float(np.hypot(*(nodes[v] - nodes[u])))
             if dist[u] + d < dist[v] and not any(segment_enters(nodes[u], nodes[v], q) for q in polys):
                 dist[v] = dist[u] + d
-    return float(dist[1])
+                previous[v] = u
+    if not np.isfinite(dist[1]):
+        return None
+    route = [1]
+    while route[-1] != 0:
+        route.append(int(previous[route[-1]]))
+    return np.array([nodes[k] for k in reversed(route)])
+
+
+def shortest_length(rects: Iterable[Rect], start: Tuple[float, float], goal: Tuple[float, float],
+                    r: float, walls: Walls) -> float:
+    """Length (m) of :func:`shortest_route`; inf when there is none."""
+    route = shortest_route(rects, start, goal, r, walls)
+    return polyline_length(route) if route is not None else math.inf
+
+
+def _point_rect_distance(p: np.ndarray, rect: Rect) -> float:
+    cx, cy, yaw, hx, hy = rect
+    c, s = math.cos(yaw), math.sin(yaw)
+    dx, dy = p[0] - cx, p[1] - cy
+    return math.hypot(max(abs(c * dx + s * dy) - hx, 0.0), max(abs(-s * dx + c * dy) - hy, 0.0))
+
+
+def _disc_clear(p: np.ndarray, r: float, rects: Sequence[Rect], walls: Walls) -> bool:
+    return (walls.x_min + r <= p[0] <= walls.x_max - r and walls.y_min + r <= p[1] <= walls.y_max - r
+            and all(_point_rect_distance(p, rect) >= r for rect in rects))
+
+
+def turn_reach(ahead: float = TURNING_POINT_AHEAD) -> float:
+    """Radius (m) of the disc about the turning point that holds the footprint at any heading."""
+    return math.hypot(HALF_LENGTH + abs(ahead), HALF_WIDTH)
+
+
+def drivable_length(world: SemanticMap, start: Tuple[float, float, float], goal: Tuple[float, float, float],
+                    ahead: float = TURNING_POINT_AHEAD, step: float = 0.05, max_back: float = 2.0) -> float:
+    """Length (m) of base_link's path in one motion the base surely can drive from
+    ``start`` to ``goal`` (x, y, yaw) among the true table top and cubes: at least the
+    shortest drive's length. The motion: the turning point P (``ahead`` of base_link)
+    follows the shortest route of the disc that holds the footprint at any heading about
+    P (:func:`turn_reach`), turning on the spot at the start and at each corner (base_link
+    on an arc of radius ``ahead``), to the staging pose: the nearest pose straight back
+    from the goal (in ``step`` m, at most ``max_back``) where that disc is clear and the
+    straight drive forward to the goal keeps the footprint clear; there it turns to the
+    goal heading and drives in. inf when there is no such motion (the start's disc is not
+    clear, no staging pose, no route)."""
+    rects = world_rects(world)
+    walls = world.room.walls
+    r = turn_reach(ahead)
+    x0, y0, yaw0 = start
+    gx, gy, gyaw = goal
+    p0 = np.array([x0 + ahead * math.cos(yaw0), y0 + ahead * math.sin(yaw0)])
+    if not _disc_clear(p0, r, rects, walls):
+        return math.inf
+    c, s = math.cos(gyaw), math.sin(gyaw)
+    for k in range(int(round(max_back / step)) + 1):
+        back = k * step
+        p_stage = np.array([gx - (back - ahead) * c, gy - (back - ahead) * s])
+        leg = np.linspace(0.0, back, max(2, int(math.ceil(back / 0.02)) + 1))
+        if _disc_clear(p_stage, r, rects, walls) and all(
+                footprint_gap(world, gx - b * c, gy - b * s, gyaw) > 0.0 for b in leg):
+            break
+    else:
+        return math.inf
+    route = shortest_route(rects, tuple(p0), tuple(p_stage), r, walls)
+    if route is None:
+        return math.inf
+    headings = [yaw0] + [math.atan2(b[1] - a[1], b[0] - a[0]) for a, b in zip(route[:-1], route[1:])
+                         if np.hypot(*(b - a)) > 1e-9] + [gyaw]
+    turned = sum(abs(math.remainder(b - a, 2.0 * math.pi)) for a, b in zip(headings[:-1], headings[1:]))
+    return polyline_length(route) + ahead * turned + back
 
 
 def world_shortest_length(world: SemanticMap, start: Tuple[float, float], goal: Tuple[float, float],
