@@ -13,8 +13,10 @@ worlds. Use it to try planner parameters in a minute; the graph benchmark is the
 Per world: reached (the navigator's own tolerance), time to goal (s after the goal),
 base_link's driven length over the shortest route of the inscribed disc (the graph
 benchmark's reference, ``navgrasp_eval.nav_geometry``), the part of that length driven
-while turning on the spot (|v| < 0.03 m/s), and the largest distance of base_link from
-the path it was following while cruising (> 0.2 m/s, after the first metre).
+while turning on the spot (|v| < 0.03 m/s), the driven length over a drive the base
+surely can make (``drivable_length``, an upper bound of the shortest: the true ratio lies
+between the two), and the largest distance of base_link from the path it was following
+while cruising (> 0.2 m/s, after the first metre).
 """
 from __future__ import annotations
 
@@ -29,14 +31,13 @@ import benchlib
 import numpy as np
 from navgrasp_common.core.pose import Pose2D
 from navgrasp_common.core.world_gen import generate_world
-from navgrasp_eval.nav_geometry import world_shortest_length
+from navgrasp_eval.nav_geometry import INSCRIBED_RADIUS, drivable_length, world_shortest_length
 from planner.core.config import PlannerConfig
 from planner.core.follower import predict_pose
 from planner.core.navigator import NavigatorConfig, Navigator, NavState
 
 RESULTS_NAME = "planner_model"
 NS = 1_000_000_000
-INSCRIBED_RADIUS = 0.25  # m, the graph benchmark's reference disc
 POSE_PERIOD_S = 0.05  # the filter's rate
 GOAL_AT_S = 1.0
 TIME_LIMIT_S = 60.0  # after the goal, as in the graph benchmark
@@ -95,11 +96,14 @@ def drive(seed: int, cfg: PlannerConfig, nav_cfg: NavigatorConfig) -> Dict[str, 
         if nav.status.state is not NavState.ACTIVE:
             break
     shortest = world_shortest_length(world, (0.0, 0.0), (spec.approach.x, spec.approach.y), INSCRIBED_RADIUS)
+    a = spec.approach
+    drivable = drivable_length(world, (0.0, 0.0, 0.0), (a.x, a.y, a.yaw))
     status = nav.status
     return {"seed": seed, "state": status.state.value, "reason": status.reason,
             "reached": status.state is NavState.SUCCEEDED, "time_s": (t_ns - goal_ns) / NS,
             "length": length, "shortest": shortest, "ratio": length / shortest,
             "planned_ratio": planned / shortest, "turning_share": turning / shortest,
+            "drivable": drivable, "ratio_drivable": length / drivable if math.isfinite(drivable) else math.nan,
             "cross_track_max": deviation, "replans": status.replans, "retries": status.retries,
             "final_error": math.hypot(pose.x - spec.approach.x, pose.y - spec.approach.y)}
 
@@ -140,12 +144,15 @@ def main(argv: Optional[List[str]] = None) -> int:
                           f"{r['turning_share']:.3f}), cross-track {100 * r['cross_track_max']:.1f} cm")
     reached = [r for r in rows if r["reached"]]
     ratio = statistics.median(r["ratio"] for r in rows)
+    drivable = [r["ratio_drivable"] for r in rows if math.isfinite(r["ratio_drivable"])]
     figs = [benchlib.Figure("reached", len(reached), "", f"{len(rows)}/{len(rows)}", len(reached) == len(rows),
                             text=f"{len(reached)}/{len(rows)}"),
             benchlib.Figure("path length / shortest, median", ratio, "", f"<= {RATIO_TARGET}",
                             ratio <= RATIO_TARGET, decimals=3),
             benchlib.Figure("planned path / shortest, median", statistics.median(r["planned_ratio"] for r in rows),
                             "", decimals=3),
+            benchlib.Figure(f"path length / a drivable route, median ({len(drivable)} worlds have one)",
+                            statistics.median(drivable) if drivable else math.nan, "", decimals=3),
             benchlib.Figure("driven turning on the spot / shortest, median",
                             statistics.median(r["turning_share"] for r in rows), "", decimals=3),
             benchlib.Figure("cross-track error cruising, median of the worlds' largest",
