@@ -1,6 +1,7 @@
 """The planner core on generated worlds: from the spawn to the grasp approach pose of 200
-worlds, a path exists and every pose of it keeps the footprint clear of the true
-obstacles (checked here independently of the planner, on world_gen's geometry)."""
+worlds, a path exists (unless the straight drive into the approach pose runs a wheel
+into an obstacle) and every pose of it keeps the footprint, wheels included, clear of the
+true obstacles (checked here independently of the planner, on world_gen's geometry)."""
 import math
 
 import numpy as np
@@ -27,8 +28,20 @@ def plans():
     return out
 
 
-def test_a_plan_exists_for_every_world(plans):
-    failed = [(seed, res.failure, res.message) for seed, _, res in plans if not res.ok]
+def _leg_overlaps(spec, back: float = 0.5) -> bool:
+    """Does the straight drive into the approach pose, from ``back`` m behind it, put the
+    footprint (the wheels' spheres included) on an obstacle of the true world?"""
+    g = spec.approach
+    world = spec.semantic_map()
+    return any(footprint_gap(world, g.x - b * math.cos(g.yaw), g.y - b * math.sin(g.yaw), g.yaw) <= 0.0
+               for b in np.linspace(0.0, back, 26))
+
+
+def test_a_plan_exists_for_every_world_whose_approach_can_be_driven(plans):
+    # an approach pose whose straight final leg runs a wheel into a cube (world 166: the
+    # world generator checks the rectangle only) is refused as no_path
+    failed = [(seed, res.failure, res.message) for seed, spec, res in plans
+              if not res.ok and not (res.failure.value == "no_path" and _leg_overlaps(spec))]
     assert not failed, failed
 
 
@@ -50,7 +63,7 @@ def test_every_pose_keeps_the_footprint_clear_of_the_true_obstacles(plans):
         table_gap = polygon_gap(rect_corners(goal.x, goal.y, goal.yaw, HALF_LENGTH, HALF_WIDTH),
                                 rect_corners(tb.x, tb.y, tb.yaw, TABLE_SIZE[0] / 2, TABLE_SIZE[1] / 2))
         assert k is not None and table_gap >= APPROACH_GAP - 1e-6, (seed, table_gap)  # 8 cm at the table
-    assert len(worst) == WORLDS
+    assert len(worst) == WORLDS - sum(not res.ok for _, _, res in plans)
 
 
 def test_the_final_leg_drives_straight_into_the_approach(plans):

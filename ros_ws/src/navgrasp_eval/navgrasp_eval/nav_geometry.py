@@ -2,8 +2,10 @@
 
 - The robot's footprint against the true obstacles: ``rect_corners``, ``polygon_gap``
   (distance between two convex quadrilaterals), ``footprint_gaps`` (least gap of the
-  footprint at a pose to the walls, the table top and each cube, at the cubes' *current*
-  true poses).
+  footprint at a pose to the walls, the table and each cube, at the cubes' *current* true
+  poses). The footprint is the 0.5 x 0.5 m rectangle and the four wheels' collision
+  spheres, which reach past it sideways (discs of the wheel radius at the wheel centres;
+  they pass under the table top, so against the table they meet its legs).
 - The shortest collision-free route of a disc among the table and the cubes:
   ``shortest_route`` / ``shortest_length``, a visibility graph over the obstacles grown by
   the disc's radius (each rounded corner replaced by a polygon circumscribing its arc, so
@@ -24,12 +26,17 @@ import math
 from typing import Dict, Iterable, List, Optional, Sequence, Tuple
 
 import numpy as np
+from navgrasp_common.core.robot_geometry import DEFAULT_GEOMETRY
 from navgrasp_common.core.semantic_map import SemanticMap, Walls
 
 HALF_LENGTH = 0.25  # m, base_link to the footprint's front and rear faces (wheels included)
 HALF_WIDTH = 0.25  # m, to the wheels' outer faces
 INSCRIBED_RADIUS = min(HALF_LENGTH, HALF_WIDTH)  # m
 CIRCUMSCRIBED_RADIUS = math.hypot(HALF_LENGTH, HALF_WIDTH)  # m
+#: the wheels' collision spheres seen from above: centres in base_link (m) and radius
+WHEEL_CENTRES = tuple((sx * DEFAULT_GEOMETRY.wheel_x, sy * DEFAULT_GEOMETRY.wheel_track / 2.0)
+                      for sx in (1.0, -1.0) for sy in (1.0, -1.0))
+WHEEL_RADIUS = DEFAULT_GEOMETRY.wheel_radius
 ARC_POINTS = 6  # polygon vertices per rounded corner of a grown rectangle
 NEAR_CUBE = 1.5  # m, cubes farther than this from the base centre cannot be the nearest obstacle
 # m ahead of base_link: the simulated base turns on the spot about this point (the planner's
@@ -96,17 +103,32 @@ def footprint_gaps(world: SemanticMap, x: float, y: float, yaw: float,
                    cubes: Optional[Sequence[Tuple[float, float, float]]] = None,
                    half_length: float = HALF_LENGTH, half_width: float = HALF_WIDTH) -> Dict[str, float]:
     """Least distance (m) from the footprint at (x, y, yaw) to the walls' inner faces
-    (``wall``, negative when a corner is beyond them), the table top (``table``) and the
-    nearest cube (``cube``; inf when none is within ``NEAR_CUBE``), the cubes at ``cubes``
-    (their true poses now) or at the map's poses; 0 for a shape it overlaps."""
+    (``wall``, negative when it reaches beyond them), the table (``table``: the rectangle
+    to the top, the wheels to the legs) and the nearest cube (``cube``; inf when none is
+    within ``NEAR_CUBE``), the cubes at ``cubes`` (their true poses now) or at the map's
+    poses; 0 for a shape it overlaps."""
     fp = rect_corners(x, y, yaw, half_length, half_width)
+    c, s = math.cos(yaw), math.sin(yaw)
+    wheels = np.array([(x + c * wx - s * wy, y + s * wx + c * wy) for wx, wy in WHEEL_CENTRES])
     w = world.room.walls
-    wall = min(w.x_max - fp[:, 0].max(), fp[:, 0].min() - w.x_min, w.y_max - fp[:, 1].max(), fp[:, 1].min() - w.y_min)
-    gaps = {"wall": float(wall), "table": polygon_gap(fp, rect_corners(*table_rect(world))), "cube": math.inf}
+    wall = min(w.x_max - fp[:, 0].max(), fp[:, 0].min() - w.x_min, w.y_max - fp[:, 1].max(), fp[:, 1].min() - w.y_min,
+               w.x_max - wheels[:, 0].max() - WHEEL_RADIUS, wheels[:, 0].min() - WHEEL_RADIUS - w.x_min,
+               w.y_max - wheels[:, 1].max() - WHEEL_RADIUS, wheels[:, 1].min() - WHEEL_RADIUS - w.y_min)
+    t = world.table
+    legs = [(lx, ly, t.pose.yaw, t.leg_size / 2.0, t.leg_size / 2.0) for lx, ly in t.legs]
+    gaps = {"wall": float(wall),
+            "table": min(polygon_gap(fp, rect_corners(*table_rect(world))), _wheels_gap(wheels, legs)),
+            "cube": math.inf}
     for cx, cy, cyaw, hx, hy in cube_rects(world, cubes):
         if math.hypot(cx - x, cy - y) <= NEAR_CUBE:
-            gaps["cube"] = min(gaps["cube"], polygon_gap(fp, rect_corners(cx, cy, cyaw, hx, hy)))
+            rect = (cx, cy, cyaw, hx, hy)
+            gaps["cube"] = min(gaps["cube"], polygon_gap(fp, rect_corners(*rect)), _wheels_gap(wheels, [rect]))
     return gaps
+
+
+def _wheels_gap(wheels: np.ndarray, rects: Sequence[Rect]) -> float:
+    """Least distance (m, 0 when touching) from the wheel discs at ``wheels`` (4, 2) to the rectangles."""
+    return max(min(_point_rect_distance(p, rect) for p in wheels for rect in rects) - WHEEL_RADIUS, 0.0)
 
 
 def footprint_gap(world: SemanticMap, x: float, y: float, yaw: float,

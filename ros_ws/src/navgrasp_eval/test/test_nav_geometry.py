@@ -25,10 +25,26 @@ def test_polygon_gap_of_squares_side_by_side_and_overlapping():
 def test_footprint_gaps_at_the_spawn_and_against_a_moved_cube():
     world = generate_world(3).semantic_map()
     g = footprint_gaps(world, 0.0, 0.0, 0.0)
-    assert g["wall"] == pytest.approx(4.75)  # footprint 0.5 x 0.5 m, walls at +-5 m
+    # walls at +-5 m: the wheels' spheres (0.1 m at y = +-0.225) reach 0.325 m sideways
+    assert g["wall"] == pytest.approx(5.0 - 0.325)
     assert g["table"] > 0.3
-    g = footprint_gaps(world, 0.0, 0.0, 0.0, cubes=[(0.75, 0.0, 0.0)] + [(4.0, 4.0, 0.0)] * 4)
-    assert g["cube"] == pytest.approx(0.75 - 0.25 - 0.2)
+    others = [(4.0, 4.0, 0.0)] * 4
+    g = footprint_gaps(world, 0.0, 0.0, 0.0, cubes=[(0.75, 0.0, 0.0)] + others)
+    assert g["cube"] == pytest.approx(0.75 - 0.25 - 0.2)  # ahead: the rectangle's front face
+    g = footprint_gaps(world, 0.0, 0.0, 0.0, cubes=[(0.0, 0.65, 0.0)] + others)
+    assert g["cube"] == pytest.approx(0.65 - 0.2 - 0.225 - 0.1)  # beside: the wheels, 7.5 cm past the rectangle
+
+
+def test_footprint_gaps_count_a_wheel_under_the_table_top_at_a_leg():
+    # mission world 227 (2026-12-17): base poses at t = 28.9 and 29.1 s of a turn on the spot
+    # beside the table; PyBullet (closest points, the bag's joint states) has the back right
+    # wheel's sphere more than 3 cm from the table at the first and on a leg's corner at the
+    # second, while the rectangle stays 4.9 and 2.8 cm from the top
+    world = generate_world(227).semantic_map()
+    before = footprint_gaps(world, 4.5287, -1.6072, -1.9287)
+    touching = footprint_gaps(world, 4.5169, -1.6023, -1.8351)
+    assert before["table"] > 0.03
+    assert touching["table"] == 0.0
 
 
 def test_shortest_route_straight_when_free_around_a_block_otherwise():

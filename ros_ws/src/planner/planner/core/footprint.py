@@ -155,15 +155,17 @@ def poses_clear(costmap: Costmap, poses: Iterable[Pose2D], margin: float = 0.0) 
     return bool(poses_clear_mask(costmap, arr, margin).all())
 
 
-def obstacle_distance_at(costmap: Costmap, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+def obstacle_distance_at(costmap: Costmap, x: np.ndarray, y: np.ndarray, under_top: bool = False) -> np.ndarray:
     """(N,) a lower bound (m) of the distance from map points to the nearest obstacle:
-    exact to the walls, the table's rectangles and the intact cubes; to the other
-    occupied cells the distance of the point's cell less half a cell diagonal (0 outside
-    the grid). Clipped at the inflation radius."""
+    exact to the walls, the table's rectangles (``under_top``: its legs only, for what
+    passes under the top) and the intact cubes; to the other occupied cells the distance
+    of the point's cell less half a cell diagonal (0 outside the grid). Clipped at the
+    inflation radius."""
     x, y = np.atleast_1d(np.asarray(x, dtype=float)), np.atleast_1d(np.asarray(y, dtype=float))
     cap = costmap.cfg.inflation_radius
     d = np.minimum(wall_distance(x, y, costmap.walls), cap)
-    for rect in costmap.static_rects + costmap.intact_cube_rects():
+    static = costmap.static_rects[1:] if under_top else costmap.static_rects  # [0]: the top (map_rects)
+    for rect in static + costmap.intact_cube_rects():
         d = np.minimum(d, rect_distance(x, y, rect))
     cells = costmap.cell_obstacles()
     if cells.any():
@@ -177,10 +179,11 @@ def obstacle_distance_at(costmap: Costmap, x: np.ndarray, y: np.ndarray) -> np.n
     return d
 
 
-def wheels_clear_mask(costmap: Costmap, poses: np.ndarray, margin: float = 0.0) -> np.ndarray:
+def wheels_clear_mask(costmap: Costmap, poses: np.ndarray, margin: float = 0.0,
+                      under_top: bool = False) -> np.ndarray:
     """(N,) True where the base's four wheel discs (``FootprintConfig.wheel_*``) at each
     pose [x, y, yaw] are at least ``margin`` (m) from every obstacle
-    (:func:`obstacle_distance_at`)."""
+    (:func:`obstacle_distance_at`; ``under_top``: the table's legs, not its top)."""
     p = _as_poses(poses)
     fp = costmap.cfg.footprint
     if len(p) == 0 or fp.wheel_radius <= 0.0:
@@ -189,7 +192,7 @@ def wheels_clear_mask(costmap: Costmap, poses: np.ndarray, margin: float = 0.0) 
     c, s = np.cos(p[:, 2])[:, None], np.sin(p[:, 2])[:, None]
     wx = p[:, 0:1] + c * w[:, 0] - s * w[:, 1]
     wy = p[:, 1:2] + s * w[:, 0] + c * w[:, 1]
-    d = obstacle_distance_at(costmap, wx.ravel(), wy.ravel()).reshape(wx.shape)
+    d = obstacle_distance_at(costmap, wx.ravel(), wy.ravel(), under_top).reshape(wx.shape)
     return (d >= fp.wheel_radius + margin).all(axis=1)
 
 

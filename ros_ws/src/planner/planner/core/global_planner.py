@@ -273,11 +273,13 @@ def plan_path(costmap: Costmap, start: Pose2D, goal: Pose2D,
             return _fail(reason, f"{where} (start ({start.x:.2f}, {start.y:.2f}), goal "
                          f"({goal.x:.2f}, {goal.y:.2f}))", expansions)
         path = _assemble(cfg, pts, ending, goal)
-        # the rectangle everywhere, the wheel discs up to the final leg (beside the table
-        # they pass under the top's overhang, which the distances count as an obstacle)
+        # the rectangle everywhere; the wheel discs up to the final leg ``margin`` clear of
+        # everything, on it (beside the table, where they pass under the top) clear of the
+        # legs, the walls and the cubes
         fits = poses_clear_mask(costmap, path.poses, margin)
         route = len(path.poses) if path.approach_from is None else path.approach_from
         fits[:route] &= wheels_clear_mask(costmap, path.poses[:route], margin)
+        fits[route:] &= wheels_clear_mask(costmap, path.poses[route:], 0.0, under_top=True)
         if fits[_way_out(costmap, start, pts, path, margin, fits):].all():
             return PlanResult(path, expansions=expansions, strict=strict)
     return _fail(PlanFailure.NO_PATH, f"no route where the footprint fits (start ({start.x:.2f}, "
