@@ -419,9 +419,11 @@ class Navigator:
         self._turn_clearances += 1
         self.phase = Phase.CLEAR
         self.progress.reset()
-        self.warnings.append(("turn", f"turn on the spot at ({stop.x:.2f}, {stop.y:.2f}) to "
-                                      f"{math.degrees(turn_to):.0f} deg would sweep into an obstacle: driving "
-                                      f"{shift:+.2f} m along the heading first"))
+        # each of these drives (at most turn_clear_max a goal) under its own key: none is throttled away
+        self.warnings.append((f"turn_clear_{self._turn_clearances}",
+                              f"turn on the spot at ({stop.x:.2f}, {stop.y:.2f}) to {math.degrees(turn_to):.0f} deg "
+                              f"would sweep into an obstacle: driving {shift:+.2f} m along the heading first "
+                              f"({self._turn_clearances} of {self.cfg.progress.turn_clear_max})"))
         v, w, _ = backoff_command(self.recovery, pose)
         return v, w
 
