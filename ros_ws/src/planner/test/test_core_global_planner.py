@@ -177,6 +177,24 @@ def test_paths_keep_the_wheels_clear_where_only_the_rectangle_fits():
     assert np.abs(poses[:, 1]).max() > half_gap + sy  # round the end of a wall, not through the gap
 
 
+@pytest.mark.parametrize("cube_y, fits", [(0.5, False), (0.6, True)])
+def test_the_final_leg_keeps_the_wheels_off_a_cube_beside_it(cube_y, fits):
+    """A cube beside the straight leg into the goal: at y = 0.5 its near face (0.3 m out)
+    is 5 cm beyond the rectangle but inside the wheel discs' reach (0.325 m): that leg
+    would run a wheel into it, so there is no path; at y = 0.6 the wheels pass 7.5 cm clear."""
+    cube = box("cube", 1.6, cube_y)
+    cm = Costmap(room_map(obstacles=[cube]))
+    leg = np.column_stack([np.linspace(1.0, 2.0, 21), np.zeros(21), np.zeros(21)])
+    assert poses_clear_mask(cm, leg, SearchConfig().footprint_margin).all()  # the rectangle fits either way
+    res = plan_path(cm, Pose2D(-2.0, -2.0, 0.0), Pose2D(2.0, 0.0, 0.0))
+    if fits:
+        assert res.ok
+        k = res.path.approach_from
+        assert wheels_clear_mask(cm, res.path.poses[k:], 0.0, under_top=True).all()
+    else:
+        assert res.failure is PlanFailure.NO_PATH, res
+
+
 def test_free_space_goals_end_with_an_aligned_leg():
     cm = Costmap(room_map())
     goal = Pose2D(2.0, -1.0, 2.5)
