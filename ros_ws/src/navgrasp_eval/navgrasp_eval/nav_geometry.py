@@ -26,8 +26,10 @@ import math
 from typing import Dict, Iterable, List, Optional, Sequence, Tuple
 
 import numpy as np
+from navgrasp_common.core.pose import Pose2D
 from navgrasp_common.core.robot_geometry import DEFAULT_GEOMETRY
 from navgrasp_common.core.semantic_map import SemanticMap, Walls
+from navgrasp_common.core.world_gen import point_rect_distance
 
 HALF_LENGTH = 0.25  # m, base_link to the footprint's front and rear faces (wheels included)
 HALF_WIDTH = 0.25  # m, to the wheels' outer faces
@@ -128,7 +130,8 @@ def footprint_gaps(world: SemanticMap, x: float, y: float, yaw: float,
 
 def _wheels_gap(wheels: np.ndarray, rects: Sequence[Rect]) -> float:
     """Least distance (m, 0 when touching) from the wheel discs at ``wheels`` (4, 2) to the rectangles."""
-    return max(min(_point_rect_distance(p, rect) for p in wheels for rect in rects) - WHEEL_RADIUS, 0.0)
+    return max(min(float(_rect_distances(wheels[:, 0], wheels[:, 1], rect).min()) for rect in rects) - WHEEL_RADIUS,
+               0.0)
 
 
 def footprint_gap(world: SemanticMap, x: float, y: float, yaw: float,
@@ -226,16 +229,15 @@ def shortest_length(rects: Iterable[Rect], start: Tuple[float, float], goal: Tup
     return polyline_length(route) if route is not None else math.inf
 
 
-def _point_rect_distance(p: np.ndarray, rect: Rect) -> float:
+def _rect_distances(x: np.ndarray, y: np.ndarray, rect: Rect) -> np.ndarray:
+    """Distances (m) from points to a rectangle (0 inside)."""
     cx, cy, yaw, hx, hy = rect
-    c, s = math.cos(yaw), math.sin(yaw)
-    dx, dy = p[0] - cx, p[1] - cy
-    return math.hypot(max(abs(c * dx + s * dy) - hx, 0.0), max(abs(-s * dx + c * dy) - hy, 0.0))
+    return point_rect_distance(x, y, Pose2D(cx, cy, yaw), (hx, hy))
 
 
 def _disc_clear(p: np.ndarray, r: float, rects: Sequence[Rect], walls: Walls) -> bool:
     return (walls.x_min + r <= p[0] <= walls.x_max - r and walls.y_min + r <= p[1] <= walls.y_max - r
-            and all(_point_rect_distance(p, rect) >= r for rect in rects))
+            and all(float(_rect_distances(p[0], p[1], rect)) >= r for rect in rects))
 
 
 def turn_reach(ahead: float = TURNING_POINT_AHEAD) -> float:

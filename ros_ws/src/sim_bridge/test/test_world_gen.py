@@ -44,7 +44,7 @@ def test_layout_constraints(worlds):
             assert all(abs(x) < wg.ROOM_HALF and abs(y) < wg.ROOM_HALF for x, y in corners)
             # spawn footprint (0.5 x 0.5 with wheels) never overlapped by a cube
             assert math.hypot(a.pose.x, a.pose.y) > wg.ROBOT_RADIUS + 0.2 * math.sqrt(2)
-            d_table = float(wg._dist_point_rect(np.array([p[0] for p in corners]),
+            d_table = float(wg.point_rect_distance(np.array([p[0] for p in corners]),
                                                 np.array([p[1] for p in corners]), w.table, half_t).min())
             assert d_table >= wg.CLEARANCE - 1e-9, (w.seed, d_table)
             for b in w.cubes[i + 1:]:
@@ -54,9 +54,9 @@ def test_layout_constraints(worlds):
 def _clearance(w, x, y):
     """Exact distance from a point to the nearest wall, cube or table (m)."""
     d = [wg.ROOM_HALF - abs(x), wg.ROOM_HALF - abs(y),
-         float(wg._dist_point_rect(np.array(x), np.array(y), w.table,
+         float(wg.point_rect_distance(np.array(x), np.array(y), w.table,
                                    (wg.TABLE_SIZE[0] / 2, wg.TABLE_SIZE[1] / 2)))]
-    d += [float(wg._dist_point_rect(np.array(x), np.array(y), c.pose, (0.2, 0.2))) for c in w.cubes]
+    d += [float(wg.point_rect_distance(np.array(x), np.array(y), c.pose, (0.2, 0.2))) for c in w.cubes]
     return min(d)
 
 
@@ -76,7 +76,7 @@ def test_every_world_has_a_verified_route(worlds):
         leg = np.linspace((staging.x, staging.y), (w.approach.x, w.approach.y), 10)
         for x, y in leg:
             cubes_only = min([wg.ROOM_HALF - abs(x), wg.ROOM_HALF - abs(y)] +
-                             [float(wg._dist_point_rect(np.array(x), np.array(y), c.pose, (0.2, 0.2)))
+                             [float(wg.point_rect_distance(np.array(x), np.array(y), c.pose, (0.2, 0.2)))
                               for c in w.cubes])
             assert cubes_only >= wg.ROBOT_RADIUS
 

@@ -135,10 +135,10 @@ def _pose_beside_edge(table: Pose2D, target_offset: Tuple[float, float], distanc
     return Pose2D(x, y, yaw)
 
 
-def _dist_point_rect(px, py, table: Pose2D, half: Tuple[float, float]):
+def point_rect_distance(px, py, centre: Pose2D, half: Tuple[float, float]):
     """Distance (vectorised over px, py) from points to a yawed rectangle (0 inside)."""
-    c, s = math.cos(table.yaw), math.sin(table.yaw)
-    ddx, ddy = px - table.x, py - table.y
+    c, s = math.cos(centre.yaw), math.sin(centre.yaw)
+    ddx, ddy = px - centre.x, py - centre.y
     lx = np.abs(c * ddx + s * ddy) - half[0]
     ly = np.abs(-s * ddx + c * ddy) - half[1]
     return np.hypot(np.maximum(lx, 0.0), np.maximum(ly, 0.0))
@@ -152,9 +152,9 @@ def occupancy_grid(spec: WorldSpec, inflation: float,
     gx, gy = np.meshgrid(centres, centres, indexing="ij")
     blocked = (np.abs(gx) > ROOM_HALF - inflation) | (np.abs(gy) > ROOM_HALF - inflation)
     half_table = (TABLE_SIZE[0] / 2, TABLE_SIZE[1] / 2)
-    blocked |= _dist_point_rect(gx, gy, spec.table, half_table) < inflation
+    blocked |= point_rect_distance(gx, gy, spec.table, half_table) < inflation
     for cube in spec.cubes:
-        blocked |= _dist_point_rect(gx, gy, cube.pose, (cube.size / 2, cube.size / 2)) < inflation
+        blocked |= point_rect_distance(gx, gy, cube.pose, (cube.size / 2, cube.size / 2)) < inflation
     return blocked, centres
 
 
@@ -201,7 +201,7 @@ def final_leg_clear(spec: WorldSpec, start: Pose2D, end: Pose2D,
     if np.any(np.abs(pts) > ROOM_HALF - clearance):
         return False
     for cube in spec.cubes:
-        if np.any(_dist_point_rect(pts[:, 0], pts[:, 1], cube.pose,
+        if np.any(point_rect_distance(pts[:, 0], pts[:, 1], cube.pose,
                                    (cube.size / 2, cube.size / 2)) < clearance):
             return False
     return True
@@ -246,7 +246,7 @@ def _sample_cubes(rng: np.random.Generator, table: Pose2D) -> Optional[List[Cube
             yaw = float(rng.uniform(-math.pi / 4, math.pi / 4))
             if math.hypot(x, y) < ROBOT_RADIUS + SPAWN_CLEARANCE + half_diag:
                 continue
-            if _dist_point_rect(np.array(x), np.array(y), table,
+            if point_rect_distance(np.array(x), np.array(y), table,
                                 (TABLE_SIZE[0] / 2, TABLE_SIZE[1] / 2)) < half_diag + CLEARANCE:
                 continue
             if any(math.hypot(x - c.pose.x, y - c.pose.y) < 2 * half_diag + CLEARANCE for c in cubes):

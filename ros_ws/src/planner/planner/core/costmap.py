@@ -44,6 +44,7 @@ WALL_BORDER_CELLS = 1  # cells of wall drawn outside the room's inner faces
 OCCUPANCY_OCCUPIED = 100  # nav_msgs/OccupancyGrid value of an obstacle cell
 OCCUPANCY_LETHAL = 99  # the base centre may not be here (within the lethal radius)
 OCCUPANCY_MAX_COST = 98  # the highest inflated (non-lethal) value
+TABLE_TOP = "table_top"  # the name of the table top's rectangle (map_rects)
 RAY_STEP_CELLS = 0.5  # ray tracing samples per cell: one every half cell
 OVERLAP_EPS = 1e-9  # m, a cell must overlap an obstacle by more than this to be occupied
 
@@ -276,7 +277,7 @@ def cost_of_distance(distance: np.ndarray, cfg: CostmapConfig) -> np.ndarray:
 def map_rects(semantic_map: SemanticMap) -> Tuple[Tuple[Rect, ...], Tuple[Rect, ...]]:
     """(static, movable) rectangles of a semantic map: the table top and legs; the cubes."""
     t = semantic_map.table
-    static = [Rect(t.pose.x, t.pose.y, t.pose.yaw, t.size[0] / 2.0, t.size[1] / 2.0, "table_top")]
+    static = [Rect(t.pose.x, t.pose.y, t.pose.yaw, t.size[0] / 2.0, t.size[1] / 2.0, TABLE_TOP)]
     static += [Rect(x, y, t.pose.yaw, t.leg_size / 2.0, t.leg_size / 2.0, f"table_leg{i}")
                for i, (x, y) in enumerate(t.legs)]
     movable = [Rect(o.pose.x, o.pose.y, o.pose.yaw, o.size[0] / 2.0, o.size[1] / 2.0, o.name)

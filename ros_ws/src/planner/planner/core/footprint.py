@@ -18,7 +18,7 @@ from typing import Iterable, Optional
 import numpy as np
 from navgrasp_common.core.pose import Pose2D
 
-from .costmap import Costmap, FootprintConfig, rect_distance, truncated_distance, wall_distance
+from .costmap import TABLE_TOP, Costmap, FootprintConfig, rect_distance, truncated_distance, wall_distance
 
 TOUCH_EPS = 1e-9  # m, shapes must overlap by more than this to collide
 
@@ -164,7 +164,7 @@ def obstacle_distance_at(costmap: Costmap, x: np.ndarray, y: np.ndarray, under_t
     x, y = np.atleast_1d(np.asarray(x, dtype=float)), np.atleast_1d(np.asarray(y, dtype=float))
     cap = costmap.cfg.inflation_radius
     d = np.minimum(wall_distance(x, y, costmap.walls), cap)
-    static = costmap.static_rects[1:] if under_top else costmap.static_rects  # [0]: the top (map_rects)
+    static = tuple(r for r in costmap.static_rects if not (under_top and r.name == TABLE_TOP))
     for rect in static + costmap.intact_cube_rects():
         d = np.minimum(d, rect_distance(x, y, rect))
     cells = costmap.cell_obstacles()
