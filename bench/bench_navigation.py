@@ -18,18 +18,17 @@ late, as the planner does), never on ground truth.
 Per world and in total, for both: reached (done within 3 cm and 2 degrees of the goal
 by ground truth, within 60 sim-s), time to goal, final position and heading error
 (ground truth 1 sim-s after done), the driven path length (ground truth, goal to done)
-over the shortest collision-free route on the true map, least clearance of the footprint
+over the shortest collision-free drive on the true map, least clearance of the footprint
 (0.5 x 0.5 m rectangle, wheels included) to the walls, the table top and the cubes at
 their true poses (/viz/scene) along the driven trajectory, how far any cube was pushed,
-and contact (footprint within 2 mm) with the table or the walls. The shortest route is
-that of a disc of the footprint's inscribed radius (0.25 m; navgrasp_eval.nav_geometry:
-a visibility graph over the table and the cubes grown by it): a lower bound of any
-route the footprint can drive, so the ratio is an upper bound. Beside it, the ratio to a
-drive the base surely can make (``drivable_length``: its turning point along the
-shortest route of the disc that holds the footprint at any heading about it, turning on
-the spot at the start and at the corners, in along the goal heading from the nearest
-staging pose where it can turn): an upper bound of the shortest drive, so that ratio is a
-lower bound; the true ratio lies between the two.
+and contact (footprint within 2 mm) with the table or the walls. The shortest drive is
+``navgrasp_eval.shortest_drive``'s: a search over a state lattice of the skid-steer base
+(straight drives along 32 headings between the points of a 2.5 cm grid, turns on the
+spot about the turning point), the footprint (rectangle and wheel discs) clear at every
+state, from the true start to the goal; base_link's length, as the driven length is.
+Beside it, the ratio to the shortest route of a disc of the footprint's inscribed radius
+(0.25 m; ``navgrasp_eval.nav_geometry``: a visibility graph over the table and the cubes
+grown by it): a lower bound of any drive, so that ratio is an upper bound of the true one.
 
 Then one extra world, two cubes in a row across the direct route (``world_edits``: one on
 the direct route's midpoint, one behind it where the seed's single bypass leads), driven
@@ -63,8 +62,8 @@ from navgrasp_common.launch import NodeProcess
 from navgrasp_common.stamps import NS_PER_S, ns_of, time_of
 from navgrasp_eval import seed_navigation as seed_nav
 from navgrasp_eval.harness import RELIABLE, bridge, ros_node, run_lockstep, use_own_domain
-from navgrasp_eval.nav_geometry import (HALF_LENGTH, HALF_WIDTH, INSCRIBED_RADIUS, cube_rects, drivable_length,
-                                        footprint_gaps, polyline_length, world_shortest_length)
+from navgrasp_eval.nav_geometry import (HALF_LENGTH, HALF_WIDTH, INSCRIBED_RADIUS, cube_rects, footprint_gaps,
+                                        polyline_length, world_shortest_length)
 from planner.core.costmap import Costmap
 from planner.core.global_planner import plan_path
 from planner.parameters import PARAMS as PLANNER_PARAMS
@@ -315,8 +314,8 @@ def figures(run: Dict[str, object]) -> Dict[str, object]:
     reached = bool(ok_outcome and time_s <= REACH_WITHIN_S and err_xy <= XY_TOL and err_yaw <= YAW_TOL)
     length = polyline_length(driven[:, 1:3])
     world = spec.semantic_map()
-    shortest = world_shortest_length(world, (start[1], start[2]), (goal.x, goal.y), INSCRIBED_RADIUS)
-    upper = drivable_length(world, (start[1], start[2], start[3]), (goal.x, goal.y, goal.yaw))
+    shortest = benchlib.shortest_drive_length(world, start[1:4], (goal.x, goal.y, goal.yaw))
+    disc = world_shortest_length(world, (start[1], start[2]), (goal.x, goal.y), INSCRIBED_RADIUS)
     # clearance along the whole record after the goal (driving and holding), cubes where they were then
     cube_t = np.array([s for s, _ in rec.cubes])
     gaps = {"wall": math.inf, "table": math.inf, "cube": math.inf}
@@ -330,8 +329,8 @@ def figures(run: Dict[str, object]) -> Dict[str, object]:
     planned = rec.paths[0][1] if rec.paths else None
     return {"seed": run["seed"], "method": run["method"], "outcome": run["outcome"], "reached": reached,
             "time_s": time_s, "final_xy": err_xy, "final_yaw_deg": math.degrees(err_yaw),
-            "length": length, "shortest": shortest, "ratio": length / shortest if shortest > 0 else math.nan,
-            "drivable": upper, "ratio_drivable": length / upper if 0 < upper < math.inf else math.nan,
+            "length": length, "shortest": shortest, "ratio": length / shortest if 0 < shortest < math.inf else math.nan,
+            "disc": disc, "ratio_disc": length / disc if disc > 0 else math.nan,
             "planned_length": polyline_length(planned[:, :2]) if planned is not None else None,
             "clearance": min(gaps.values()), "gap_wall": gaps["wall"], "gap_table": gaps["table"],
             "gap_cube": gaps["cube"], "cube_pushed": pushed,
@@ -358,11 +357,11 @@ def totals(rows: Sequence[Dict[str, object]]) -> Dict[str, object]:
             "final_xy_p95": benchlib.percentile([r["final_xy"] for r in rows], 95),
             "final_yaw_p95_deg": benchlib.percentile([r["final_yaw_deg"] for r in rows], 95),
             "final_xy_max": max(r["final_xy"] for r in rows),
-            "ratio_median": benchlib.percentile([r["ratio"] for r in rows], 50),
-            "ratio_max": max(r["ratio"] for r in rows),
-            "ratio_drivable_median": benchlib.percentile(
-                [r["ratio_drivable"] for r in rows if math.isfinite(r["ratio_drivable"])], 50),
-            "worlds_drivable": sum(math.isfinite(r["ratio_drivable"]) for r in rows),
+            # a world without a lattice drive (none so far) has no ratio; worlds_ratio counts those with one
+            "ratio_median": benchlib.percentile([r["ratio"] for r in rows if math.isfinite(r["ratio"])], 50),
+            "ratio_max": max((r["ratio"] for r in rows if math.isfinite(r["ratio"])), default=math.nan),
+            "worlds_ratio": sum(math.isfinite(r["ratio"]) for r in rows),
+            "ratio_disc_median": benchlib.percentile([r["ratio_disc"] for r in rows], 50),
             "planned_ratio_median": benchlib.percentile(
                 [r["planned_length"] / r["shortest"] for r in rows if r["planned_length"]], 50),
             "time_median_s": statistics.median(times) if times else math.nan,
@@ -384,12 +383,11 @@ def figure_list(t: Dict[str, object]) -> List[benchlib.Figure]:
         F("final position error p95", 100 * t["final_xy_p95"], "cm", "<= 3", t["final_xy_p95"] <= XY_TOL, decimals=2),
         F("final heading error p95", t["final_yaw_p95_deg"], "deg", "<= 2",
           t["final_yaw_p95_deg"] <= math.degrees(YAW_TOL), decimals=2),
-        F("path length / shortest, median", t["ratio_median"], "", "<= 1.15",
-          t["ratio_median"] <= TARGETS["ratio_median"]),
-        F("path length / shortest, max", t["ratio_max"], ""),
-        F("planned path / shortest, median", t["planned_ratio_median"], ""),
-        F(f"path length / a drivable route (an upper bound of the shortest; {t['worlds_drivable']} worlds "
-          f"have one), median", t["ratio_drivable_median"], ""),
+        F(f"path length / shortest drive, median ({t['worlds_ratio']} of {n} worlds have one)", t["ratio_median"],
+          "", "<= 1.15", t["ratio_median"] <= TARGETS["ratio_median"] and t["worlds_ratio"] == n),
+        F("path length / shortest drive, max", t["ratio_max"], ""),
+        F("planned path / shortest drive, median", t["planned_ratio_median"], ""),
+        F("path length / the inscribed disc's shortest route (a lower bound), median", t["ratio_disc_median"], ""),
         F("largest cube push", 100 * t["cube_pushed_max"], "cm", "<= 1", t["cube_pushed_max"] <= PUSH_LIMIT,
           decimals=2),
         F("worlds with table or wall contact", t["worlds_contact"], "", "0", t["worlds_contact"] == 0,

@@ -11,12 +11,13 @@ filter and DDS: the path ratio here came out within 0.01 of the graph's on the s
 worlds. Use it to try planner parameters in a minute; the graph benchmark is the judge.
 
 Per world: reached (the navigator's own tolerance), time to goal (s after the goal),
-base_link's driven length over the shortest route of the inscribed disc (the graph
-benchmark's reference, ``navgrasp_eval.nav_geometry``), the part of that length driven
-while turning on the spot (|v| < 0.03 m/s), the driven length over a drive the base
-surely can make (``drivable_length``, an upper bound of the shortest: the true ratio lies
-between the two), and the largest distance of base_link from the path it was following
-while cruising (> 0.2 m/s, after the first metre).
+base_link's driven length over the shortest drive of the footprint on the true map (the
+graph benchmark's reference: ``navgrasp_eval.shortest_drive``, a state-lattice search,
+cached in ``results/shortest_drives.json``), the planned path and the part of the length
+driven while turning on the spot (|v| < 0.03 m/s) over the same, the driven length over
+the shortest route of the inscribed disc (a lower bound of any drive, so that ratio is an
+upper bound), and the largest distance of base_link from the path it was following while
+cruising (> 0.2 m/s, after the first metre).
 """
 from __future__ import annotations
 
@@ -31,7 +32,7 @@ import benchlib
 import numpy as np
 from navgrasp_common.core.pose import Pose2D
 from navgrasp_common.core.world_gen import generate_world
-from navgrasp_eval.nav_geometry import INSCRIBED_RADIUS, drivable_length, world_shortest_length
+from navgrasp_eval.nav_geometry import INSCRIBED_RADIUS, world_shortest_length
 from planner.core.config import PlannerConfig
 from planner.core.follower import predict_pose
 from planner.core.navigator import NavigatorConfig, Navigator, NavState
@@ -95,15 +96,15 @@ def drive(seed: int, cfg: PlannerConfig, nav_cfg: NavigatorConfig) -> Dict[str, 
             deviation = max(deviation, distance_to_path(np.asarray(nav.path.poses), pose.x, pose.y))
         if nav.status.state is not NavState.ACTIVE:
             break
-    shortest = world_shortest_length(world, (0.0, 0.0), (spec.approach.x, spec.approach.y), INSCRIBED_RADIUS)
     a = spec.approach
-    drivable = drivable_length(world, (0.0, 0.0, 0.0), (a.x, a.y, a.yaw))
+    shortest = benchlib.shortest_drive_length(world, (0.0, 0.0, 0.0), (a.x, a.y, a.yaw))
+    disc = world_shortest_length(world, (0.0, 0.0), (a.x, a.y), INSCRIBED_RADIUS)
     status = nav.status
     return {"seed": seed, "state": status.state.value, "reason": status.reason,
             "reached": status.state is NavState.SUCCEEDED, "time_s": (t_ns - goal_ns) / NS,
             "length": length, "shortest": shortest, "ratio": length / shortest,
             "planned_ratio": planned / shortest, "turning_share": turning / shortest,
-            "drivable": drivable, "ratio_drivable": length / drivable if math.isfinite(drivable) else math.nan,
+            "disc": disc, "ratio_disc": length / disc,
             "cross_track_max": deviation, "replans": status.replans, "retries": status.retries,
             "final_error": math.hypot(pose.x - spec.approach.x, pose.y - spec.approach.y)}
 
@@ -144,16 +145,15 @@ def main(argv: Optional[List[str]] = None) -> int:
                           f"{r['turning_share']:.3f}), cross-track {100 * r['cross_track_max']:.1f} cm")
     reached = [r for r in rows if r["reached"]]
     ratio = statistics.median(r["ratio"] for r in rows)
-    drivable = [r["ratio_drivable"] for r in rows if math.isfinite(r["ratio_drivable"])]
     figs = [benchlib.Figure("reached", len(reached), "", f"{len(rows)}/{len(rows)}", len(reached) == len(rows),
                             text=f"{len(reached)}/{len(rows)}"),
-            benchlib.Figure("path length / shortest, median", ratio, "", f"<= {RATIO_TARGET}",
+            benchlib.Figure("path length / shortest drive, median", ratio, "", f"<= {RATIO_TARGET}",
                             ratio <= RATIO_TARGET, decimals=3),
-            benchlib.Figure("planned path / shortest, median", statistics.median(r["planned_ratio"] for r in rows),
+            benchlib.Figure("planned path / shortest drive, median", statistics.median(r["planned_ratio"] for r in rows),
                             "", decimals=3),
-            benchlib.Figure(f"path length / a drivable route, median ({len(drivable)} worlds have one)",
-                            statistics.median(drivable) if drivable else math.nan, "", decimals=3),
-            benchlib.Figure("driven turning on the spot / shortest, median",
+            benchlib.Figure("path length / the inscribed disc's shortest route (a lower bound), median",
+                            statistics.median(r["ratio_disc"] for r in rows), "", decimals=3),
+            benchlib.Figure("driven turning on the spot / shortest drive, median",
                             statistics.median(r["turning_share"] for r in rows), "", decimals=3),
             benchlib.Figure("cross-track error cruising, median of the worlds' largest",
                             100 * statistics.median(r["cross_track_max"] for r in rows), "cm", decimals=1),

@@ -113,6 +113,33 @@ def write_results(name: str, doc: Mapping[str, object], path: Optional[Path] = N
     return out
 
 
+SHORTEST_DRIVES = RESULTS_DIR / "shortest_drives.json"  # cache of shortest_drive_length
+
+
+def shortest_drive_length(world, start: Sequence[float], goal: Sequence[float]) -> float:
+    """Length (m) of ``navgrasp_eval.shortest_drive.shortest_drive`` from ``start`` to
+    ``goal`` (x, y, yaw) in ``world`` (a SemanticMap: the true map): 10-20 s a world, so
+    kept in ``results/shortest_drives.json`` by the map, the poses (to 0.1 mm, 0.001 rad)
+    and the lattice's defaults; inf when there is no drive."""
+    import hashlib
+    import inspect
+
+    from navgrasp_eval.shortest_drive import shortest_drive
+    defaults = {k: v.default for k, v in inspect.signature(shortest_drive).parameters.items()
+                if v.default is not inspect.Parameter.empty}
+    key_doc = {"map": world.to_dict(), "start": [round(float(v), 4) for v in start],
+               "goal": [round(float(v), 4) for v in goal], "lattice": defaults}
+    key = hashlib.sha256(json.dumps(key_doc, sort_keys=True).encode()).hexdigest()[:20]
+    try:
+        cache = json.loads(SHORTEST_DRIVES.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        cache = {}
+    if key not in cache:
+        cache[key] = shortest_drive(world, start, goal).length  # json writes inf as Infinity
+        write_results("shortest_drives", cache, SHORTEST_DRIVES)
+    return float(cache[key])
+
+
 def shown_path(path: Path) -> str:
     """``path`` relative to the repository when it is inside it."""
     try:

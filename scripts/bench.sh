@@ -19,7 +19,7 @@
 #   planner_core:         a full-room replan's time over 30 worlds [--seeds N..] [--lengths]
 #   planner_model:        the planner's navigator driving an ideal skid-steer model to the
 #                         navigation benchmark's approach poses, no ROS [--seeds N..] [--cost-weight W]
-#                         [--align-distance M] [--replan-min-gain G]  (1-2 min)
+#                         [--align-distance M] [--replan-min-gain G]  (1-2 min; 7 min more the first time: the shortest drives)
 #   mission:              the whole mission per world, judged by the referee: success rate,
 #                         time to a stable grasp, failures [--seeds N..] [--worlds N] [--budget S] [--jobs N]
 #   grasp:                arm_control grasps from the perceived pose over 30 worlds in lockstep,

@@ -12,9 +12,7 @@
   the length is never shorter than the true one by more than the arc's polygon error,
   < 0.1 %). With the footprint's inscribed radius it is a lower bound of any route the
   base can drive.
-- ``drivable_length``: base_link's path length in one motion the base can surely drive
-  from a start pose to a goal pose, turning on the spot about its turning point: an upper
-  bound of the shortest drive.
+- The shortest drive of the footprint itself is :mod:`navgrasp_eval.shortest_drive`'s.
 
 The world is a :class:`~navgrasp_common.core.semantic_map.SemanticMap` of the true world
 (a generated world's ``semantic_map()``, after any test edits). Units: metres, radians,
@@ -233,55 +231,6 @@ def _rect_distances(x: np.ndarray, y: np.ndarray, rect: Rect) -> np.ndarray:
     """Distances (m) from points to a rectangle (0 inside)."""
     cx, cy, yaw, hx, hy = rect
     return point_rect_distance(x, y, Pose2D(cx, cy, yaw), (hx, hy))
-
-
-def _disc_clear(p: np.ndarray, r: float, rects: Sequence[Rect], walls: Walls) -> bool:
-    return (walls.x_min + r <= p[0] <= walls.x_max - r and walls.y_min + r <= p[1] <= walls.y_max - r
-            and all(float(_rect_distances(p[0], p[1], rect)) >= r for rect in rects))
-
-
-def turn_reach(ahead: float = TURNING_POINT_AHEAD) -> float:
-    """Radius (m) of the disc about the turning point that holds the footprint at any heading."""
-    return math.hypot(HALF_LENGTH + abs(ahead), HALF_WIDTH)
-
-
-def drivable_length(world: SemanticMap, start: Tuple[float, float, float], goal: Tuple[float, float, float],
-                    ahead: float = TURNING_POINT_AHEAD, step: float = 0.05, max_back: float = 2.0) -> float:
-    """Length (m) of base_link's path in one motion the base surely can drive from
-    ``start`` to ``goal`` (x, y, yaw) among the true table top and cubes: at least the
-    shortest drive's length. The motion: the turning point P (``ahead`` of base_link)
-    follows the shortest route of the disc that holds the footprint at any heading about
-    P (:func:`turn_reach`), turning on the spot at the start and at each corner (base_link
-    on an arc of radius ``ahead``), to the staging pose: the nearest pose straight back
-    from the goal (in ``step`` m, at most ``max_back``) where that disc is clear and the
-    straight drive forward to the goal keeps the footprint clear; there it turns to the
-    goal heading and drives in. inf when there is no such motion (the start's disc is not
-    clear, no staging pose, no route)."""
-    rects = world_rects(world)
-    walls = world.room.walls
-    r = turn_reach(ahead)
-    x0, y0, yaw0 = start
-    gx, gy, gyaw = goal
-    p0 = np.array([x0 + ahead * math.cos(yaw0), y0 + ahead * math.sin(yaw0)])
-    if not _disc_clear(p0, r, rects, walls):
-        return math.inf
-    c, s = math.cos(gyaw), math.sin(gyaw)
-    for k in range(int(round(max_back / step)) + 1):
-        back = k * step
-        p_stage = np.array([gx - (back - ahead) * c, gy - (back - ahead) * s])
-        leg = np.linspace(0.0, back, max(2, int(math.ceil(back / 0.02)) + 1))
-        if _disc_clear(p_stage, r, rects, walls) and all(
-                footprint_gap(world, gx - b * c, gy - b * s, gyaw) > 0.0 for b in leg):
-            break
-    else:
-        return math.inf
-    route = shortest_route(rects, tuple(p0), tuple(p_stage), r, walls)
-    if route is None:
-        return math.inf
-    headings = [yaw0] + [math.atan2(b[1] - a[1], b[0] - a[0]) for a, b in zip(route[:-1], route[1:])
-                         if np.hypot(*(b - a)) > 1e-9] + [gyaw]
-    turned = sum(abs(math.remainder(b - a, 2.0 * math.pi)) for a, b in zip(headings[:-1], headings[1:]))
-    return polyline_length(route) + ahead * turned + back
 
 
 def world_shortest_length(world: SemanticMap, start: Tuple[float, float], goal: Tuple[float, float],

@@ -1,14 +1,10 @@
-"""navgrasp_eval.nav_geometry: footprint gaps, the shortest route of a disc and a drivable
-route's length, on hand-made cases."""
-import dataclasses
+"""navgrasp_eval.nav_geometry: footprint gaps and the shortest route of a disc, on hand-made cases."""
 import math
 
 import numpy as np
 import pytest
-from navgrasp_eval.nav_geometry import (TURNING_POINT_AHEAD, drivable_length, footprint_gaps, polygon_gap,
-                                        polyline_length, rect_corners, shortest_length, turn_reach,
-                                        world_shortest_length)
-from navgrasp_common.core.pose import Pose2D
+from navgrasp_eval.nav_geometry import (footprint_gaps, polygon_gap, polyline_length, rect_corners,
+                                        shortest_length)
 from navgrasp_common.core.semantic_map import Walls
 from navgrasp_common.core.world_gen import generate_world
 
@@ -68,47 +64,3 @@ def test_shortest_route_straight_when_free_around_a_block_otherwise():
 def test_polyline_length():
     assert polyline_length(np.array([[0.0, 0.0], [3.0, 4.0], [3.0, 5.0]])) == pytest.approx(6.0)
     assert polyline_length(np.zeros((1, 2))) == 0.0
-
-
-def _open_room(table_at=(3.5, 3.5, 0.0)):
-    """World 3 with its cubes gone and the table at ``table_at``."""
-    world = generate_world(3).semantic_map()
-    table = dataclasses.replace(world.table, pose=Pose2D(*table_at))
-    return dataclasses.replace(world, table=table, obstacles=())
-
-
-def test_drivable_length_in_an_open_room_is_the_drive_plus_the_turning_arcs():
-    world = _open_room()
-    a = TURNING_POINT_AHEAD
-    # straight ahead: no turn, nothing to back off from
-    assert drivable_length(world, (0.0, 0.0, 0.0), (2.0, 0.0, 0.0)) == pytest.approx(2.0)
-    # the goal heading a quarter turn to the left: the turning point drives from (a, 0) to
-    # (2, a), turning towards it at the start and to the goal heading there
-    leg = math.atan2(a, 2.0 - a)
-    want = math.hypot(2.0 - a, a) + a * leg + a * (math.pi / 2 - leg)
-    assert drivable_length(world, (0.0, 0.0, 0.0), (2.0, 0.0, math.pi / 2)) == pytest.approx(want)
-    # a start whose turning disc touches a wall: no such motion
-    assert drivable_length(world, (4.6, 0.0, 0.0), (0.0, 0.0, 0.0)) == math.inf
-
-
-def test_drivable_length_backs_off_from_the_table_and_bounds_the_shortest_route():
-    world = _open_room(table_at=(0.0, 2.0, 0.0))
-    # facing the table's long edge 8 cm from it: the base must turn farther back
-    goal = (0.0, 2.0 - 0.4 - 0.25 - 0.08, math.pi / 2)
-    got = drivable_length(world, (0.0, -2.0, math.pi / 2), goal)
-    gap_p = 2.0 - 0.4 - (goal[1] + TURNING_POINT_AHEAD)  # turning point to the edge at the goal
-    back = math.ceil((turn_reach() - gap_p) / 0.05 - 1e-9) * 0.05  # the staging pose, in 5 cm steps
-    assert got == pytest.approx(goal[1] + 2.0)  # straight in: no turn, the staging is on the way
-    assert back > 0.0
-    # from the side: the turning point goes to the staging pose (back from the goal), the
-    # base turns a quarter turn at least, then drives in
-    a = TURNING_POINT_AHEAD
-    side = drivable_length(world, (-2.0, goal[1], 0.0), goal)
-    assert side >= math.hypot(2.0 - a, back - a) + a * math.pi / 2 + back - 1e-9
-    assert side < math.hypot(2.0 - a, back - a) + a * math.pi + back + 0.2  # a bend round the table's corner
-    # generated worlds: never shorter than the inscribed disc's route (a lower bound)
-    for seed in range(100, 106):
-        spec = generate_world(seed)
-        g = spec.approach
-        upper = drivable_length(spec.semantic_map(), (0.0, 0.0, 0.0), (g.x, g.y, g.yaw))
-        assert upper >= world_shortest_length(spec.semantic_map(), (0.0, 0.0), (g.x, g.y))
