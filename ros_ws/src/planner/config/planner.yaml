@@ -35,6 +35,7 @@ planner:
     approach_check_step: 0.025
     turn_margin: 0.06
     stop_turn_angle: 0.1
+    in_line_min_run: 0.3
     on_leg_lateral: 0.005
     at_goal_distance: 0.05
     on_leg_heading: 0.1

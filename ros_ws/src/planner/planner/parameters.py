@@ -85,6 +85,9 @@ PARAMS = ParamTable(NODE_NAME, [
           field="search.approach.turn_margin"),
     Param("stop_turn_angle", "A sharper join onto the final leg is a stop and a turn on the spot.", "rad",
           field="search.approach.stop_turn_angle"),
+    Param("in_line_min_run", "At such a stop, a route whose last straight segment is at least this long ends "
+          "where base_link is before the turn (the turning point drives straight into the place it turns about).",
+          "m", field="search.approach.in_line_min_run"),
     Param("on_leg_lateral", "A start this close to the final leg's line (and aligned) drives it directly.",
           "m", field="search.approach.on_leg_lateral"),
     Param("at_goal_distance", "A start this close to the goal only turns on the spot to its heading.", "m",

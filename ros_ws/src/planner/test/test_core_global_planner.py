@@ -27,12 +27,15 @@ def turns(poses: np.ndarray) -> np.ndarray:
 
 def assert_smooth_and_clear(cm: Costmap, path, max_turn_deg: float = 20.0) -> None:
     """Every pose clear; within each leg (the base turns on the spot only at stops) the
-    heading changes by at most ``max_turn_deg`` between segments, without zig-zags."""
+    heading changes by at most ``max_turn_deg`` between segments, without zig-zags. A
+    stop's pose is where base_link is after its turn on the spot, the pose before it where
+    it is before: the leg's last segment is that turn's, not driven."""
     poses = path.poses
     assert poses_clear_mask(cm, poses).all()
     first = 0
     for stop in path.stops:
-        t = turns(poses[first:stop + 1])
+        driven = stop + 1 if stop == len(poses) - 1 else stop
+        t = turns(poses[first:driven])
         assert np.abs(t).max(initial=0.0) <= math.radians(max_turn_deg)
         assert no_zigzag(t)
         first = stop

@@ -11,6 +11,10 @@ again with a larger lethal radius). The returned :class:`Path` is what the follo
   of travel from pose k to k + 1, and the last pose carries the goal's heading.
 - ``stops``: indices where the base comes to rest and turns in place to ``yaw[k]`` (the
   start of a straight final leg entered at a sharp angle); the last index is always one.
+  The base turns about its turning point (``icr_offset`` ahead), so base_link moves in
+  that turn: a stop's pose is where it is after the turn, and the route before a stop
+  ends where it is before it (:func:`_turn_in_line`), so the turning point drives
+  straight into the place it turns about.
 - ``approach_from``: index where the straight final leg along the goal heading begins,
   or None.
 
@@ -158,8 +162,34 @@ def _free_route(costmap: Costmap, cfg: SearchConfig, mult: np.ndarray, start: Po
     return pts, res.expansions, ""
 
 
-def _assemble(cfg: SearchConfig, free_pts: np.ndarray, ending: Ending, goal: Pose2D) -> Path:
-    """Free route + straight final leg -> Path."""
+def _turn_in_line(pts: np.ndarray, stop: np.ndarray, yaw_after: float, icr_offset: float,
+                  min_run: float) -> Optional[np.ndarray]:
+    """The route ``pts`` (K, 2) ending at ``stop``, where the base turns on the spot to
+    ``yaw_after``, with its end moved to where base_link is before that turn: the base
+    turns about the point ``icr_offset`` ahead of base_link, so it ends at ``stop`` only
+    when it turns about T = stop + icr_offset u(yaw_after), which lies ahead of base_link
+    before the turn, on the heading it arrives with (phi): base_link is at T - icr_offset
+    u(phi) then. Moving the end there keeps the turning point's path straight into T
+    (without it, the turning point's path kinks sideways at its end by up to icr_offset
+    and the follower curves to it, so the turn starts off the checked place). The route's
+    last ``min_run`` m (at least) become one straight segment to that end, from the last
+    vertex B that far before it (B, base_link and T on one line); None when there is none."""
+    target = stop + icr_offset * np.array([math.cos(yaw_after), math.sin(yaw_after)])
+    for j in range(len(pts) - 2, -1, -1):  # the last vertex B at least min_run before the new end
+        run = target - pts[j]
+        length = float(np.hypot(*run))
+        if length - icr_offset >= min_run:
+            # B, base_link and P on one line: P at T, base_link icr_offset behind it
+            return np.vstack([pts[:j + 1], target - icr_offset * run / length])
+    return None
+
+
+def _assemble(cfg: SearchConfig, free_pts: np.ndarray, ending: Ending, goal: Pose2D,
+              in_line: bool = True) -> Path:
+    """Free route + straight final leg -> Path. ``in_line``: where the base stops at the
+    staging point to turn onto the leg, the route ends where base_link is before that turn
+    (:func:`_turn_in_line`; the path jumps from there to the staging point, which the
+    turn on the spot moves it to), when the route's last segment allows."""
     spacing = cfg.path_spacing
     free = resample(free_pts, spacing) if len(free_pts) > 1 else np.zeros((0, 3))
     if ending.staging is None:
@@ -171,9 +201,14 @@ def _assemble(cfg: SearchConfig, free_pts: np.ndarray, ending: Ending, goal: Pos
     leg[:, 2] = goal.yaw
     if len(free) > 1:
         head = free[:-1]
+        turn = abs(wrap_angle(goal.yaw - float(head[-1, 2])))
+        a = cfg.approach
+        if in_line and turn > a.stop_turn_angle:
+            moved = _turn_in_line(free_pts, free_pts[-1], goal.yaw, a.icr_offset, a.in_line_min_run)
+            if moved is not None:
+                head = resample(moved, spacing)
         stop_index = len(head)
         poses = np.vstack([head, leg])
-        turn = abs(wrap_angle(goal.yaw - float(head[-1, 2])))
     else:
         stop_index = 0
         poses = leg
@@ -272,16 +307,19 @@ def plan_path(costmap: Costmap, start: Pose2D, goal: Pose2D,
                      if reason is PlanFailure.START_BLOCKED else "no route to the goal")
             return _fail(reason, f"{where} (start ({start.x:.2f}, {start.y:.2f}), goal "
                          f"({goal.x:.2f}, {goal.y:.2f}))", expansions)
-        path = _assemble(cfg, pts, ending, goal)
-        # the rectangle everywhere; the wheel discs up to the final leg ``margin`` clear of
-        # everything, on it (beside the table, where they pass under the top) clear of the
-        # legs, the walls and the cubes
-        fits = poses_clear_mask(costmap, path.poses, margin)
-        route = len(path.poses) if path.approach_from is None else path.approach_from
-        fits[:route] &= wheels_clear_mask(costmap, path.poses[:route], margin)
-        fits[route:] &= wheels_clear_mask(costmap, path.poses[route:], 0.0, under_top=True)
-        if fits[_way_out(costmap, start, pts, path, margin, fits):].all():
-            return PlanResult(path, expansions=expansions, strict=strict)
+        in_line = _assemble(cfg, pts, ending, goal)
+        plain = _assemble(cfg, pts, ending, goal, in_line=False)
+        for path in (in_line, plain) if len(in_line) != len(plain) or not np.array_equal(in_line.poses, plain.poses) \
+                else (plain,):
+            # the rectangle everywhere; the wheel discs up to the final leg ``margin`` clear of
+            # everything, on it (beside the table, where they pass under the top) clear of the
+            # legs, the walls and the cubes
+            fits = poses_clear_mask(costmap, path.poses, margin)
+            route = len(path.poses) if path.approach_from is None else path.approach_from
+            fits[:route] &= wheels_clear_mask(costmap, path.poses[:route], margin)
+            fits[route:] &= wheels_clear_mask(costmap, path.poses[route:], 0.0, under_top=True)
+            if fits[_way_out(costmap, start, pts, path, margin, fits):].all():
+                return PlanResult(path, expansions=expansions, strict=strict)
     return _fail(PlanFailure.NO_PATH, f"no route where the footprint fits (start ({start.x:.2f}, "
                  f"{start.y:.2f}), goal ({goal.x:.2f}, {goal.y:.2f}))", expansions)
 
