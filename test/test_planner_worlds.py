@@ -102,7 +102,7 @@ def test_the_turning_point_drives_straight_into_the_place_it_turns_about(plans):
         p_after = after[:2] + ICR * np.array([math.cos(after[2]), math.sin(after[2])])
         if np.hypot(*(p_before - p_after)) < 1e-3:
             in_line += 1
-            run = path.poses[k - 6:k]  # the route's last 0.25 m: one straight segment, P's line
+            run = path.poses[max(k - 3, 1):k]  # the last 0.1 m at least (the corner before is rounded)
             assert np.ptp(np.unwrap(run[:, 2])) < 1e-6, seed
     stopping = sum(res.ok and len(res.path.stops) > 1 for _, _, res in plans)
     assert in_line >= 0.9 * stopping, (in_line, stopping)

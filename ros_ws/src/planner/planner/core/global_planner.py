@@ -25,7 +25,7 @@ from __future__ import annotations
 import enum
 import math
 from dataclasses import dataclass, field
-from typing import Optional, Tuple
+from typing import List, Optional, Tuple
 
 import numpy as np
 from navgrasp_common.core.pose import Pose2D, wrap_angle
@@ -126,8 +126,8 @@ def _escape(costmap: Costmap, blocked: np.ndarray, start: Pose2D, radius: float)
 
 def _free_route(costmap: Costmap, cfg: SearchConfig, mult: np.ndarray, start: Pose2D,
                 end: np.ndarray) -> Tuple[Optional[np.ndarray], int, str]:
-    """Smoothed polyline (K, 2) from the start to ``end`` on ``mult``, or (None, expansions,
-    reason code)."""
+    """Shortened polyline (K, 2) from the start to ``end`` on ``mult`` (not yet smoothed:
+    :func:`_smoothed`), or (None, expansions, reason code)."""
     g = costmap.geometry
     blocked = ~np.isfinite(mult)
     entry = _escape(costmap, blocked, start, cfg.start_escape_radius)
@@ -158,8 +158,13 @@ def _free_route(costmap: Costmap, cfg: SearchConfig, mult: np.ndarray, start: Po
     start_xy = np.array([start.x, start.y])
     if np.hypot(*(entry - start_xy)) > 1e-9:  # escaped from the lethal zone: keep that leg
         pts = np.vstack([start_xy, pts])
-    pts = smooth(pts, blocked, g.resolution, origin, cfg.smoothing_iterations, cfg.smoothing_max_cut)
     return pts, res.expansions, ""
+
+
+def _smoothed(costmap: Costmap, cfg: SearchConfig, mult: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    g = costmap.geometry
+    return smooth(pts, ~np.isfinite(mult), g.resolution, (g.origin_x, g.origin_y), cfg.smoothing_iterations,
+                  cfg.smoothing_max_cut)
 
 
 def _turn_in_line(pts: np.ndarray, stop: np.ndarray, yaw_after: float, icr_offset: float,
@@ -173,23 +178,23 @@ def _turn_in_line(pts: np.ndarray, stop: np.ndarray, yaw_after: float, icr_offse
     (without it, the turning point's path kinks sideways at its end by up to icr_offset
     and the follower curves to it, so the turn starts off the checked place). The route's
     last ``min_run`` m (at least) become one straight segment to that end, from the last
-    vertex B that far before it (B, base_link and T on one line); None when there is none."""
+    vertex B that far before it, or from the start (B, base_link and T on one line); None
+    when base_link is there already."""
     target = stop + icr_offset * np.array([math.cos(yaw_after), math.sin(yaw_after)])
     for j in range(len(pts) - 2, -1, -1):  # the last vertex B at least min_run before the new end
         run = target - pts[j]
         length = float(np.hypot(*run))
-        if length - icr_offset >= min_run:
+        if length - icr_offset >= (min_run if j > 0 else 1e-3):  # from the start itself any run will do
             # B, base_link and P on one line: P at T, base_link icr_offset behind it
             return np.vstack([pts[:j + 1], target - icr_offset * run / length])
     return None
 
 
 def _assemble(cfg: SearchConfig, free_pts: np.ndarray, ending: Ending, goal: Pose2D,
-              in_line: bool = True) -> Path:
-    """Free route + straight final leg -> Path. ``in_line``: where the base stops at the
-    staging point to turn onto the leg, the route ends where base_link is before that turn
-    (:func:`_turn_in_line`; the path jumps from there to the staging point, which the
-    turn on the spot moves it to), when the route's last segment allows."""
+              in_line: bool = False) -> Path:
+    """Free route + straight final leg -> Path. ``in_line``: the route ends where base_link
+    is before the turn onto the leg (:func:`_turn_in_line`), and the path jumps from there to
+    the staging point, which that turn moves base_link to."""
     spacing = cfg.path_spacing
     free = resample(free_pts, spacing) if len(free_pts) > 1 else np.zeros((0, 3))
     if ending.staging is None:
@@ -200,21 +205,34 @@ def _assemble(cfg: SearchConfig, free_pts: np.ndarray, ending: Ending, goal: Pos
     leg = resample(np.array([[ending.staging.x, ending.staging.y], [goal.x, goal.y]]), spacing)
     leg[:, 2] = goal.yaw
     if len(free) > 1:
-        head = free[:-1]
-        turn = abs(wrap_angle(goal.yaw - float(head[-1, 2])))
-        a = cfg.approach
-        if in_line and turn > a.stop_turn_angle:
-            moved = _turn_in_line(free_pts, free_pts[-1], goal.yaw, a.icr_offset, a.in_line_min_run)
-            if moved is not None:
-                head = resample(moved, spacing)
+        head = free if in_line else free[:-1]
         stop_index = len(head)
         poses = np.vstack([head, leg])
+        turn = abs(wrap_angle(goal.yaw - float(head[-1, 2])))
     else:
         stop_index = 0
         poses = leg
         turn = math.pi  # starting the leg: the follower aligns first anyway
     stops = (stop_index, len(poses) - 1) if turn > cfg.approach.stop_turn_angle else (len(poses) - 1,)
     return Path(_frozen(poses), stops, goal, stop_index)
+
+
+def _routes(costmap: Costmap, cfg: SearchConfig, mult: np.ndarray, raw: np.ndarray, ending: Ending,
+            goal: Pose2D) -> List[Tuple[Path, np.ndarray]]:
+    """The paths to try, in order, each with its smoothed route, from the shortened route
+    ``raw`` to the ending's staging point: with the route ending in line with the turn
+    there (when it is a stop and the route allows), then the route to the staging point."""
+    smooth_plain = _smoothed(costmap, cfg, mult, raw)
+    plain = _assemble(cfg, smooth_plain, ending, goal)
+    a = cfg.approach
+    if ending.staging is None or len(plain.stops) < 2 or plain.stops[0] == 0:
+        return [(plain, smooth_plain)]
+    moved = _turn_in_line(raw, raw[-1], goal.yaw, a.icr_offset, a.in_line_min_run)
+    if moved is None:
+        return [(plain, smooth_plain)]
+    smooth_moved = _smoothed(costmap, cfg, mult, moved)
+    in_line = _assemble(cfg, smooth_moved, ending, goal, in_line=True)
+    return [(in_line, smooth_moved), (plain, smooth_plain)] if len(in_line.stops) > 1 else [(plain, smooth_plain)]
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:
@@ -307,10 +325,7 @@ def plan_path(costmap: Costmap, start: Pose2D, goal: Pose2D,
                      if reason is PlanFailure.START_BLOCKED else "no route to the goal")
             return _fail(reason, f"{where} (start ({start.x:.2f}, {start.y:.2f}), goal "
                          f"({goal.x:.2f}, {goal.y:.2f}))", expansions)
-        in_line = _assemble(cfg, pts, ending, goal)
-        plain = _assemble(cfg, pts, ending, goal, in_line=False)
-        for path in (in_line, plain) if len(in_line) != len(plain) or not np.array_equal(in_line.poses, plain.poses) \
-                else (plain,):
+        for path, route_pts in _routes(costmap, cfg, grid, pts, ending, goal):
             # the rectangle everywhere; the wheel discs up to the final leg ``margin`` clear of
             # everything, on it (beside the table, where they pass under the top) clear of the
             # legs, the walls and the cubes
@@ -318,7 +333,7 @@ def plan_path(costmap: Costmap, start: Pose2D, goal: Pose2D,
             route = len(path.poses) if path.approach_from is None else path.approach_from
             fits[:route] &= wheels_clear_mask(costmap, path.poses[:route], margin)
             fits[route:] &= wheels_clear_mask(costmap, path.poses[route:], 0.0, under_top=True)
-            if fits[_way_out(costmap, start, pts, path, margin, fits):].all():
+            if fits[_way_out(costmap, start, route_pts, path, margin, fits):].all():
                 return PlanResult(path, expansions=expansions, strict=strict)
     return _fail(PlanFailure.NO_PATH, f"no route where the footprint fits (start ({start.x:.2f}, "
                  f"{start.y:.2f}), goal ({goal.x:.2f}, {goal.y:.2f}))", expansions)
