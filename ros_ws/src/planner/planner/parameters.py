@@ -85,8 +85,9 @@ PARAMS = ParamTable(NODE_NAME, [
           field="search.approach.turn_margin"),
     Param("stop_turn_angle", "A sharper join onto the final leg is a stop and a turn on the spot.", "rad",
           field="search.approach.stop_turn_angle"),
-    Param("in_line_min_run", "At such a stop, a route whose last straight segment is at least this long ends "
-          "where base_link is before the turn (the turning point drives straight into the place it turns about).",
+    Param("in_line_min_run", "At such a stop the route ends where base_link is before the turn (the turning "
+          "point drives straight into the place it turns about), on one straight run from the last vertex at least "
+          "this far before that end (or from the start).",
           "m", field="search.approach.in_line_min_run"),
     Param("on_leg_lateral", "A start this close to the final leg's line (and aligned) drives it directly.",
           "m", field="search.approach.on_leg_lateral"),

@@ -35,7 +35,7 @@ class ApproachConfig:
     icr_offset: float = 0.117  # m, turning on the spot the base rotates about a point this far ahead
     turn_margin: float = 0.06  # m, clearance of the turning footprint at the staging point
     stop_turn_angle: float = 0.10  # rad, a sharper join onto the final leg is a stop and a turn in place
-    in_line_min_run: float = 0.30  # m, a route's last segment at least this long ends where the base turns onto the leg
+    in_line_min_run: float = 0.30  # m, at such a stop the route's last straight run (at least this long) ends where the base turns
     on_leg_lateral: float = 0.005  # m, a start this close to the final leg's line ...
     on_leg_heading: float = 0.10  # rad, ... and this well aligned drives the leg straight away
     at_goal_distance: float = 0.05  # m, a start this close to the goal only turns on the spot
