@@ -108,11 +108,13 @@ def free_mask(world: SemanticMap, px: np.ndarray, py: np.ndarray, yaw: float,
 
 
 def _sweep_free(world: SemanticMap, px: np.ndarray, py: np.ndarray, yaw0: float, yaw1: float,
-                sweep_step: float, ahead: float) -> np.ndarray:
-    """The footprint is free at every ``sweep_step`` of the turn on the spot yaw0 -> yaw1 (ends included)."""
+                sweep_step: float, ahead: float, ends: bool = True) -> np.ndarray:
+    """The footprint is free at every ``sweep_step`` of the turn on the spot yaw0 -> yaw1
+    (the two ends included unless ``ends`` is False: the caller has checked them)."""
     n = max(1, int(math.ceil(abs(yaw1 - yaw0) / sweep_step)))
     ok = np.ones(np.shape(px), dtype=bool)
-    for yaw in np.linspace(yaw0, yaw1, n + 1):
+    yaws = np.linspace(yaw0, yaw1, n + 1)
+    for yaw in yaws if ends else yaws[1:-1]:
         ok &= free_mask(world, px, py, float(yaw), ahead)
     return ok
 
@@ -171,7 +173,7 @@ def shortest_drive(world: SemanticMap, start: Sequence[float], goal: Sequence[fl
         both = free[k] & free[k1]
         ok = np.zeros_like(both)
         ok[both] = _sweep_free(world, gx[both], gy[both], float(angles[k]), float(angles[k]) + span, sweep_step,
-                               ahead)
+                               ahead, ends=False)  # both ends are free[k], free[k1]
         add(index[k][ok], index[k1][ok], np.full(int(ok.sum()), ahead * span))
 
     def join(pose: Sequence[float], node: int) -> Optional[Tuple[int, int]]:
